@@ -1,0 +1,234 @@
+"""The ``dcr-opt`` command line. Every user error exits with status 2 and one line."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import re
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from .data import example_path, network_path
+from .energy import DEFAULT_ROBOT, FlatRate, RobotModel, RollingResistance
+from .errors import DcrError
+from .formats import FORMATS, read_instance
+from .formats.json_format import dumps
+from .generator import PRESETS, generate, generate_preset
+from .instance import Instance
+from .registry import methods, solvers
+from .solution import evaluate
+from .solve import resolve_budget, solve
+
+INSTANCE_HELP = (
+    "instance file (JSON, OPLib, Tsiligirides/Chao, thesis network), or a built-in: "
+    "@example, @NAME for a thesis network (@N1, @Network1, @T1 ...), "
+    "@PRESET:SEED for a generated field (@thesis-small:3)"
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2 (argparse's own convention)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def load_instance(spec: str, fmt: str | None = None, tr: float | None = None) -> Instance:
+    """Resolve an INSTANCE argument: a path or an ``@`` built-in."""
+    if spec.startswith("@"):
+        name = spec[1:]
+        m = re.fullmatch(r"([\w-]+):(\d+)", name)
+        if m and m.group(1) in PRESETS:
+            return generate_preset(m.group(1), int(m.group(2)), transmission_range=tr)
+        path = example_path() if name == "example" else network_path(name)
+        if not path.exists():
+            raise DcrError(f"unknown built-in instance {spec!r} (use @example, @N1..@N8, "
+                           f"@Network1..@Network5, @T1..@T5 or @PRESET:SEED with presets "
+                           f"{', '.join(PRESETS)})")
+        inst = read_instance(path, transmission_range=tr)
+        return inst if name == "example" else dataclasses.replace(inst, name=name)
+    return read_instance(spec, fmt, transmission_range=tr)
+
+
+def _robot(args: argparse.Namespace) -> RobotModel:
+    if args.robot == "rolling":
+        if args.mass is None or args.crr is None:
+            raise DcrError("--robot rolling needs --mass KG and --crr COEFFICIENT")
+        return RollingResistance(args.mass, args.crr)
+    return FlatRate(args.joules_per_metre) if args.joules_per_metre else DEFAULT_ROBOT
+
+
+def _add_instance_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("instance", help=INSTANCE_HELP)
+    p.add_argument("--format", choices=sorted(FORMATS), help="file format (default: detected)")
+    p.add_argument("--tr", type=float, metavar="METRES",
+                   help="override the transmission range Tr (BC-CSP)")
+    p.add_argument("--problem", choices=["tsp", "csp"], default="tsp",
+                   help="BC-TSP (collect at visited nodes) or BC-CSP (within Tr); default tsp")
+    p.add_argument("--budget", metavar="Q",
+                   help="budget: 80Wh, 1.5kWh, 36000J, 12km, 5000m or a bare number in "
+                        "instance units (default: the instance's own budget)")
+    p.add_argument("--robot", choices=["flat", "rolling"], default="flat",
+                   help="energy-to-distance model: flat J/m (default 100 J/m, the thesis "
+                        "simulator) or rolling resistance d = E/(m g C_rr)")
+    p.add_argument("--joules-per-metre", type=float, metavar="J", help="flat model's J/m")
+    p.add_argument("--mass", type=float, metavar="KG", help="robot mass (rolling model)")
+    p.add_argument("--crr", type=float, metavar="C", help="rolling coefficient (rolling model)")
+
+
+def _method_options(args: argparse.Namespace) -> dict[str, Any]:
+    names = ("solver", "time_limit", "seed", "mip_gap", "threads", "warm_start", "improve")
+    opts = {k: getattr(args, k) for k in names if getattr(args, k, None) is not None}
+    if getattr(args, "verbose", False):
+        opts["verbose"] = True
+    return opts
+
+
+def cmd_solve(args: argparse.Namespace) -> int:
+    inst = load_instance(args.instance, args.format, args.tr)
+    result = solve(inst, args.problem, args.budget, args.method, robot=_robot(args),
+                   **_method_options(args))
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2 if args.pretty else None))
+    else:
+        print(result.summary())
+    return 0
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    inst = load_instance(args.instance, args.format, args.tr)
+    budget = resolve_budget(inst, args.budget, _robot(args))
+    tokens = [t for chunk in args.route for t in re.split(r"[,\s]+", chunk) if t]
+    try:
+        route = [int(t) for t in tokens]
+    except ValueError:
+        raise DcrError(f"route must be node ids, got {' '.join(tokens)!r}") from None
+    ev = evaluate(inst, args.problem, budget, route)
+    out = {"valid": True, "objective": ev.objective, "length": ev.length, "budget": budget,
+           "collected": list(ev.collected)}
+    print(json.dumps(out) if args.json else
+          f"valid: {ev.objective} packets, length {ev.length:.6g} of budget {budget:.6g}")
+    return 0
+
+
+def cmd_generate(args: argparse.Namespace) -> int:
+    lo, hi = _range(args.packets) if args.packets else (None, None)
+    if args.preset:
+        inst = generate_preset(args.preset, args.seed, transmission_range=args.tr, n=args.n,
+                               budget=args.budget)
+        if lo is not None:
+            p = PRESETS[args.preset]
+            inst = generate(inst.n_sensors, p.length, p.width, packets=(lo, hi), seed=args.seed,
+                            transmission_range=inst.transmission_range, budget=args.budget,
+                            name=inst.name)
+    else:
+        if args.n is None:
+            raise DcrError("give --preset or --n (with --size LxW)")
+        length, width = _size(args.size)
+        inst = generate(args.n, length, width, packets=(lo, hi) if lo is not None else (0, 100),
+                        seed=args.seed, transmission_range=args.tr if args.tr is not None
+                        else 500.0, budget=args.budget, name=args.name)
+    text = dumps(inst)
+    if args.output:
+        Path(args.output).write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def _range(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*[:-]\s*(\d+)\s*", text)
+    if not m:
+        raise DcrError(f"packet range must look like LO:HI, got {text!r}")
+    return int(m.group(1)), int(m.group(2))
+
+
+def _size(text: str) -> tuple[float, float]:
+    m = re.fullmatch(r"\s*([\d.]+)\s*[xX]\s*([\d.]+)\s*", text)
+    if not m:
+        raise DcrError(f"field size must look like 1000x1000, got {text!r}")
+    return float(m.group(1)), float(m.group(2))
+
+
+def cmd_methods(args: argparse.Namespace) -> int:
+    rows = [(m.name, m.kind, m.summary) for m in methods().values()]
+    w = max(len(r[0]) for r in rows)
+    print("methods:")
+    for name, kind, summary in rows:
+        print(f"  {name:<{w}}  {kind:<9}  {summary}")
+    print("solvers:")
+    table = solvers()
+    if not table:
+        print("  (none registered)")
+    for s in table.values():
+        why = s.availability()
+        state = "available" if why is None else f"unavailable: {why}"
+        print(f"  {s.name:<{w}}  {state}  ({s.summary})")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="dcr-opt", description=(
+        "Optimisation models and heuristics for data collection in robotic sensor networks: "
+        "BC-TSP (orienteering) and BC-CSP (budget-constrained covering salesman)."))
+    parser.add_argument("--version", action="version", version=f"dcr-opt {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    p = sub.add_parser("solve", help="solve one instance with one method")
+    _add_instance_args(p)
+    p.add_argument("--method", default="greedy2", help="registered method (see `dcr-opt "
+                   "methods`); default greedy2")
+    p.add_argument("--solver", help="MIP solver for exact methods (highs, cbc)")
+    p.add_argument("--time-limit", type=float, metavar="S", help="time limit in seconds")
+    p.add_argument("--mip-gap", type=float, metavar="G", help="relative MIP gap to stop at")
+    p.add_argument("--threads", type=int, metavar="N", help="solver threads")
+    p.add_argument("--seed", type=int, metavar="N", help="random seed (randomised methods)")
+    p.add_argument("--warm-start", metavar="METHOD", help="MIP start from a heuristic's route")
+    p.add_argument("--improve", action="store_const", const=True,
+                   help="improve the method's route with local search")
+    p.add_argument("--verbose", action="store_true", help="solver log to stderr")
+    p.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    p.add_argument("--pretty", action="store_true", help="with --json: indented")
+    p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser("validate", help="check a route and recompute its packets and length")
+    _add_instance_args(p)
+    p.add_argument("route", nargs="+", help="node ids from start to end, e.g. 0 4 2 0")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=cmd_validate)
+
+    p = sub.add_parser("generate", help="write a seeded random instance as JSON")
+    p.add_argument("--preset", choices=sorted(PRESETS),
+                   help="; ".join(f"{k}: {v.summary}" for k, v in PRESETS.items()))
+    p.add_argument("--n", type=int, help="number of sensors")
+    p.add_argument("--size", default="1000x1000", help="field LxW in metres (default 1000x1000)")
+    p.add_argument("--packets", metavar="LO:HI", help="packets range, inclusive (default 0:100)")
+    p.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    p.add_argument("--tr", type=float, metavar="METRES", help="transmission range (default 500)")
+    p.add_argument("--budget", metavar="Q", help="default budget stored in the file")
+    p.add_argument("--name", help="instance name")
+    p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
+    p.set_defaults(func=cmd_generate)
+
+    p = sub.add_parser("methods", help="list registered methods and available solvers")
+    p.set_defaults(func=cmd_methods)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except DcrError as exc:
+        print(f"dcr-opt: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("dcr-opt: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

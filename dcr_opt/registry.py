@@ -1,0 +1,124 @@
+"""Registries of methods (heuristics and exact formulations) and solver back ends.
+
+Methods and solvers register themselves by name with the decorators below; the
+built-in ones live in :mod:`dcr_opt.heuristics` and :mod:`dcr_opt.models` and are
+imported the first time a registry is read. Nothing dispatches with if/elif chains.
+
+Examples
+--------
+>>> from dcr_opt.registry import get_method
+>>> get_method("greedy2").kind
+'heuristic'
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from .errors import SolverUnavailableError, UnknownNameError
+
+#: Modules whose import registers the built-in methods and solvers.
+BUILTIN_MODULES = ("dcr_opt.heuristics", "dcr_opt.models")
+
+
+@dataclass(frozen=True)
+class MethodSpec:
+    """A registered method.
+
+    ``func(instance, problem, budget, **options) -> Result``; ``budget`` is a distance.
+    ``options`` names the keyword options the method accepts (others are refused).
+    """
+
+    name: str
+    func: Callable[..., Any]
+    kind: str  # "heuristic" | "exact"
+    summary: str
+    options: frozenset[str] = field(default_factory=frozenset)
+    randomized: bool = False
+
+
+@dataclass(frozen=True)
+class SolverSpec:
+    """A registered MIP solver back end; ``probe()`` returns ``None`` or why it is missing."""
+
+    name: str
+    factory: Callable[..., Any]
+    probe: Callable[[], str | None]
+    summary: str
+
+    def availability(self) -> str | None:
+        return self.probe()
+
+    def require(self) -> None:
+        why = self.probe()
+        if why is not None:
+            raise SolverUnavailableError(f"solver {self.name!r} is not available: {why}")
+
+
+_METHODS: dict[str, MethodSpec] = {}
+_SOLVERS: dict[str, SolverSpec] = {}
+_loaded = False
+
+
+def register_method(name: str, *, kind: str, summary: str, options: tuple[str, ...] = (),
+                    randomized: bool = False) -> Callable[[Callable], Callable]:
+    """Decorator registering ``func`` as method ``name``."""
+    if kind not in ("heuristic", "exact"):
+        raise ValueError(f"kind must be 'heuristic' or 'exact', got {kind!r}")
+
+    def deco(func: Callable) -> Callable:
+        if name in _METHODS and _METHODS[name].func is not func:
+            raise ValueError(f"method {name!r} is already registered")
+        _METHODS[name] = MethodSpec(name, func, kind, summary, frozenset(options), randomized)
+        return func
+
+    return deco
+
+
+def register_solver(name: str, *, probe: Callable[[], str | None], summary: str
+                    ) -> Callable[[Callable], Callable]:
+    """Decorator registering a solver back-end factory under ``name``."""
+
+    def deco(factory: Callable) -> Callable:
+        _SOLVERS[name] = SolverSpec(name, factory, probe, summary)
+        return factory
+
+    return deco
+
+
+def _load_builtins() -> None:
+    global _loaded
+    if not _loaded:
+        _loaded = True
+        for mod in BUILTIN_MODULES:
+            importlib.import_module(mod)
+
+
+def methods() -> dict[str, MethodSpec]:
+    _load_builtins()
+    return dict(sorted(_METHODS.items()))
+
+
+def solvers() -> dict[str, SolverSpec]:
+    _load_builtins()
+    return dict(sorted(_SOLVERS.items()))
+
+
+def get_method(name: str) -> MethodSpec:
+    table = methods()
+    try:
+        return table[name]
+    except KeyError:
+        raise UnknownNameError(f"unknown method {name!r} (known: {', '.join(table)})") from None
+
+
+def get_solver(name: str) -> SolverSpec:
+    table = solvers()
+    try:
+        return table[name]
+    except KeyError:
+        known = ", ".join(table) or "none"
+        raise UnknownNameError(f"unknown solver {name!r} (known: {known})") from None

@@ -1,0 +1,86 @@
+"""The library entry point: ``solve(instance, problem, budget, method, **options)``."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from .energy import DEFAULT_ROBOT, Budget, RobotModel, budget_distance
+from .errors import BudgetError, DcrError
+from .instance import Instance
+from .registry import get_method
+from .solution import Problem, Result, Status, within_budget
+
+
+def resolve_budget(instance: Instance, budget: Budget | str | float | None,
+                   robot: RobotModel = DEFAULT_ROBOT) -> float:
+    """The budget as a distance in the instance's units (the instance's default if None)."""
+    if budget is None:
+        budget = instance.budget
+    if budget is None:
+        raise BudgetError(f"no budget given and instance {instance.name!r} has no default budget")
+    return budget_distance(budget, instance.unit, robot)
+
+
+def solve(instance: Instance, problem: Problem | str = "tsp",
+          budget: Budget | str | float | None = None, method: str = "greedy2", *,
+          robot: RobotModel = DEFAULT_ROBOT, **options) -> Result:
+    """Run a registered method and return its validated :class:`Result`.
+
+    Parameters
+    ----------
+    instance
+        The problem data.
+    problem
+        ``"tsp"`` (BC-TSP) or ``"csp"`` (BC-CSP).
+    budget
+        A quantity (``"80Wh"``, ``"12km"``), a bare number in distance units, or
+        ``None`` for the instance's default budget.
+    method
+        A registered method name (see ``dcr-opt methods``).
+    robot
+        The robot model that turns an energy budget into distance.
+    **options
+        Method options (``seed``, ``time_limit``, ``solver`` ...); unknown ones are refused.
+
+    Examples
+    --------
+    >>> from dcr_opt import Instance, solve
+    >>> inst = Instance.from_points("toy", (0, 0), [(1, 3, 4, 10), (2, 6, 8, 5)])
+    >>> solve(inst, "tsp", 20, "greedy2").route
+    (0, 1, 2, 0)
+    """
+    problem = Problem.parse(problem)
+    dist_budget = resolve_budget(instance, budget, robot)
+    spec = get_method(method)
+    unknown = sorted(set(options) - spec.options)
+    if unknown:
+        accepted = ", ".join(sorted(spec.options)) or "none"
+        raise DcrError(f"method {method!r} does not take option(s) {', '.join(unknown)} "
+                       f"(accepted: {accepted})")
+    s, t = instance.start, instance.end
+    if not within_budget(float(instance.dist[s, t]), dist_budget):
+        return Result.without_route(
+            instance, problem, dist_budget, method=method, status=Status.INFEASIBLE,
+            notes=(f"budget {dist_budget:g} is shorter than the start-end distance "
+                   f"{instance.dist[s, t]:g}",))
+    t0 = time.perf_counter()
+    result = spec.func(instance, problem, dist_budget, **options)
+    elapsed = time.perf_counter() - t0
+    result.revalidate(instance)
+    notes = result.notes
+    if result.route is not None and len(result.route) == 2 and not any_sensor_reachable(
+            instance, dist_budget):
+        notes = notes + ("budget too small to visit any sensor: empty tour",)
+    return dataclasses.replace(result, runtime_s=elapsed, notes=notes)
+
+
+def any_sensor_reachable(instance: Instance, budget: float) -> bool:
+    """Whether some sensor ``v`` has ``d(start, v) + d(v, end)`` within the budget."""
+    sens = instance.sensors
+    if len(sens) == 0:
+        return False
+    via = instance.dist[instance.start, sens] + instance.dist[sens, instance.end]
+    return bool(np.any([within_budget(float(v), budget) for v in via]))

@@ -1,0 +1,58 @@
+"""Shared building blocks of the heuristics: marginal prizes and budget feasibility."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dcr_opt.instance import Instance
+from dcr_opt.solution import LENGTH_ATOL, LENGTH_RTOL, Problem
+
+
+def slack_budget(budget: float) -> float:
+    """The budget plus the validator's tolerance (what a route may really use)."""
+    return budget * (1.0 + LENGTH_RTOL) + LENGTH_ATOL * 0.5
+
+
+class Collector:
+    """Tracks what is still uncollected and each location's marginal prize.
+
+    For BC-TSP a stop collects only itself; for BC-CSP every sensor within ``Tr`` of
+    it. ``gain[i]`` is the packets a stop at ``i`` would add now, so nothing is counted
+    twice. Start and end are collected from the outset.
+    """
+
+    def __init__(self, instance: Instance, problem: Problem) -> None:
+        self.instance = instance
+        self.csp = problem is Problem.CSP
+        self.packets = instance.packets.astype(np.float64)
+        self.collected = np.zeros(instance.size, dtype=bool)
+        if self.csp:
+            self.cover = instance.covers
+            self.gain = self.cover.astype(np.float64) @ self.packets
+        else:
+            self.gain = self.packets.copy()
+        self.total = 0.0
+        for v in {instance.start, instance.end}:
+            self.visit(v)
+
+    def visit(self, i: int) -> float:
+        """Collect at stop ``i``; return the packets added."""
+        if self.csp:
+            newly = self.cover[i] & ~self.collected
+            added = float(self.packets[newly].sum())
+            if added or newly.any():
+                self.gain -= self.cover[:, newly].astype(np.float64) @ self.packets[newly]
+                self.collected |= newly
+        else:
+            added = 0.0 if self.collected[i] else float(self.packets[i])
+            self.collected[i] = True
+            self.gain[i] = 0.0
+        self.total += added
+        return added
+
+
+def feasible_mask(instance: Instance, here: int, remaining: float,
+                  unvisited: np.ndarray) -> np.ndarray:
+    """Budget-feasible nodes: unvisited ``u`` with ``d(here, u) + d(u, end) <= remaining``."""
+    d = instance.dist
+    return unvisited & (d[here] + d[:, instance.end] <= remaining)

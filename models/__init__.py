@@ -1,0 +1,1 @@
+"""Exact Pyomo formulations and solver back ends; importing registers them."""

@@ -1,0 +1,161 @@
+import json
+
+import numpy as np
+import pytest
+
+from dcr_opt import Instance, distances, read_instance, write_json
+from dcr_opt.errors import FormatError, InstanceError
+from dcr_opt.formats.oplib import parse_solution
+from dcr_opt.solution import evaluate
+
+
+def test_json_round_trip(tmp_path):
+    inst = Instance.from_points("rt", (1.5, -2), [(3, 10.25, 4, 7), (9, 0, 0, 0)], end=(5, 5),
+                                transmission_range=12.5, budget="80Wh")
+    path = tmp_path / "i.json"
+    write_json(inst, path)
+    back = read_instance(path)
+    assert back.content_hash() == inst.content_hash()
+    assert back.budget == "80Wh" and back.name == "rt" and back.ids == inst.ids
+
+
+def _write(tmp_path, obj, name="x.json"):
+    p = tmp_path / name
+    p.write_text(obj if isinstance(obj, str) else json.dumps(obj))
+    return p
+
+
+GOOD = {"name": "g", "depot": {"x": 0, "y": 0}, "transmission_range": 10,
+        "nodes": [{"id": 1, "x": 1, "y": 1, "packets": 3}]}
+
+
+@pytest.mark.parametrize("mutate, msg", [
+    (lambda d: d.pop("nodes"), "missing"),
+    (lambda d: d.update(extra=1), "unknown key"),
+    (lambda d: d["nodes"][0].update(packets=-1), "packets"),
+    (lambda d: d["nodes"][0].update(packets=2.5), "packets"),
+    (lambda d: d["nodes"][0].update(id=0), "id"),
+    (lambda d: d["nodes"].append(dict(d["nodes"][0])), "duplicate"),
+    (lambda d: d.update(budget="5 furlongs"), "budget"),
+    (lambda d: d.update(depot={"x": 0}), "depot"),
+])
+def test_json_errors_name_the_problem(tmp_path, mutate, msg):
+    d = json.loads(json.dumps(GOOD))
+    mutate(d)
+    with pytest.raises((FormatError, InstanceError), match=msg):
+        read_instance(_write(tmp_path, d))
+
+
+def test_json_nan_and_malformed(tmp_path):
+    text = json.dumps(GOOD).replace('"x": 1,', '"x": NaN,')
+    with pytest.raises(FormatError, match="finite"):
+        read_instance(_write(tmp_path, text))
+    with pytest.raises(FormatError, match="malformed JSON"):
+        read_instance(_write(tmp_path, "{not json"))
+
+
+def test_schema_file_matches_reader():
+    from dcr_opt.data import schema_path
+
+    schema = json.loads(schema_path().read_text())
+    assert set(schema["required"]) == {"name", "depot", "transmission_range", "nodes"}
+    assert set(schema["properties"]) == {"name", "depot", "end", "transmission_range", "budget",
+                                         "nodes"}
+    assert schema["properties"]["nodes"]["items"]["properties"]["id"]["minimum"] == 1
+
+
+def _ea4op_pairs(bench, max_n=400):
+    for sol in sorted((bench / "oplib" / "solutions" / "ea4op").glob("gen*/*.sol")):
+        inst_path = bench / "oplib" / "instances" / sol.parent.name / (sol.stem + ".oplib")
+        if inst_path.exists() and sol.stem != "nrw1379-gen3-50":  # stale scores (README)
+            yield inst_path, sol
+
+
+def test_ea4op_routes_rescore(bench):
+    """Every EA4OP route re-scores to its ROUTE_SCORE and ROUTE_COST with our rules."""
+    rules = set()
+    count = 0
+    for inst_path, sol_path in _ea4op_pairs(bench):
+        inst = read_instance(inst_path)
+        sol = parse_solution(sol_path.read_text())
+        if inst.size > 1100:
+            # Too large for a dense matrix in a unit test: apply the rule to the route only.
+            idx = inst.to_indices(sol.route)
+            d = distances.matrix(inst.distance_rule, inst.xy[idx])
+            length = float(np.diag(d, 1).sum())
+            score = int(inst.packets[sorted(set(idx))].sum())
+        else:
+            ev = evaluate(inst, "tsp", float(inst.budget), sol.route)
+            length, score = ev.length, ev.objective
+        assert score == sol.score, inst_path.name
+        assert length == pytest.approx(sol.cost, abs=1e-9), inst_path.name
+        rules.add(inst.distance_rule)
+        count += 1
+    assert count > 100
+    assert rules == {"EUC_2D", "CEIL_2D", "ATT", "GEO", "EXPLICIT"}
+
+
+def test_oplib_depot_and_ids(bench):
+    inst = read_instance(bench / "oplib/instances/gen2/eil51-gen2-50.oplib")
+    assert inst.ids[0] == 0 and 1 not in inst.ids and inst.size == 51
+    assert inst.packets[0] > 0  # the depot's score counts
+    assert inst.unit is None and inst.budget is not None
+
+
+def test_oplib_unsupported_section(tmp_path, bench):
+    text = (bench / "oplib/instances/gen1/eil51-gen1-50.oplib").read_text()
+    text = text.replace("DEPOT_SECTION", "FIXED_EDGES_SECTION\n1 2\n-1\nDEPOT_SECTION")
+    with pytest.raises(FormatError, match="FIXED_EDGES_SECTION"):
+        read_instance(_write(tmp_path, text, "bad.oplib"))
+    text2 = (bench / "oplib/instances/gen1/eil51-gen1-50.oplib").read_text().replace(
+        "EUC_2D", "MAN_2D")
+    with pytest.raises(FormatError, match="MAN_2D"):
+        read_instance(_write(tmp_path, text2, "bad2.oplib"))
+
+
+def test_oplib_explicit_formats_agree(tmp_path):
+    """The same symmetric matrix written in each EXPLICIT layout reads back identically."""
+    rng = np.random.default_rng(0)
+    n = 5
+    a = rng.integers(1, 50, (n, n)).astype(float)
+    m = np.triu(a, 1) + np.triu(a, 1).T
+    layouts = {
+        "FULL_MATRIX": [m[i, j] for i in range(n) for j in range(n)],
+        "UPPER_ROW": [m[i, j] for i in range(n) for j in range(i + 1, n)],
+        "LOWER_ROW": [m[i, j] for i in range(n) for j in range(i)],
+        "UPPER_DIAG_ROW": [m[i, j] for i in range(n) for j in range(i, n)],
+        "LOWER_DIAG_ROW": [m[i, j] for i in range(n) for j in range(i + 1)],
+    }
+    for fmt, vals in layouts.items():
+        text = (f"NAME : t\nTYPE : OP\nDIMENSION : {n}\nCOST_LIMIT : 40\n"
+                f"EDGE_WEIGHT_TYPE : EXPLICIT\nEDGE_WEIGHT_FORMAT : {fmt}\nEDGE_WEIGHT_SECTION\n"
+                + " ".join(f"{v:g}" for v in vals)
+                + "\nNODE_SCORE_SECTION\n" + "\n".join(f"{i + 1} {i}" for i in range(n))
+                + "\nDEPOT_SECTION\n1\n-1\nEOF\n")
+        inst = read_instance(_write(tmp_path, text, f"{fmt}.oplib"))
+        assert np.array_equal(inst.dist, m), fmt
+
+
+def test_tsiligirides(bench):
+    inst = read_instance(bench / "tsiligirides_chao/tsiligrides_problem1/"
+                                 "tsiligirides_problem_1_budget_05.txt")
+    assert inst.end_is_distinct and inst.end == inst.size - 1
+    assert inst.n_sensors == 30 and float(inst.budget) == 5.0
+    assert inst.dist[0, 1] == pytest.approx(np.hypot(18 - 10.5, 15.9 - 14.4))  # first sensor
+    assert inst.dist[0, inst.end] == pytest.approx(np.hypot(11.2 - 10.5, 14.1 - 14.4))
+
+
+def test_thesis_network(bench):
+    inst = read_instance(bench / "thesis-networks/Network1.txt")
+    assert inst.n_sensors == 99 and inst.unit == "m" and inst.transmission_range == 500
+    assert read_instance(bench / "thesis-networks/N1.txt", transmission_range=200
+                         ).transmission_range == 200
+
+
+def test_format_override_and_detection(tmp_path):
+    p = _write(tmp_path, "0 0 0 0\n1 3 4 5\n", "net.dat")
+    assert read_instance(p).n_sensors == 1
+    with pytest.raises(FormatError):
+        read_instance(p, format="json")
+    with pytest.raises(FormatError, match="cannot tell"):
+        read_instance(_write(tmp_path, "hello\n", "what.dat"))
