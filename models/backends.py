@@ -1,0 +1,309 @@
+"""MIP solver back ends behind one small interface, registered as ``highs`` and ``cbc``.
+
+- ``highs``: Pyomo's persistent ``appsi_highs`` interface. Rows added to the model between
+  solves are sent to the live HiGHS model; the LP relaxation is HiGHS's
+  ``solve_relaxation`` option (always switched back off: HiGHS options persist); the MIP
+  start is appsi's ``warmstart`` (HiGHS ``setSolution``). Improving incumbents are read
+  with highspy's ``cbMipImprovingSolution`` callback on appsi's HiGHS object, the one
+  place Pyomo cannot reach.
+- ``cbc``: Pyomo's CBC interface (``SolverFactory('cbc', executable=...)``) with the CBC
+  executable shipped in the ``pulp`` wheel (or ``$DCR_OPT_CBC``, or ``cbc`` on PATH).
+  Each solve writes the model anew; ``warmstart=True`` passes the MIP start. CBC's bound
+  is read back and checked against the objective's sense (Pyomo's plugin has reported it
+  with the wrong sign for maximisation).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import math
+import os
+import re
+import shutil
+import sys
+import tempfile
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import pyomo.environ as pyo
+
+from dcr_opt.errors import DcrError
+from dcr_opt.registry import register_solver
+
+ValueOf = Callable[[Any], float]
+
+
+@dataclass
+class Incumbent:
+    """An improving solution seen during a MIP solve."""
+
+    time_s: float  # since the back end's solve call started
+    objective: float
+    bound: float | None
+    value: ValueOf
+
+
+@dataclass
+class MipOutcome:
+    status: str  # "optimal" | "limit" | "infeasible" | "error"
+    objective: float | None
+    bound: float | None
+    nodes: int | None
+    value: ValueOf | None  # values of the final solution, None without one
+    incumbents: list[Incumbent] = field(default_factory=list)
+    message: str = ""
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    time_limit: float | None = None
+    mip_gap: float = 0.0
+    threads: int = 1
+    seed: int = 0
+    verbose: bool = False
+
+
+def _var_value(v: Any) -> float:
+    return 0.0 if v.value is None else float(v.value)
+
+
+@contextlib.contextmanager
+def _log_to_stderr(enabled: bool):
+    if enabled:
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    else:
+        yield
+
+
+# ----------------------------------------------------------------------------- HiGHS
+def _highs_probe() -> str | None:
+    try:
+        from pyomo.contrib.appsi.solvers import Highs
+
+        if not Highs().available():
+            return "highspy is installed but appsi_highs reports it unavailable"
+    except Exception as exc:  # pragma: no cover - depends on the machine
+        return f"cannot load appsi_highs ({exc.__class__.__name__}: {exc})"
+    return None
+
+
+class HighsBackend:
+    """Persistent HiGHS through ``pyomo.contrib.appsi.solvers.Highs``."""
+
+    name = "highs"
+
+    def __init__(self, model: pyo.ConcreteModel, options: SolverOptions) -> None:
+        from pyomo.contrib.appsi.solvers import Highs
+
+        self.model = model
+        self.options = options
+        self.opt = Highs()
+        self.opt.config.load_solution = False
+        self.opt.config.stream_solver = options.verbose
+        self.opt.highs_options.update({
+            "threads": int(options.threads),
+            "random_seed": int(options.seed),
+            # Objectives are integer packet counts: any gap below 1 proves optimality.
+            "mip_abs_gap": 1.0 - 1e-6,
+            "mip_rel_gap": float(options.mip_gap),
+            "solve_relaxation": False,
+        })
+        with _log_to_stderr(options.verbose):
+            self.opt.set_instance(model)
+        self._incumbents: list[Incumbent] = []
+        self._t0 = 0.0
+        self.opt._solver_model.cbMipImprovingSolution.subscribe(self._on_incumbent)
+
+    def _column_values(self, sol: Any) -> ValueOf:
+        values = list(sol)
+        colmap = self.opt._pyomo_var_to_solver_var_map
+
+        def value(v: Any) -> float:
+            return float(values[colmap[id(v)]])
+
+        return value
+
+    def _on_incumbent(self, event: Any) -> None:
+        out = event.data_out
+        primal = float(out.mip_primal_bound)
+        dual = float(out.mip_dual_bound)
+        self._incumbents.append(Incumbent(
+            time.perf_counter() - self._t0, primal,
+            dual if math.isfinite(dual) and dual >= primal - 1e-6 else None,
+            self._column_values(out.mip_solution)))
+
+    def solve_lp(self) -> tuple[float | None, ValueOf | None]:
+        """Solve the LP relaxation of the current model; (objective, values) or (None, None)."""
+        self.opt.highs_options["solve_relaxation"] = True
+        self.opt.config.warmstart = False
+        self.opt.config.time_limit = None
+        try:
+            with _log_to_stderr(self.options.verbose):
+                res = self.opt.solve(self.model)
+        finally:
+            self.opt.highs_options["solve_relaxation"] = False
+        if res.best_feasible_objective is None:
+            return None, None
+        sol = self.opt._solver_model.getSolution()
+        return float(res.best_feasible_objective), self._column_values(sol.col_value)
+
+    def solve_mip(self, time_limit: float | None, warm_start: bool) -> MipOutcome:
+        from pyomo.contrib.appsi.base import TerminationCondition as TC
+
+        self.opt.highs_options["solve_relaxation"] = False
+        self.opt.config.warmstart = warm_start
+        self.opt.config.time_limit = None if time_limit is None else max(0.01, time_limit)
+        self._incumbents = []
+        self._t0 = time.perf_counter()
+        with _log_to_stderr(self.options.verbose):
+            res = self.opt.solve(self.model)
+        h = self.opt._solver_model
+        info = h.getInfo()
+        tc = res.termination_condition
+        status = {TC.optimal: "optimal", TC.maxTimeLimit: "limit", TC.infeasible: "infeasible",
+                  TC.maxIterations: "limit", TC.objectiveLimit: "limit",
+                  TC.interrupted: "limit"}.get(tc, "error")
+        has_sol = res.best_feasible_objective is not None
+        value = self._column_values(h.getSolution().col_value) if has_sol else None
+        bound = res.best_objective_bound
+        bound = None if bound is None or not math.isfinite(bound) else float(bound)
+        obj = float(res.best_feasible_objective) if has_sol else None
+        if bound is not None and obj is not None and bound < obj - 1e-6 * max(1, abs(obj)):
+            bound = -bound if -bound >= obj - 1e-6 else None  # a sign slip, never trusted
+        nodes = int(info.mip_node_count) if info.mip_node_count >= 0 else None
+        return MipOutcome(status, obj, bound, nodes, value, list(self._incumbents),
+                          message=str(tc))
+
+
+# ----------------------------------------------------------------------------- CBC
+def cbc_executable() -> str | None:
+    """Path of a CBC executable: ``$DCR_OPT_CBC``, the one in the ``pulp`` wheel, or PATH."""
+    env = os.environ.get("DCR_OPT_CBC")
+    if env:
+        return env if os.access(env, os.X_OK) else None
+    try:
+        from pulp.apis import PULP_CBC_CMD
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)
+            path = PULP_CBC_CMD().path
+        if path and os.access(path, os.X_OK):
+            return os.path.realpath(path)
+    except Exception:  # pragma: no cover - pulp missing or broken
+        pass
+    return shutil.which("cbc")
+
+
+def _cbc_probe() -> str | None:
+    if cbc_executable() is None:
+        return ("no CBC executable found (install the pulp package, put cbc on PATH, "
+                "or set DCR_OPT_CBC)")
+    return None
+
+
+class CbcBackend:
+    """CBC through Pyomo's ``SolverFactory('cbc')`` (a new CBC process per solve)."""
+
+    name = "cbc"
+
+    def __init__(self, model: pyo.ConcreteModel, options: SolverOptions) -> None:
+        exe = cbc_executable()
+        if exe is None:
+            raise DcrError(_cbc_probe())
+        self.model = model
+        self.options = options
+        self.exe = exe
+
+    def _run(self, opt: Any, warm_start: bool) -> tuple[Any, str]:
+        with tempfile.TemporaryDirectory() as tmp:
+            log = os.path.join(tmp, "cbc.log")
+            with _log_to_stderr(self.options.verbose):
+                res = opt.solve(self.model, warmstart=warm_start, tee=self.options.verbose,
+                                load_solutions=False, logfile=log)
+            with open(log, encoding="utf-8", errors="replace") as fh:
+                return res, fh.read()
+
+    def _load(self, res: Any) -> float | None:
+        if len(res.solution) == 0:
+            return None
+        quiet = logging.getLogger("pyomo.core")
+        level = quiet.level
+        quiet.setLevel(logging.ERROR)  # "aborted status, but containing a solution"
+        try:
+            self.model.solutions.load_from(res)
+        finally:
+            quiet.setLevel(level)
+        return float(pyo.value(self.model.packets))
+
+    def solve_lp(self) -> tuple[float | None, ValueOf | None]:
+        ints = [v for v in self.model.component_data_objects(pyo.Var, active=True)
+                if v.is_integer()]
+        saved = [(v, v.domain, v.lb, v.ub) for v in ints]
+        for v, _, lb, ub in saved:
+            v.domain = pyo.Reals
+            v.setlb(lb)
+            v.setub(ub)
+        try:
+            res, _ = self._run(pyo.SolverFactory("cbc", executable=self.exe), False)
+        finally:
+            for v, dom, lb, ub in saved:
+                v.domain = dom
+                v.setlb(lb)
+                v.setub(ub)
+        if str(res.solver.termination_condition) != "optimal":
+            return None, None
+        obj = self._load(res)
+        return (obj, _var_value) if obj is not None else (None, None)
+
+    def solve_mip(self, time_limit: float | None, warm_start: bool) -> MipOutcome:
+        opt = pyo.SolverFactory("cbc", executable=self.exe)
+        opt.options["ratioGap"] = float(self.options.mip_gap)
+        opt.options["allowableGap"] = 1.0 - 1e-6  # integer objective
+        opt.options["randomCbcSeed"] = int(self.options.seed) + 1
+        if self.options.threads and self.options.threads > 1:
+            opt.options["threads"] = int(self.options.threads)
+        if time_limit is not None:
+            # CBC's own limit; Pyomo's ``timelimit`` would also kill the process on overrun.
+            opt.options["sec"] = max(1, int(math.ceil(time_limit)))
+        res, log = self._run(opt, warm_start)
+        tc = str(res.solver.termination_condition)
+        obj = self._load(res)
+        status = ("optimal" if tc == "optimal" else "infeasible" if tc == "infeasible"
+                  else "limit" if tc in ("maxTimeLimit", "maxIterations", "intermediateNonInteger",
+                                         "maxEvaluations") else "error")
+        bound = obj if status == "optimal" else cbc_log_bound(log, obj)
+        m = re.search(r"Enumerated nodes:\s+(\d+)", log)
+        nodes = int(m.group(1)) if m else None
+        return MipOutcome(status, obj, bound, nodes, _var_value if obj is not None else None,
+                          [], message=tc)
+
+
+def cbc_log_bound(log: str, objective: float | None) -> float | None:
+    """The dual bound of a maximisation with a non-negative objective, from CBC's log.
+
+    CBC minimises internally and prints the bound as ``Upper bound:`` or ``Lower bound:``
+    with either sign depending on the path taken (Pyomo's plugin has passed it on with the
+    wrong sign). Packets are never negative, so every valid bound is ``>= 0``: its
+    magnitude is the bound, and it must not be below the incumbent. Anything else is not
+    trusted (None).
+    """
+    found = re.findall(r"^(?:Upper|Lower) bound:\s+(\S+)", log, flags=re.M)
+    for text in reversed(found):
+        try:
+            v = abs(float(text))
+        except ValueError:
+            continue
+        if math.isfinite(v) and v < 1e40 and (objective is None or v >= objective - 1e-6):
+            return v
+    return None
+
+
+register_solver("highs", probe=_highs_probe,
+                summary="HiGHS via Pyomo appsi (persistent)")(HighsBackend)
+register_solver("cbc", probe=_cbc_probe,
+                summary="CBC via Pyomo, executable from the pulp wheel")(CbcBackend)

@@ -1,0 +1,134 @@
+"""What every formulation needs from an instance: reachable nodes, pruned arcs, coverage.
+
+Pure functions of ``(instance, problem, budget)``: no solver, no I/O.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy.sparse.csgraph import floyd_warshall
+
+from dcr_opt.instance import Instance
+from dcr_opt.solution import LENGTH_ATOL, LENGTH_RTOL, Problem
+
+
+def model_budget(budget: float) -> float:
+    """The budget as the models state it: the validator's tolerance, no more."""
+    return budget * (1.0 + LENGTH_RTOL) + LENGTH_ATOL * 0.5
+
+
+@dataclass(frozen=True, eq=False)
+class FormulationData:
+    """Reduced data of one case.
+
+    ``stops`` are the sensors a route can reach (``d(s, v) + d(v, t) <= B`` with
+    shortest-path distances); the others are left out of every formulation (they can
+    still be *covered* in BC-CSP). ``constant`` is what every route collects: the
+    start's and end's packets and, in BC-CSP, every sensor they cover. ``cover[j]``
+    lists the stops that cover sensor ``j``.
+    """
+
+    instance: Instance
+    problem: Problem
+    budget: float
+
+    @property
+    def s(self) -> int:
+        return self.instance.start
+
+    @property
+    def t(self) -> int:
+        return self.instance.end
+
+    @property
+    def closed(self) -> bool:
+        """True when the route returns to its start (start = end)."""
+        return not self.instance.end_is_distinct
+
+    @property
+    def csp(self) -> bool:
+        return self.problem is Problem.CSP
+
+    @cached_property
+    def cap(self) -> float:
+        return model_budget(self.budget)
+
+    @cached_property
+    def sp(self) -> np.ndarray:
+        """Shortest-path distances: lower bounds on travel even where TSPLIB rounding
+        breaks the triangle inequality, so pruning with them never cuts a feasible route."""
+        d = self.instance.dist
+        if d.shape[0] > 3000:
+            return d
+        return floyd_warshall(np.asarray(d, dtype=float), directed=True)
+
+    @cached_property
+    def stops(self) -> tuple[int, ...]:
+        d = self.sp
+        sens = self.instance.sensors
+        ok = d[self.s, sens] + d[sens, self.t] <= self.cap
+        return tuple(int(v) for v in sens[ok])
+
+    @cached_property
+    def _fixed_collected(self) -> np.ndarray:
+        inst = self.instance
+        mask = np.zeros(inst.size, dtype=bool)
+        mask[[self.s, self.t]] = True
+        if self.csp:
+            mask |= inst.covers[self.s] | inst.covers[self.t]
+        return mask
+
+    @cached_property
+    def constant(self) -> int:
+        return int(self.instance.packets[self._fixed_collected].sum())
+
+    @cached_property
+    def cover(self) -> dict[int, tuple[int, ...]]:
+        """BC-CSP: sensor -> stops covering it (sensors with packets, not already collected)."""
+        if not self.csp:
+            return {}
+        inst = self.instance
+        stops = np.array(self.stops, dtype=int)
+        out: dict[int, tuple[int, ...]] = {}
+        if stops.size == 0:
+            return out
+        cov = inst.covers[stops]  # (|stops|, N)
+        for j in inst.sensors:
+            if self._fixed_collected[j] or inst.packets[j] == 0:
+                continue
+            who = stops[cov[:, j]]
+            if who.size:
+                out[int(j)] = tuple(int(i) for i in who)
+        return out
+
+    def prize(self, v: int) -> int:
+        return int(self.instance.packets[v])
+
+    @cached_property
+    def symmetric(self) -> bool:
+        d = self.instance.dist
+        return bool(np.allclose(d, d.T, rtol=0, atol=1e-9))
+
+    @cached_property
+    def arc_mask(self) -> np.ndarray:
+        """``mask[a, b]`` over ``nodes = (s, *stops[, t])``: arc usable within the budget."""
+        nodes = np.array(self.nodes, dtype=int)
+        d, sp = self.instance.dist, self.sp
+        via = sp[self.s, nodes][:, None] + d[np.ix_(nodes, nodes)] + sp[nodes, self.t][None, :]
+        mask = via <= self.cap
+        np.fill_diagonal(mask, False)
+        return mask
+
+    @cached_property
+    def nodes(self) -> tuple[int, ...]:
+        """Start, reachable stops and (if distinct) end, as instance indices."""
+        return (self.s, *self.stops) + (() if self.closed else (self.t,))
+
+    def upper_bound(self) -> int:
+        """Trivial bound: everything that any reachable stop could collect."""
+        if self.csp:
+            return self.constant + sum(self.prize(j) for j in self.cover)
+        return self.constant + sum(self.prize(v) for v in self.stops)

@@ -1,0 +1,193 @@
+"""Lazy subtour-cut formulation (Fischetti, Salazar-Gonzalez & Toth 1998) of BC-TSP / BC-CSP.
+
+Undirected edges ``x[e]``, visit variables ``y[v]``, degree ``x(delta(v)) = 2 y[v]``, logical
+cuts ``x[e] <= y[v]``, the budget row, and generalized subtour elimination constraints
+(GSECs) ``x(delta(S)) >= 2 y[k]`` for sensor sets ``S`` and ``k`` in ``S``, added to
+``m.gsec`` only when violated (see :mod:`dcr_opt.models.separation` and
+:mod:`dcr_opt.models.driver`).
+
+Closed tours (start = end): depot edges take values in {0, 1, 2} so that a tour through a
+single sensor uses its depot edge twice, and the depot's degree is ``2 y0`` with ``y0`` in
+{0, 1} so that the empty tour stays feasible. Start != end: the start and end have degree 1;
+the route is a path, and an edge joining them directly is the empty route.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import networkx as nx
+import pyomo.environ as pyo
+
+from dcr_opt.errors import DcrError
+from dcr_opt.instance import Instance
+from dcr_opt.solution import Problem
+
+from .data import FormulationData
+from .objective import add_objective, set_cover_start
+
+
+def _edges(data: FormulationData) -> list[tuple[int, int]]:
+    nodes = data.nodes
+    mask = data.arc_mask
+    out = []
+    for a in range(len(nodes)):
+        for b in range(a + 1, len(nodes)):
+            i, j = nodes[a], nodes[b]
+            if mask[a, b] or mask[b, a]:
+                out.append((i, j))
+    if not data.closed and (data.s, data.t) not in out:
+        out.append((data.s, data.t))
+    return out
+
+
+def build_model(instance: Instance, problem: Problem | str, budget: float) -> pyo.ConcreteModel:
+    """Build the undirected orienteering model without subtour cuts.
+
+    Parameters
+    ----------
+    instance
+        The problem data (symmetric distances).
+    problem
+        ``"tsp"`` or ``"csp"``.
+    budget
+        Budget as a distance.
+
+    Returns
+    -------
+    pyomo.environ.ConcreteModel
+        With ``x`` (edges), ``y`` (stops), ``z`` (BC-CSP), ``packets`` and the empty
+        ``ConstraintList`` ``gsec`` that the cut loop fills; ``m.dcr`` holds the data.
+
+    Notes
+    -----
+    Edges no route within the budget can use are left out. :math:`O(n^2)` edges and rows.
+
+    References
+    ----------
+    M. Fischetti, J. J. Salazar-Gonzalez and P. Toth, *Solving the orienteering problem
+    through branch-and-cut*, INFORMS Journal on Computing 10 (1998) 133-148.
+
+    Examples
+    --------
+    >>> from dcr_opt import Instance
+    >>> inst = Instance.from_points("toy", (0, 0), [(1, 3, 4, 10), (2, 6, 8, 5)])
+    >>> m = build_model(inst, "tsp", 20.0)
+    >>> sorted(m.E)
+    [(0, 1), (0, 2), (1, 2)]
+    """
+    data = FormulationData(instance, Problem.parse(problem), float(budget))
+    if not data.symmetric:
+        raise DcrError("the lazy formulation needs symmetric distances; use mtz")
+    s, t = data.s, data.t
+    d = instance.dist
+    m = pyo.ConcreteModel(name=f"lazy[{instance.name}]")
+    m.dcr = data
+    m.V = pyo.Set(initialize=data.stops, ordered=True)
+    m.E = pyo.Set(initialize=_edges(data), dimen=2, ordered=True)
+
+    def x_bounds(m, i, j):
+        return (0, 2) if data.closed and s in (i, j) else (0, 1)
+
+    m.x = pyo.Var(m.E, within=pyo.NonNegativeIntegers, bounds=x_bounds)
+    m.y = pyo.Var(m.V, within=pyo.Binary)
+    incident: dict[int, list] = {v: [] for v in data.nodes}
+    for e in m.E:
+        incident[e[0]].append(e)
+        incident[e[1]].append(e)
+
+    def degree_rule(m, v):
+        return sum(m.x[e] for e in incident[v]) == 2 * m.y[v]
+
+    m.degree = pyo.Constraint(m.V, rule=degree_rule)
+    if data.closed:
+        m.y0 = pyo.Var(within=pyo.Binary)  # the tour leaves the depot at all
+        m.depot_degree = pyo.Constraint(expr=sum(m.x[e] for e in incident[s]) == 2 * m.y0)
+        m.link = pyo.Constraint(m.V, rule=lambda m, v: m.y[v] <= m.y0)
+    else:
+        m.start_degree = pyo.Constraint(expr=sum(m.x[e] for e in incident[s]) == 1)
+        m.end_degree = pyo.Constraint(expr=sum(m.x[e] for e in incident[t]) == 1)
+
+    sensor_edges = [(i, j) for i, j in m.E if i in data.stops and j in data.stops]
+    m.SE = pyo.Set(initialize=sensor_edges, dimen=2, ordered=True)
+    m.logical_i = pyo.Constraint(m.SE, rule=lambda m, i, j: m.x[i, j] <= m.y[i])
+    m.logical_j = pyo.Constraint(m.SE, rule=lambda m, i, j: m.x[i, j] <= m.y[j])
+    m.budget = pyo.Constraint(rule=lambda m: sum(float(d[i, j]) * m.x[i, j] for i, j in m.E)
+                              <= data.cap if len(m.E) else pyo.Constraint.Skip)
+    m.gsec = pyo.ConstraintList()
+    add_objective(m, data)
+    return m
+
+
+def add_gsec(m: pyo.ConcreteModel, subset: frozenset[int], k: int) -> None:
+    """Add ``x(delta(S)) >= 2 y[k]`` for a set ``S`` of sensors and ``k`` in ``S``."""
+    cut = [e for e in m.E if (e[0] in subset) != (e[1] in subset)]
+    m.gsec.add(sum(m.x[e] for e in cut) >= 2 * m.y[k])
+
+
+def support_graph(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float],
+                  eps: float = 1e-6) -> nx.Graph:
+    """Graph of the edges with ``x[e] > eps``, capacity ``x[e]``."""
+    g = nx.Graph()
+    g.add_nodes_from(m.dcr.nodes)
+    for e in m.E:
+        v = val(m.x[e])
+        if v > eps:
+            g.add_edge(e[0], e[1], capacity=v)
+    return g
+
+
+def route_from_values(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float]
+                      ) -> tuple[list[int] | None, list[list[int]]]:
+    """(route through the start as indices, subtours) of an integer solution.
+
+    The route is the depot's cycle (or the start-end path); every other connected
+    component of the support graph is a subtour, returned as a list of its nodes.
+    """
+    data: FormulationData = m.dcr
+    g = nx.MultiGraph()
+    g.add_nodes_from(data.nodes)
+    for e in m.E:
+        for _ in range(int(round(val(m.x[e])))):
+            g.add_edge(*e)
+    subtours = [sorted(c) for c in nx.connected_components(g)
+                if data.s not in c and len(c) > 1]
+    route = _walk(g, data)
+    return route, subtours
+
+
+def _walk(g: nx.MultiGraph, data: FormulationData) -> list[int] | None:
+    """The start's cycle (closed) or the start-end path, following unused edges."""
+    s, t = data.s, data.t
+    if g.degree(s) == 0:
+        return [s, t] if data.closed else None
+    route, here, used = [s], s, set()
+    while not (here == t and len(route) > 1):
+        step = next(((v, k) for _, v, k in g.edges(here, keys=True)
+                     if (frozenset((here, v)), k) not in used), None)
+        if step is None:
+            return None
+        v, k = step
+        used.add((frozenset((here, v)), k))
+        route.append(v)
+        here = v
+    return route
+
+
+def set_start(m: pyo.ConcreteModel, route: Sequence[int]) -> None:
+    """Set variable values to a route (instance indices from start to end)."""
+    data: FormulationData = m.dcr
+    for v in m.x.values():
+        v.set_value(0)
+    for v in m.y.values():
+        v.set_value(0)
+    for i, j in zip(route[:-1], route[1:], strict=True):
+        e = (i, j) if (i, j) in m.x else (j, i)
+        if e not in m.x:
+            raise KeyError(f"edge {i}-{j} is not in the model")
+        m.x[e].set_value(m.x[e].value + 1)
+    for v in route[1:-1]:
+        m.y[v].set_value(1)
+    if data.closed:
+        m.y0.set_value(1 if len(route) > 2 else 0)
+    set_cover_start(m, data)

@@ -1,0 +1,138 @@
+"""Exact formulations against brute force, bounds, limits, warm starts, solver errors."""
+
+import pytest
+
+from dcr_opt import Instance, Status, generate, solve
+from dcr_opt.cli import main
+from dcr_opt.errors import DcrError, SolverUnavailableError
+from dcr_opt.models.lp_bounds import LP_BOUNDS
+
+from .brute import brute_force
+
+METHODS = ["mtz", "mtz-dl", "lazy"]
+SOLVERS = ["highs", "cbc"]
+
+
+def _cases():
+    yield "n12-s0", generate(12, 1000, 1000, seed=0, transmission_range=150), 1800.0
+    yield "n12-s1", generate(12, 1000, 1000, seed=1, transmission_range=150), 1800.0
+    path = generate(12, 1000, 1000, seed=7, transmission_range=150)
+    ends = Instance.from_points("path", (0, 0), [(int(path.ids[i]), *path.xy[i],
+                                                  int(path.packets[i])) for i in path.sensors],
+                                end=(1000, 1000), transmission_range=150)
+    yield "n12-path", ends, 2100.0
+
+
+CASES = {name: (inst, budget) for name, inst, budget in _cases()}
+OPT = {}
+
+
+def optimum(name, problem):
+    if (name, problem) not in OPT:
+        inst, budget = CASES[name]
+        OPT[name, problem] = brute_force(inst, problem, budget)
+    return OPT[name, problem]
+
+
+@pytest.mark.parametrize("warm", [None, "greedy2"])
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_exact_reaches_brute_force_optimum(case, problem, method, solver, warm):
+    inst, budget = CASES[case]
+    opt = optimum(case, problem)
+    kwargs = {"warm_start": warm} if warm else {}
+    r = solve(inst, problem, budget, method, solver=solver, time_limit=120, **kwargs)
+    assert r.status is Status.OPTIMAL, r.summary()
+    assert r.objective == opt
+    assert r.bound is not None and r.bound >= opt and r.gap == 0.0
+    assert r.validated and r.solver == solver
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_root_lp_bound_matches_cvxpy(method):
+    for name in ("n12-s0", "n12-path"):
+        inst, budget = CASES[name]
+        for problem in ("tsp", "csp"):
+            r = solve(inst, problem, budget, method, time_limit=60)
+            assert r.stats["root_lp_bound"] == pytest.approx(
+                LP_BOUNDS[method](inst, problem, budget), rel=1e-6, abs=1e-6)
+            assert r.stats["root_lp_bound"] >= optimum(name, problem) - 1e-6
+
+
+def test_lazy_root_cuts_tighten_the_bound():
+    inst, budget = CASES["n12-s0"]
+    r = solve(inst, "tsp", budget, "lazy", time_limit=60)
+    assert r.stats["root_bound"] <= r.stats["root_lp_bound"] + 1e-9
+    assert r.stats["cuts"] > 0 and r.stats["rounds"] > 0
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_time_limited_run_returns_incumbent_and_valid_bound(solver):
+    inst = generate(100, 10_000, 10_000, seed=3)
+    heuristic = solve(inst, "tsp", 40_000.0, "greedy2")
+    r = solve(inst, "tsp", 40_000.0, "mtz", solver=solver, time_limit=3, warm_start="greedy2")
+    assert r.status in (Status.TIME_LIMIT, Status.OPTIMAL)
+    assert r.objective >= heuristic.objective  # never worse than its warm start
+    assert r.bound is not None and r.bound >= r.objective
+    assert r.stats["trace"] and r.stats["time_to_first_s"] is not None
+
+
+def test_warm_start_given_as_route_and_never_worse():
+    inst, budget = CASES["n12-s1"]
+    start = solve(inst, "csp", budget, "greedy1")
+    r = solve(inst, "csp", budget, "lazy", warm_start=start.solution, time_limit=30)
+    assert r.objective >= start.objective and r.stats["warm_start_objective"] == start.objective
+
+
+def test_invalid_warm_start_is_refused():
+    inst, budget = CASES["n12-s1"]
+    with pytest.raises(DcrError, match="repeats"):
+        solve(inst, "tsp", budget, "lazy", warm_start=(0, 1, 1, 0))
+    with pytest.raises(DcrError, match="heuristic"):
+        solve(inst, "tsp", budget, "lazy", warm_start="mtz")
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_infeasible_start_end_pair(method):
+    inst = Instance.from_points("far", (0, 0), [(1, 1, 1, 5)], end=(100, 0))
+    r = solve(inst, "tsp", 50.0, method)
+    assert r.status is Status.INFEASIBLE and r.route is None
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_budget_too_small_gives_empty_tour(method, solver):
+    inst = generate(8, 1000, 1000, seed=2)
+    r = solve(inst, "tsp", 10.0, method, solver=solver)
+    assert r.status is Status.OPTIMAL and r.route == (0, 0) and r.objective == 0
+
+
+def test_single_sensor_tour_uses_depot_edge_twice():
+    inst = Instance.from_points("one", (0, 0), [(1, 3, 4, 10), (2, 30, 40, 99)])
+    for method in METHODS:
+        r = solve(inst, "tsp", 10.0, method)
+        assert r.route == (0, 1, 0) and r.objective == 10 and r.status is Status.OPTIMAL
+
+
+def test_missing_solver_is_a_clear_error(monkeypatch, capsys):
+    monkeypatch.setenv("DCR_OPT_CBC", "/nonexistent/cbc")
+    inst, budget = CASES["n12-s0"]
+    with pytest.raises(SolverUnavailableError, match="cbc"):
+        solve(inst, "tsp", budget, "lazy", solver="cbc")
+    code = main(["solve", "@example", "--method", "lazy", "--solver", "cbc"])
+    err = capsys.readouterr().err
+    assert code == 2 and "not available" in err and len(err.strip().splitlines()) == 1
+    with pytest.raises(DcrError, match="unknown solver"):
+        solve(inst, "tsp", budget, "lazy", solver="gurobi")
+
+
+def test_cli_csp_lazy_json(capsys):
+    import json
+
+    code = main(["solve", "@example", "--problem", "csp", "--budget", "2kWh", "--method", "lazy",
+                 "--solver", "highs", "--json"])
+    d = json.loads(capsys.readouterr().out)
+    assert code == 0 and d["validated"] and d["bound"] is not None and d["status"] == "optimal"
+    assert d["objective"] <= d["bound"]
