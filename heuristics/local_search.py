@@ -151,16 +151,85 @@ def route_value(instance: Instance, problem: Problem, route: list[int]) -> int:
     return int(instance.packets[collected_mask(instance, problem, route)].sum())
 
 
-def polish(instance: Instance, problem: Problem, budget: float, route: list[int]) -> list[int]:
-    """Shorten (2-opt, Or-opt), then fill the freed budget by insertion; repeat while it helps."""
+def polish(instance: Instance, problem: Problem, budget: float, route: list[int],
+           swaps: bool = True) -> list[int]:
+    """Shorten (2-opt, Or-opt), fill the freed budget by insertion, try 1-1 exchanges;
+    repeat while the value grows. Never lowers the value of ``route``."""
     dist = instance.dist
     r = list(route)
     best_val = route_value(instance, problem, r)
     for _ in range(10):
         r = or_opt(dist, two_opt(dist, r))
-        r2 = greedy_insertion(instance, problem, budget, r)
-        val = route_value(instance, problem, r2)
-        if val <= best_val and len(r2) == len(r):
-            return r2
-        r, best_val = r2, max(best_val, val)
+        r = greedy_insertion(instance, problem, budget, r)
+        if swaps:
+            r = swap_improve(instance, problem, budget, r)
+        val = route_value(instance, problem, r)
+        if val <= best_val:
+            break
+        best_val = val
+    return r
+
+
+def _coverage_counts(instance: Instance, problem: Problem, route: list[int]) -> np.ndarray:
+    """How many stops (start and end included) collect each location."""
+    stops = np.array(sorted(set(route)), dtype=int)
+    if problem is Problem.CSP:
+        return instance.covers[stops].sum(axis=0)
+    counts = np.zeros(instance.size, dtype=np.int64)
+    counts[stops] = 1
+    return counts
+
+
+def swap_improve(instance: Instance, problem: Problem, budget: float, route: list[int],
+                 max_sweeps: int = 20) -> list[int]:
+    """1-1 exchanges: replace a stop by an unvisited node when that collects more.
+
+    For each stop ``v`` (in route order) the unvisited node ``u`` that adds the most
+    after ``v`` is removed and still fits the budget at its cheapest position is tried;
+    the exchange is kept when the route's recomputed value increases.
+    """
+    dist = instance.dist
+    pk = instance.packets.astype(np.float64)
+    cap = slack_budget(budget)
+    r = list(route)
+    value = route_value(instance, problem, r)
+    sensors = instance.sensors
+    csp = problem is Problem.CSP
+    for _ in range(max_sweeps):
+        improved = False
+        pos = 1
+        while pos < len(r) - 1:
+            v = r[pos]
+            counts = _coverage_counts(instance, problem, r)
+            rv = r[:pos] + r[pos + 1:]
+            length = route_cost(dist, rv)
+            inroute = np.zeros(instance.size, dtype=bool)
+            inroute[r] = True
+            cand = sensors[~inroute[sensors]]
+            if cand.size == 0:
+                break
+            if csp:
+                after = counts - instance.covers[v]
+                open_ = (after == 0).astype(np.float64)
+                gain = instance.covers[cand].astype(np.float64) @ (open_ * pk)
+                loss = float(pk[(instance.covers[v]) & (counts == 1)].sum())
+            else:
+                gain = pk[cand]
+                loss = float(pk[v])
+            better = gain > loss
+            if better.any():
+                cand, gain = cand[better], gain[better]
+                extra, ipos = insertion_costs(dist, rv, cand)
+                fits = length + extra <= cap
+                if fits.any():
+                    idx = np.flatnonzero(fits)
+                    k = idx[np.lexsort((extra[idx], -gain[idx]))[0]]
+                    new = rv[:int(ipos[k]) + 1] + [int(cand[k])] + rv[int(ipos[k]) + 1:]
+                    new_val = route_value(instance, problem, new)
+                    if new_val > value:
+                        r, value, improved = new, new_val, True
+                        continue
+            pos += 1
+        if not improved:
+            break
     return r

@@ -49,7 +49,7 @@ class Incumbent:
 
 @dataclass
 class MipOutcome:
-    status: str  # "optimal" | "limit" | "infeasible" | "error"
+    status: str  # "optimal" | "limit" | "interrupted" | "infeasible" | "error"
     objective: float | None
     bound: float | None
     nodes: int | None
@@ -115,9 +115,25 @@ class HighsBackend:
         })
         with _log_to_stderr(options.verbose):
             self.opt.set_instance(model)
+        # The driver tells the back end about every new row (add_rows): no model scans.
+        uc = self.opt.update_config
+        for flag in ("check_for_new_or_removed_constraints", "check_for_new_or_removed_vars",
+                     "check_for_new_or_removed_params", "check_for_new_objective",
+                     "update_constraints", "update_vars", "update_params",
+                     "update_named_expressions", "update_objective"):
+            setattr(uc, flag, False)
         self._incumbents: list[Incumbent] = []
         self._t0 = 0.0
+        self._stop_when: Callable[[ValueOf], bool] | None = None
+        self._min_time = 0.0
+        self._interrupt = False
         self.opt._solver_model.cbMipImprovingSolution.subscribe(self._on_incumbent)
+        self.opt._solver_model.cbMipInterrupt.subscribe(self._on_interrupt_check)
+
+    def add_rows(self, rows: list[Any]) -> None:
+        """Send rows just added to the Pyomo model to the live HiGHS model."""
+        if rows:
+            self.opt.add_constraints(rows)
 
     def _column_values(self, sol: Any) -> ValueOf:
         values = list(sol)
@@ -132,10 +148,17 @@ class HighsBackend:
         out = event.data_out
         primal = float(out.mip_primal_bound)
         dual = float(out.mip_dual_bound)
-        self._incumbents.append(Incumbent(
-            time.perf_counter() - self._t0, primal,
-            dual if math.isfinite(dual) and dual >= primal - 1e-6 else None,
-            self._column_values(out.mip_solution)))
+        inc = Incumbent(time.perf_counter() - self._t0, primal,
+                        dual if math.isfinite(dual) and dual >= primal - 1e-6 else None,
+                        self._column_values(out.mip_solution))
+        self._incumbents.append(inc)
+        if (self._stop_when is not None and inc.time_s >= self._min_time
+                and self._stop_when(inc.value)):
+            self._interrupt = True
+
+    def _on_interrupt_check(self, event: Any) -> None:
+        # Always written: HiGHS keeps user_interrupt set from one run to the next.
+        event.data_in.user_interrupt = self._interrupt
 
     def solve_lp(self) -> tuple[float | None, ValueOf | None]:
         """Solve the LP relaxation of the current model; (objective, values) or (None, None)."""
@@ -152,25 +175,42 @@ class HighsBackend:
         sol = self.opt._solver_model.getSolution()
         return float(res.best_feasible_objective), self._column_values(sol.col_value)
 
-    def solve_mip(self, time_limit: float | None, warm_start: bool) -> MipOutcome:
+    def solve_mip(self, time_limit: float | None, warm_start: bool,
+                  stop_when: Callable[[ValueOf], bool] | None = None,
+                  min_time: float = 0.0) -> MipOutcome:
+        """Solve the MIP; with ``stop_when``, interrupt once an improving incumbent found
+        after ``min_time`` seconds satisfies it (the cut loop's lazy-constraint stand-in)."""
         from pyomo.contrib.appsi.base import TerminationCondition as TC
 
         self.opt.highs_options["solve_relaxation"] = False
         self.opt.config.warmstart = warm_start
         self.opt.config.time_limit = None if time_limit is None else max(0.01, time_limit)
         self._incumbents = []
+        self._stop_when, self._min_time, self._interrupt = stop_when, min_time, False
         self._t0 = time.perf_counter()
-        with _log_to_stderr(self.options.verbose):
-            res = self.opt.solve(self.model)
+        quiet = logging.getLogger("pyomo.contrib.appsi.solvers.highs")
+        level = quiet.level
+        quiet.setLevel(logging.ERROR)  # appsi warns on HiGHS's kInterrupt status
+        try:
+            with _log_to_stderr(self.options.verbose):
+                res = self.opt.solve(self.model)
+        finally:
+            interrupted = self._interrupt
+            self._stop_when, self._interrupt = None, False
+            quiet.setLevel(level)
         h = self.opt._solver_model
         info = h.getInfo()
         tc = res.termination_condition
         status = {TC.optimal: "optimal", TC.maxTimeLimit: "limit", TC.infeasible: "infeasible",
                   TC.maxIterations: "limit", TC.objectiveLimit: "limit",
                   TC.interrupted: "limit"}.get(tc, "error")
+        if interrupted and status != "optimal":
+            status = "interrupted"
         has_sol = res.best_feasible_objective is not None
         value = self._column_values(h.getSolution().col_value) if has_sol else None
         bound = res.best_objective_bound
+        if bound is None and status == "interrupted":
+            bound = float(info.mip_dual_bound)
         bound = None if bound is None or not math.isfinite(bound) else float(bound)
         obj = float(res.best_feasible_objective) if has_sol else None
         if bound is not None and obj is not None and bound < obj - 1e-6 * max(1, abs(obj)):
@@ -219,6 +259,9 @@ class CbcBackend:
         self.options = options
         self.exe = exe
 
+    def add_rows(self, rows: list[Any]) -> None:
+        """Nothing to do: every CBC solve writes the whole model."""
+
     def _run(self, opt: Any, warm_start: bool) -> tuple[Any, str]:
         with tempfile.TemporaryDirectory() as tmp:
             log = os.path.join(tmp, "cbc.log")
@@ -260,7 +303,11 @@ class CbcBackend:
         obj = self._load(res)
         return (obj, _var_value) if obj is not None else (None, None)
 
-    def solve_mip(self, time_limit: float | None, warm_start: bool) -> MipOutcome:
+    def solve_mip(self, time_limit: float | None, warm_start: bool,
+                  stop_when: Callable[[ValueOf], bool] | None = None,
+                  min_time: float = 0.0) -> MipOutcome:
+        """Solve the MIP (CBC has no callbacks here: ``stop_when`` is ignored)."""
+        del stop_when, min_time
         opt = pyo.SolverFactory("cbc", executable=self.exe)
         opt.options["ratioGap"] = float(self.options.mip_gap)
         opt.options["allowableGap"] = 1.0 - 1e-6  # integer objective

@@ -46,7 +46,7 @@ class Formulation:
     set_start: Callable[[pyo.ConcreteModel, Sequence[int]], None]
     route_from_values: Callable[[pyo.ConcreteModel, ValueOf],
                                 tuple[list[int] | None, list[list[int]]]]
-    add_cut: Callable[[pyo.ConcreteModel, frozenset[int], int], None] | None = None
+    add_cut: Callable[[pyo.ConcreteModel, frozenset[int], int], Any] | None = None
     separate: Callable[[pyo.ConcreteModel, ValueOf], list[tuple[frozenset[int], int]]] | None = None
 
 
@@ -180,8 +180,7 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
             cuts = form.separate(m, values)
             if not cuts:
                 break
-            for subset, k in cuts:
-                form.add_cut(m, subset, k)
+            backend.add_rows([form.add_cut(m, subset, k) for subset, k in cuts])
             stats["cuts"] += len(cuts)
             stats["rounds"] += 1
             lp, values = backend.solve_lp()
@@ -202,6 +201,10 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
         best.offer(_repair(instance, problem, budget, route))
         return False
 
+    def has_subtour(val: ValueOf) -> bool:
+        return bool(form.add_cut is not None and form.route_from_values(m, val)[1])
+
+    patience = 0.5
     while not best.closed:
         remaining = None if deadline is None else deadline - time.perf_counter()
         if remaining is not None and remaining <= 0.05:
@@ -209,7 +212,10 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
         start = best.route is not None
         if start:
             form.set_start(m, best.route)
-        out: MipOutcome = backend.solve_mip(remaining, start)
+        # Interrupt a MIP whose incumbent has a subtour once it ran min_time (doubling).
+        out: MipOutcome = backend.solve_mip(remaining, start, stop_when=has_subtour,
+                                            min_time=patience)
+        patience = min(2 * patience, 30.0)
         stats["mip_solves"] += 1
         stats["nodes"] += out.nodes or 0
         if out.status == "error":
@@ -227,8 +233,8 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
         best.tighten(out.bound)
         if form.add_cut is None or not new_cuts:
             break
-        for subset, k in sorted(new_cuts, key=lambda c: (len(c[0]), sorted(c[0]))):
-            form.add_cut(m, subset, k)
+        ordered = sorted(new_cuts, key=lambda c: (len(c[0]), sorted(c[0])))
+        backend.add_rows([form.add_cut(m, subset, k) for subset, k in ordered])
         stats["cuts"] += len(new_cuts)
 
     elapsed = time.perf_counter() - t0

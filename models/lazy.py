@@ -15,6 +15,7 @@ the route is a path, and an edge joining them directly is the empty route.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import networkx as nx
 import pyomo.environ as pyo
@@ -119,10 +120,10 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
     return m
 
 
-def add_gsec(m: pyo.ConcreteModel, subset: frozenset[int], k: int) -> None:
-    """Add ``x(delta(S)) >= 2 y[k]`` for a set ``S`` of sensors and ``k`` in ``S``."""
+def add_gsec(m: pyo.ConcreteModel, subset: frozenset[int], k: int) -> Any:
+    """Add ``x(delta(S)) >= 2 y[k]`` for a set ``S`` of sensors and ``k`` in ``S``; return it."""
     cut = [e for e in m.E if (e[0] in subset) != (e[1] in subset)]
-    m.gsec.add(sum(m.x[e] for e in cut) >= 2 * m.y[k])
+    return m.gsec.add(sum(m.x[e] for e in cut) >= 2 * m.y[k])
 
 
 def support_graph(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float],
