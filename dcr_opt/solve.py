@@ -44,6 +44,8 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
         The robot model that turns an energy budget into distance.
     **options
         Method options (``seed``, ``time_limit``, ``solver`` ...); unknown ones are refused.
+        ``improve=True`` runs the iterated local search from the method's route (method
+        name ``"<method>+ils"``); it never returns a worse route.
 
     Examples
     --------
@@ -55,6 +57,10 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
     problem = Problem.parse(problem)
     dist_budget = resolve_budget(instance, budget, robot)
     spec = get_method(method)
+    improve = bool(options.pop("improve", False))
+    improve_seed = int(options.get("seed", 0) or 0)
+    if improve and "seed" in options and "seed" not in spec.options:
+        options.pop("seed")  # the seed goes to the improving local search
     unknown = sorted(set(options) - spec.options)
     if unknown:
         accepted = ", ".join(sorted(spec.options)) or "none"
@@ -68,6 +74,10 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
                    f"{instance.dist[s, t]:g}",))
     t0 = time.perf_counter()
     result = spec.func(instance, problem, dist_budget, **options)
+    if improve:
+        from .heuristics.ils import improve as ils_improve
+
+        result = ils_improve(instance, problem, dist_budget, result, seed=improve_seed)
     elapsed = time.perf_counter() - t0
     result.revalidate(instance)
     notes = result.notes

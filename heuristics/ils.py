@@ -132,7 +132,6 @@ def improve(instance: Instance, problem: Problem, budget: float, result: Result,
     route = ils_route(instance, problem, budget, seed=seed, iterations=iterations, start=start)
     stats = dict(result.stats, improved_from=result.objective)
     return Result.from_route(instance, problem, budget, instance.to_ids(route),
-                             method=f"{result.method}+ils", status=result.status
-                             if result.status.value == "feasible" else result.status,
+                             method=f"{result.method}+ils", status=result.status,
                              bound=result.bound, solver=result.solver, stats=stats,
                              notes=result.notes)

@@ -1,0 +1,78 @@
+"""Every heuristic on random and edge-case instances: validity, determinism, quality."""
+
+import pytest
+
+from dcr_opt import Instance, Status, generate, solve
+from dcr_opt.registry import methods
+
+from .brute import brute_force
+
+HEURISTICS = sorted(name for name, spec in methods().items() if spec.kind == "heuristic")
+
+
+def _edge_cases():
+    base = generate(10, 1000, 1000, seed=4, transmission_range=200)
+    sensors = [(int(base.ids[i]), *base.xy[i], int(base.packets[i])) for i in base.sensors]
+    yield "no-budget", base, 0.0
+    yield "all-budget", base, 1e6
+    yield "zero-prizes", Instance.from_points("z", (0, 0), [(s[0], s[1], s[2], 0)
+                                                            for s in sensors]), 2000.0
+    yield "co-located", Instance.from_points("c", (0, 0), [(1, 5, 5, 3), (2, 5, 5, 4),
+                                                           (3, 0, 0, 7), (4, 9, 9, 1)]), 30.0
+    yield "start-end", Instance.from_points("p", (0, 0), sensors, end=(1000, 0),
+                                            transmission_range=200), 2500.0
+    yield "random", generate(40, 1000, 1000, seed=9, transmission_range=150), 3000.0
+
+
+EDGE = {name: (inst, budget) for name, inst, budget in _edge_cases()}
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+@pytest.mark.parametrize("case", sorted(EDGE))
+@pytest.mark.parametrize("method", HEURISTICS)
+def test_heuristic_returns_validated_route(method, case, problem):
+    inst, budget = EDGE[case]
+    r = solve(inst, problem, budget, method)
+    assert r.status is Status.FEASIBLE and r.validated
+    assert r.route[0] == 0 and r.route[-1] == inst.ids[inst.end]
+    assert r.length <= budget + 1e-6
+    if case == "all-budget" and problem == "tsp":
+        assert r.objective == inst.total_packets
+    if case == "zero-prizes":
+        assert r.objective == 0
+
+
+@pytest.mark.parametrize("method", [m for m in HEURISTICS if methods()[m].randomized])
+def test_same_seed_same_route(method):
+    inst, budget = EDGE["random"]
+    a = solve(inst, "csp", budget, method, seed=5)
+    b = solve(inst, "csp", budget, method, seed=5)
+    assert a.route == b.route
+
+
+SMALL = [generate(12, 1000, 1000, seed=s, transmission_range=150) for s in range(6)]
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_heuristics_below_optimum_and_ils_reaches_it(problem):
+    hits = 0
+    for inst in SMALL:
+        opt = brute_force(inst, problem, 1800.0)
+        for method in HEURISTICS:
+            assert solve(inst, problem, 1800.0, method).objective <= opt
+        hits += solve(inst, problem, 1800.0, "ils", seed=1).objective == opt
+    assert hits >= 5  # "most of them": measured 6 of 6 on these instances
+
+
+@pytest.mark.parametrize("method", ["greedy1", "greedy2"])
+def test_improve_never_worse(method):
+    for inst in SMALL[:3]:
+        base = solve(inst, "tsp", 1800.0, method)
+        better = solve(inst, "tsp", 1800.0, method, improve=True)
+        assert better.objective >= base.objective and better.method == f"{method}+ils"
+
+
+def test_improve_keeps_an_exact_result_proved():
+    inst = SMALL[0]
+    r = solve(inst, "tsp", 1800.0, "lazy", improve=True)
+    assert r.status is Status.OPTIMAL and r.objective <= r.bound
