@@ -81,10 +81,11 @@ def main() -> None:
     known = {}
     with open(SHARED / "known_values.csv", encoding="utf-8") as fh:
         for rec in csv.DictReader(fh):
-            known[rec["instance"]] = (rec["local_instance_file"], float(rec["optimal_or_best_value"]))
+            known[rec["instance"]] = (rec["local_instance_file"],
+                                      float(rec["optimal_or_best_value"]))
     oplib = sorted((k, v) for k, v in known.items() if "-gen" in k and "gen4" not in k)
     picked = []
-    for name, (path, value) in oplib:
+    for _name, (path, value) in oplib:
         inst = read_instance(SHARED / path)
         if inst.size <= 76:
             picked.append((inst, value))

@@ -1,3 +1,3 @@
 """Heuristics for BC-TSP and BC-CSP; importing this package registers them."""
 
-from . import greedy, ils  # noqa: F401  (registration)
+from . import greedy, ils, marl, yang  # noqa: F401  (registration)

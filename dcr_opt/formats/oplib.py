@@ -163,7 +163,8 @@ def parse(text: str, default_name: str = "instance") -> Instance:
             float(budget)
         except ValueError:
             raise FormatError(f"invalid COST_LIMIT {budget!r}") from None
-    return Instance(name=h.get("NAME", default_name).strip() or default_name, ids=tuple(ids),
+    # Named after the file (att48-gen1-50): the NAME field is shared by all generations.
+    return Instance(name=default_name, ids=tuple(ids),
                     xy=xy[perm], packets=np.array(packets), budget=budget,
                     distance_rule=rule, explicit=explicit, unit=None)
 

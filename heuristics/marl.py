@@ -1,0 +1,333 @@
+"""Multi-agent Q-learning (MARL) of the thesis, chapter 5, Algorithm 3, compiled with numba.
+
+The learning stage follows Algorithm 3 (an Ant-Q scheme): ``m`` agents leave the start
+each episode, move by the action rule (exploit with probability ``q0``: the unvisited
+budget-feasible node maximising ``Q(r,u)^delta * p_u / w(r,u)^beta``; otherwise sample
+with probability proportional to it), update ``Q`` on every move, and the best route of
+the episode is reinforced. Deviations (``docs/deviations.md``):
+
+- a node is a candidate only when it adds packets (``p_u > 0``; BC-CSP: packets within
+  ``Tr`` the agent has not collected yet), so zero prizes never enter a ratio or an empty
+  distribution; a zero distance is replaced by a tiny one (co-located nodes rank first);
+- the delayed reward is ``(W / 200) * Q0 * P / P_all`` (``P`` the episode's best prize,
+  ``P_all`` all packets, ``Q0`` the initial Q value) instead of ``W / P``, which divides
+  by zero, rewards poorer routes more, and is so large next to ``Q0`` that every agent
+  locks onto the first episode's best route (``reward="thesis"`` keeps it for
+  comparison); an episode where no agent collects anything reinforces nothing;
+- the execution stage picks the argmax-``Q`` node among unvisited budget-feasible nodes
+  that add packets, then goes to the end node (the thesis's argmax over all nodes can
+  revisit nodes and break the budget); the result is the better of that route and the
+  best agent route seen while learning.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from dcr_opt.errors import DcrError
+from dcr_opt.instance import Instance
+from dcr_opt.registry import register_method
+from dcr_opt.solution import Problem, Result
+
+from .common import slack_budget
+
+#: With the thesis's W = 10,000, a route collecting every packet is reinforced by 50 times
+#: the initial Q value (``W / REWARD_SCALE * Q0``).
+REWARD_SCALE = 200.0
+
+
+@numba.njit(cache=True)
+def _feasible_max_q(q, dist, r, t, left, visited, gain):
+    best = 0.0
+    found = False
+    for z in range(dist.shape[0]):
+        if visited[z] or gain[z] <= 0.0:
+            continue
+        if dist[r, z] + dist[z, t] <= left and (not found or q[r, z] > best):
+            best = q[r, z]
+            found = True
+    return best
+
+
+@numba.njit(cache=True)
+def _visit(v, gain, covered, cov_ptr, cov_idx, rev_ptr, rev_idx, packets):
+    """Collect at ``v``; update the marginal gains; return the packets added."""
+    added = 0.0
+    for a in range(cov_ptr[v], cov_ptr[v + 1]):
+        k = cov_idx[a]
+        if not covered[k]:
+            covered[k] = True
+            added += packets[k]
+            for b in range(rev_ptr[k], rev_ptr[k + 1]):
+                gain[rev_idx[b]] -= packets[k]
+    return added
+
+
+@numba.njit(cache=True)
+def _learn(dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors_mask, budget,
+           episodes, agents, alpha, gamma, q0, delta, beta, w_reward, thesis_reward, seed):
+    np.random.seed(seed)  # noqa: NPY002  (numba supports the legacy generator only)
+    n = dist.shape[0]
+    total = packets.sum()
+    mean_d = 0.0
+    cnt = 0
+    for i in range(n):
+        for j in range(n):
+            if i != j:
+                mean_d += dist[i, j]
+                cnt += 1
+    mean_d = mean_d / max(cnt, 1) if cnt > 0 else 1.0
+    if mean_d <= 0.0:
+        mean_d = 1.0
+    tiny = 1e-9 * mean_d
+    q_init = 1.0 / (n * mean_d)
+    q = np.full((n, n), q_init)
+    eta = np.empty((n, n))  # 1 / w^beta, computed once
+    for i in range(n):
+        for j in range(n):
+            eta[i, j] = 1.0 / max(dist[i, j], tiny) ** beta
+    reward = np.zeros((n, n))
+    gain0 = np.zeros(n)
+    covered0 = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        for a in range(cov_ptr[i], cov_ptr[i + 1]):
+            gain0[i] += packets[cov_idx[a]]
+    covered0[:] = False
+    base = _visit(s, gain0, covered0, cov_ptr, cov_idx, rev_ptr, rev_idx, packets)
+    if t != s:
+        base += _visit(t, gain0, covered0, cov_ptr, cov_idx, rev_ptr, rev_idx, packets)
+    for v in range(n):
+        if not sensors_mask[v]:
+            gain0[v] = 0.0
+    best_prize = -1.0
+    best_route = np.empty(n + 2, dtype=np.int64)
+    best_len = 0
+    routes = np.empty((agents, n + 2), dtype=np.int64)
+    lens = np.zeros(agents, dtype=np.int64)
+    prize = np.zeros(agents)
+    left = np.zeros(agents)
+    here = np.zeros(agents, dtype=np.int64)
+    done = np.zeros(agents, dtype=np.bool_)
+    visited = np.zeros((agents, n), dtype=np.bool_)
+    gain = np.zeros((agents, n))
+    covered = np.zeros((agents, n), dtype=np.bool_)
+    weights = np.zeros(n)
+    for _ep in range(episodes):
+        for j in range(agents):
+            lens[j] = 1
+            routes[j, 0] = s
+            prize[j] = base
+            left[j] = budget
+            here[j] = s
+            done[j] = False
+            visited[j, :] = False
+            visited[j, s] = True
+            visited[j, t] = True
+            gain[j, :] = gain0
+            covered[j, :] = covered0
+        active = agents
+        while active > 0:
+            for j in range(agents):
+                if done[j]:
+                    continue
+                r = here[j]
+                total_w = 0.0
+                best_w = -1.0
+                best_u = -1
+                for u in range(n):
+                    weights[u] = 0.0
+                    if visited[j, u] or gain[j, u] <= 0.0:
+                        continue
+                    if dist[r, u] + dist[u, t] > left[j]:
+                        continue
+                    qv = q[r, u] if delta == 1.0 else q[r, u] ** delta
+                    val = qv * gain[j, u] * eta[r, u]
+                    weights[u] = val
+                    total_w += val
+                    if val > best_w:
+                        best_w = val
+                        best_u = u
+                if best_u < 0:
+                    # termination: go to t
+                    done[j] = True
+                    active -= 1
+                    left[j] -= dist[r, t]
+                    nxt = _feasible_max_q(q, dist, t, t, left[j], visited[j], gain[j])
+                    q[r, t] = (1 - alpha) * q[r, t] + alpha * gamma * nxt
+                    routes[j, lens[j]] = t
+                    lens[j] += 1
+                    here[j] = t
+                    continue
+                if np.random.random() <= q0 or total_w <= 0.0:  # noqa: NPY002
+                    u = best_u
+                else:
+                    x = np.random.random() * total_w  # noqa: NPY002
+                    acc = 0.0
+                    u = best_u
+                    for c in range(n):
+                        if weights[c] > 0.0:
+                            acc += weights[c]
+                            if acc >= x:
+                                u = c
+                                break
+                left[j] -= dist[r, u]
+                prize[j] += _visit(u, gain[j], covered[j], cov_ptr, cov_idx, rev_ptr, rev_idx,
+                                   packets)
+                visited[j, u] = True
+                nxt = _feasible_max_q(q, dist, u, t, left[j], visited[j], gain[j])
+                q[r, u] = (1 - alpha) * q[r, u] + alpha * gamma * nxt
+                routes[j, lens[j]] = u
+                lens[j] += 1
+                here[j] = u
+        jb = 0
+        for j in range(1, agents):
+            if prize[j] > prize[jb]:
+                jb = j
+        if prize[jb] > best_prize:
+            best_prize = prize[jb]
+            best_len = lens[jb]
+            best_route[:best_len] = routes[jb, :best_len]
+        if prize[jb] - base > 0.0 and total > 0.0:
+            if thesis_reward:
+                delta_r = w_reward / prize[jb]
+            else:
+                delta_r = (w_reward / REWARD_SCALE) * q_init * prize[jb] / total
+            for a in range(lens[jb] - 1):
+                u = routes[jb, a]
+                v = routes[jb, a + 1]
+                reward[u, v] += delta_r
+                mq = q[v, 0]
+                for b in range(1, n):
+                    if q[v, b] > mq:
+                        mq = q[v, b]
+                q[u, v] = (1 - alpha) * q[u, v] + alpha * (reward[u, v] + gamma * mq)
+    return q, best_route[:best_len].copy(), best_prize
+
+
+@numba.njit(cache=True)
+def _execute(q, dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors_mask, budget):
+    n = dist.shape[0]
+    gain = np.zeros(n)
+    for i in range(n):
+        for a in range(cov_ptr[i], cov_ptr[i + 1]):
+            gain[i] += packets[cov_idx[a]]
+    covered = np.zeros(n, dtype=np.bool_)
+    prize = _visit(s, gain, covered, cov_ptr, cov_idx, rev_ptr, rev_idx, packets)
+    if t != s:
+        prize += _visit(t, gain, covered, cov_ptr, cov_idx, rev_ptr, rev_idx, packets)
+    visited = np.zeros(n, dtype=np.bool_)
+    visited[s] = True
+    visited[t] = True
+    route = np.empty(n + 2, dtype=np.int64)
+    route[0] = s
+    k = 1
+    r = s
+    left = budget
+    while True:
+        best_u = -1
+        for u in range(n):
+            if visited[u] or not sensors_mask[u] or gain[u] <= 0.0:
+                continue
+            if dist[r, u] + dist[u, t] > left:
+                continue
+            if best_u < 0 or q[r, u] > q[r, best_u]:
+                best_u = u
+        if best_u < 0:
+            break
+        left -= dist[r, best_u]
+        prize += _visit(best_u, gain, covered, cov_ptr, cov_idx, rev_ptr, rev_idx, packets)
+        visited[best_u] = True
+        route[k] = best_u
+        k += 1
+        r = best_u
+    route[k] = t
+    return route[:k + 1].copy(), prize
+
+
+def _csr(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    rows, cols = np.nonzero(mask)
+    ptr = np.zeros(mask.shape[0] + 1, dtype=np.int64)
+    np.add.at(ptr, rows + 1, 1)
+    return np.cumsum(ptr), cols.astype(np.int64)
+
+
+def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
+               episodes: int = 10_000, agents: int = 10, alpha: float = 0.1,
+               gamma: float = 0.3, q0: float = 0.5, delta: float = 1.0, beta: float = 2.0,
+               w: float = 10_000.0, reward: str = "scaled") -> list[int]:
+    """Route (indices, start to end) learned by MARL; see the module docstring."""
+    if reward not in ("scaled", "thesis"):
+        raise DcrError(f"reward must be 'scaled' or 'thesis', got {reward!r}")
+    if episodes < 0 or agents < 1:
+        raise ValueError("episodes must be >= 0 and agents >= 1")
+    cover = instance.covers if problem is Problem.CSP else np.eye(instance.size, dtype=bool)
+    cov_ptr, cov_idx = _csr(cover)
+    rev_ptr, rev_idx = _csr(cover.T)
+    dist = np.ascontiguousarray(instance.dist, dtype=np.float64)
+    packets = instance.packets.astype(np.float64)
+    mask = np.zeros(instance.size, dtype=np.bool_)
+    mask[instance.sensors] = True
+    cap = slack_budget(budget)
+    s, t = instance.start, instance.end
+    q, learned, learned_prize = _learn(dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t,
+                                       mask, cap, episodes, agents, alpha, gamma, q0, delta,
+                                       beta, w, reward == "thesis", seed)
+    executed, exec_prize = _execute(q, dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t,
+                                    mask, cap)
+    if episodes > 0 and learned_prize > exec_prize:
+        return [int(v) for v in learned]
+    return [int(v) for v in executed]
+
+
+@register_method("marl", kind="heuristic", randomized=True,
+                 options=("seed", "episodes", "agents", "alpha", "gamma", "q0", "delta", "beta",
+                          "w", "reward"),
+                 summary="Thesis Algorithm 3: multi-agent Q-learning (numba-compiled)")
+def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
+         episodes: int = 10_000, agents: int = 10, alpha: float = 0.1, gamma: float = 0.3,
+         q0: float = 0.5, delta: float = 1.0, beta: float = 2.0, w: float = 10_000.0,
+         reward: str = "scaled") -> Result:
+    """Multi-agent reinforcement learning for BC-TSP / BC-CSP (thesis Algorithm 3).
+
+    Parameters
+    ----------
+    instance, problem, budget
+        The instance, ``Problem.TSP`` or ``Problem.CSP``, and the budget as a distance.
+    seed
+        Seed of numba's generator; the same seed gives the same route.
+    episodes, agents, alpha, gamma, q0, delta, beta, w
+        The thesis's parameters (defaults 10,000, 10, 0.1, 0.3, 0.5, 1, 2, 10,000).
+    reward
+        ``"scaled"`` (default): delayed reward ``(W / 200) * Q0 * P / P_all``;
+        ``"thesis"``: the thesis's ``W / P`` (no reward when ``P = 0``).
+
+    Returns
+    -------
+    Result
+        A validated route; ``stats`` records the parameters.
+
+    Notes
+    -----
+    Each agent step scans all nodes: :math:`O(\\text{episodes} \\cdot m \\cdot k \\cdot n)`
+    for routes of ``k`` stops. Compiled with numba (cached after the first call).
+
+    References
+    ----------
+    Thesis, chapter 5 (``../shared/seed``); L. M. Gambardella and M. Dorigo, *Ant-Q: a
+    reinforcement learning approach to the traveling salesman problem*, ICML 1995.
+
+    Examples
+    --------
+    >>> from dcr_opt import Instance
+    >>> inst = Instance.from_points("m", (0, 0), [(1, 1, 0, 5), (2, 0, 3, 9)])
+    >>> marl(inst, Problem.TSP, 10.0, episodes=50, agents=2).objective
+    14
+    """
+    route = marl_route(instance, problem, budget, seed=seed, episodes=episodes, agents=agents,
+                       alpha=alpha, gamma=gamma, q0=q0, delta=delta, beta=beta, w=w,
+                       reward=reward)
+    stats = dict(seed=seed, episodes=episodes, agents=agents, alpha=alpha, gamma=gamma, q0=q0,
+                 delta=delta, beta=beta, w=w, reward=reward)
+    return Result.from_route(instance, problem, budget, instance.to_ids(route), method="marl",
+                             stats=stats)
