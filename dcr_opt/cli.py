@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import re
 import sys
 from collections.abc import Sequence
@@ -153,11 +154,13 @@ def _size(text: str) -> tuple[float, float]:
 
 
 def cmd_methods(args: argparse.Namespace) -> int:
-    rows = [(m.name, m.kind, m.summary) for m in methods().values()]
+    rows = [(m.name, m.kind, m.summary, ", ".join(sorted(m.options)) or "none")
+            for m in methods().values()]
     w = max(len(r[0]) for r in rows)
     print("methods:")
-    for name, kind, summary in rows:
+    for name, kind, summary, opts in rows:
         print(f"  {name:<{w}}  {kind:<9}  {summary}")
+        print(f"  {'':<{w}}  {'':<9}  options: {opts}")
     print("solvers:")
     table = solvers()
     if not table:
@@ -228,6 +231,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("dcr-opt: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into `head` and the like
+        sys.stdout = open(os.devnull, "w")  # noqa: SIM115
+        return 0
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ the episode is reinforced. Deviations (``docs/deviations.md``):
 - a node is a candidate only when it adds packets (``p_u > 0``; BC-CSP: packets within
   ``Tr`` the agent has not collected yet), so zero prizes never enter a ratio or an empty
   distribution; a zero distance is replaced by a tiny one (co-located nodes rank first);
-- the delayed reward is ``(W / 200) * Q0 * P / P_all`` (``P`` the episode's best prize,
+- the delayed reward is ``(W / 20000) * Q0 * P / P_all`` (``P`` the episode's best prize,
   ``P_all`` all packets, ``Q0`` the initial Q value) instead of ``W / P``, which divides
   by zero, rewards poorer routes more, and is so large next to ``Q0`` that every agent
   locks onto the first episode's best route (``reward="thesis"`` keeps it for
@@ -32,9 +32,9 @@ from dcr_opt.solution import Problem, Result
 
 from .common import slack_budget
 
-#: With the thesis's W = 10,000, a route collecting every packet is reinforced by 50 times
+#: With the thesis's W = 10,000, a route collecting every packet is reinforced by half
 #: the initial Q value (``W / REWARD_SCALE * Q0``).
-REWARD_SCALE = 200.0
+REWARD_SCALE = 20_000.0
 
 
 @numba.njit(cache=True)
@@ -299,7 +299,7 @@ def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     episodes, agents, alpha, gamma, q0, delta, beta, w
         The thesis's parameters (defaults 10,000, 10, 0.1, 0.3, 0.5, 1, 2, 10,000).
     reward
-        ``"scaled"`` (default): delayed reward ``(W / 200) * Q0 * P / P_all``;
+        ``"scaled"`` (default): delayed reward ``(W / 20000) * Q0 * P / P_all``;
         ``"thesis"``: the thesis's ``W / P`` (no reward when ``P = 0``).
 
     Returns
