@@ -22,6 +22,8 @@ import json
 import time
 from pathlib import Path
 
+from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+
 from dcr_opt import generate, read_instance, solve
 from dcr_opt.models import lazy, mtz
 from dcr_opt.models.lp_bounds import LP_BOUNDS
@@ -94,13 +96,7 @@ def main() -> None:
     for inst, value in picked:
         rows.append(exact_run("oplib", inst, float(inst.budget), args.time_limit, value))
         print(json.dumps(rows[-1]), flush=True)
-    keys = sorted({k for r in rows for k in r}, key=lambda k: (k != "part", k))
-    out = args.out / "exact_speed.csv"
-    with open(out, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
-    print(f"wrote {out}")
+    write_rows(rows, args.out / "exact_speed.csv")
 
 
 if __name__ == "__main__":

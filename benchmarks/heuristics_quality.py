@@ -26,6 +26,8 @@ import statistics
 import time
 from pathlib import Path
 
+from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+
 from dcr_opt import generate, generate_preset, read_instance, solve
 from dcr_opt.data import network_path
 
@@ -118,13 +120,7 @@ def main() -> None:
               "runtime_s": round(dt, 2)})
     emit({"part": "ils-oplib-mean", "mean_gap_to_known": statistics.mean(gaps)})
 
-    keys = sorted({k for r in rows for k in r}, key=lambda k: (k != "part", k))
-    out = args.out / "heuristics_quality.csv"
-    with open(out, "w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        w.writerows(rows)
-    print(f"wrote {out}")
+    write_rows(rows, args.out / "heuristics_quality.csv")
 
 
 if __name__ == "__main__":
