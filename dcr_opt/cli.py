@@ -172,6 +172,68 @@ def cmd_methods(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_longevity(args: argparse.Namespace) -> int:
+    from . import longevity as lg
+
+    inst = load_instance(args.instance, args.format, args.tr)
+    base = lg.THESIS if args.preset == "thesis" else lg.LongevityConfig()
+    changes: dict[str, Any] = {"rounds": args.rounds, "seed": args.seed, "until": args.until}
+    if args.packets_per_round:
+        changes["packets_per_round"] = _range(args.packets_per_round)
+    if args.buffer is not None:
+        changes["buffer"] = args.buffer
+    if args.overwrite:
+        changes["overwrite"] = True
+    if args.recharge is not None:
+        changes["recharge_j"] = args.recharge
+    if args.charge_robot_rx:
+        changes["charge_robot_rx"] = True
+    cfg = dataclasses.replace(base, **changes)
+    budget = args.budget or (lg.THESIS_BUDGET if args.preset == "thesis" else None)
+    opts = {"time_limit": args.time_limit, "seed": args.method_seed}
+    strategies = [lg.Strategy.parse(s, **opts) for s in (args.strategy or
+                                                         ["tsp:greedy2", "csp:greedy2"])]
+    histories = lg.simulate(inst, strategies, budget, cfg, _robot(args))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "rounds.csv", "w", encoding="utf-8") as fh:
+        fh.write("round,strategy,alive,min_energy_j,mean_energy_j,sensed,delivered,lost,"
+                 "buffered\n")
+        for h in histories:
+            for r in h.rounds:
+                fh.write(f"{r.round},{r.strategy},{r.alive},{r.min_energy_j:.6f},"
+                         f"{r.mean_energy_j:.6f},{r.sensed},{r.delivered},{r.lost},"
+                         f"{r.buffered}\n")
+    summary = {h.strategy: h.summary() for h in histories}
+    sweep = None
+    ranges = ([_range(x) for x in args.sweep.split(",")] if args.sweep else
+              list(lg.THESIS_SWEEP) if args.preset == "thesis" else None)
+    if ranges:
+        sweep = lg.lifetime_sweep(inst, strategies, budget, cfg, ranges, _robot(args))
+    (out / "summary.json").write_text(json.dumps(
+        {"instance": inst.name, "budget": str(budget), "strategies": summary,
+         "lifetime_sweep": sweep}, indent=2) + "\n", encoding="utf-8")
+    if not args.no_plots:
+        from .plots import lifetime_plot, longevity_plots
+
+        longevity_plots(histories, out)
+        if sweep:
+            lifetime_plot(sweep, out)
+    cols = ("strategy", "rounds", "fnd", "hnd", "lnd", "delivered", "lost", "delivered_fraction")
+    print("  ".join(f"{c:>18}" for c in cols))
+    for row in summary.values():
+        cells = [("-" if row[c] is None else f"{row[c]:.4f}" if isinstance(row[c], float)
+                  else str(row[c])) for c in cols]
+        print("  ".join(f"{c:>18}" for c in cells))
+    if sweep:
+        print("first node dies, by packets per round:")
+        for r in sweep:
+            print(f"  {r['packets_per_round']:>9}  {r['strategy']:<14} "
+                  f"{'-' if r['fnd'] is None else r['fnd']}")
+    print(f"wrote {out / 'rounds.csv'} and {out / 'summary.json'}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="dcr-opt", description=(
         "Optimisation models and heuristics for data collection in robotic sensor networks: "
@@ -214,6 +276,42 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--name", help="instance name")
     p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
     p.set_defaults(func=cmd_generate)
+
+    p = sub.add_parser("longevity", help="simulate network lifetime over collection rounds")
+    p.add_argument("instance", help=INSTANCE_HELP)
+    p.add_argument("--format", choices=sorted(FORMATS), help="file format (default: detected)")
+    p.add_argument("--tr", type=float, metavar="METRES", help="override the transmission range")
+    p.add_argument("--budget", metavar="Q", help="robot budget per round (thesis preset: 800Wh)")
+    p.add_argument("--rounds", type=int, default=1000, help="rounds at most (default 1000)")
+    p.add_argument("--strategy", action="append", metavar="PROBLEM:METHOD",
+                   help="e.g. tsp:greedy2, csp:marl, tsp:lazy (repeatable; default "
+                        "tsp:greedy2 and csp:greedy2)")
+    p.add_argument("--packets-per-round", metavar="A:B",
+                   help="packets sensed per sensor and round, uniform in A..B (default 0:200)")
+    p.add_argument("--buffer", type=int, metavar="K", help="buffer capacity in packets")
+    p.add_argument("--overwrite", action="store_true",
+                   help="new packets replace the buffered ones (the thesis simulator)")
+    p.add_argument("--recharge", type=float, metavar="J", help="sensor recharge per round (J)")
+    p.add_argument("--charge-robot-rx", action="store_true",
+                   help="charge the robot's receive energy to its budget")
+    p.add_argument("--seed", type=int, default=0, help="seed of the sensing draws (default 0)")
+    p.add_argument("--method-seed", type=int, help="seed passed to randomised methods")
+    p.add_argument("--time-limit", type=float, metavar="S", help="time limit per tour (exact "
+                   "methods, ils)")
+    p.add_argument("--until", choices=["fnd", "hnd", "lnd"],
+                   help="stop once the first / half / last sensor died")
+    p.add_argument("--preset", choices=["thesis"], help="thesis simulator values: battery "
+                   "6480 J, k 3200 bits, 0.108 J per stored packet, 0:200 packets, overwrite, "
+                   "800 Wh, lifetime sweep 0-200 ... 800-1000")
+    p.add_argument("--sweep", metavar="A:B,C:D", help="also run first-node-dies per range")
+    p.add_argument("--robot", choices=["flat", "rolling"], default="flat",
+                   help="energy-to-distance model (default flat 100 J/m)")
+    p.add_argument("--joules-per-metre", type=float, metavar="J", help="flat model's J/m")
+    p.add_argument("--mass", type=float, metavar="KG", help="robot mass (rolling model)")
+    p.add_argument("--crr", type=float, metavar="C", help="rolling coefficient (rolling model)")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    p.set_defaults(func=cmd_longevity)
 
     p = sub.add_parser("methods", help="list registered methods and available solvers")
     p.set_defaults(func=cmd_methods)
