@@ -44,6 +44,8 @@ def timed(*args, **kw):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer seeds and instances")
+    ap.add_argument("--parts", default="speed,marl-network1,marl-small,ils-random,ils-oplib",
+                    help="comma-separated parts to run (default: all)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
@@ -53,7 +55,11 @@ def main() -> None:
         rows.append(row)
         print(json.dumps(row), flush=True)
 
-    for n, budget in ((100, 40_000.0), (1000, 60_000.0)):
+    parts = set(args.parts.split(","))
+    warm = generate(5, 100, 100, seed=0)
+    for m in ("greedy1", "greedy2", "yang", "yang-packets", "marl", "ils"):
+        solve(warm, "tsp", 200.0, m)  # imports, numba cache: not part of any timing
+    for n, budget in ((100, 40_000.0), (1000, 60_000.0)) if "speed" in parts else ():
         inst = generate(n, 10_000, 10_000, seed=1)
         for problem in ("tsp", "csp"):
             for m in ("greedy1", "greedy2", "yang", "yang-packets"):
@@ -62,10 +68,9 @@ def main() -> None:
                       "method": m, "objective": r.objective, "runtime_s": round(dt, 4)})
 
     net = read_instance(network_path("Network1"))
-    solve(net, "tsp", "0.5kWh", "marl", episodes=5)  # compile once (numba cache)
     seeds = range(3) if args.quick else range(5)
-    for b in ("0.5kWh", "1kWh", "2kWh"):
-        g, gdt = timed(net, "tsp", b, "greedy2")
+    for b in ("0.5kWh", "1kWh", "2kWh") if "marl-network1" in parts else ():
+        g, _ = timed(net, "tsp", b, "greedy2")
         vals, times = [], []
         for seed in seeds:
             r, dt = timed(net, "tsp", b, "marl", seed=seed)
@@ -77,7 +82,7 @@ def main() -> None:
               "max_runtime_s": round(max(times), 3)})
 
     small_seeds = range(3) if args.quick else range(10)
-    for wh in (50, 70, 90, 110):
+    for wh in (50, 70, 90, 110) if "marl-small" in parts else ():
         gaps = []
         for seed in small_seeds:
             inst = generate_preset("thesis-small", seed)
@@ -92,7 +97,7 @@ def main() -> None:
 
     rs_seeds = range(1, 4) if args.quick else range(1, 11)
     gaps = []
-    for seed in rs_seeds:
+    for seed in rs_seeds if "ils-random" in parts else ():
         inst = generate(100, 10_000, 10_000, seed=seed, name=f"random100-s{seed}")
         opt = solve(inst, "tsp", 40_000.0, "lazy", time_limit=60, warm_start="ils")
         r, dt = timed(inst, "tsp", 40_000.0, "ils", seed=seed, time_limit=2.0, iterations=10**6)
@@ -101,7 +106,8 @@ def main() -> None:
               "objective": r.objective, "runtime_s": round(dt, 2), "lazy": opt.objective,
               "lazy_status": opt.status.value, "lazy_bound": opt.bound,
               "gap_to_lazy": gaps[-1]})
-    emit({"part": "ils-random-mean", "mean_gap_to_lazy": statistics.mean(gaps)})
+    if gaps:
+        emit({"part": "ils-random-mean", "mean_gap_to_lazy": statistics.mean(gaps)})
 
     gaps = []
     with open(SHARED / "known_values.csv", encoding="utf-8") as fh:
@@ -109,6 +115,8 @@ def main() -> None:
                 and int(r["n"]) <= 152]
     if args.quick:
         recs = recs[:6]
+    if "ils-oplib" not in parts:
+        recs = []
     for rec in recs:
         inst = read_instance(SHARED / rec["local_instance_file"])
         known = float(rec["optimal_or_best_value"])
@@ -118,9 +126,11 @@ def main() -> None:
         emit({"part": "ils-oplib", "instance": rec["instance"], "n": inst.size, "method": "ils",
               "objective": r.objective, "known": known, "gap_to_known": gaps[-1],
               "runtime_s": round(dt, 2)})
-    emit({"part": "ils-oplib-mean", "mean_gap_to_known": statistics.mean(gaps)})
-
-    write_rows(rows, args.out / "heuristics_quality.csv")
+    if gaps:
+        emit({"part": "ils-oplib-mean", "mean_gap_to_known": statistics.mean(gaps)})
+    name = ("heuristics_quality.csv" if len(parts) == 5
+            else f"heuristics_{'_'.join(sorted(parts))}.csv")
+    write_rows(rows, args.out / name)
 
 
 if __name__ == "__main__":

@@ -21,7 +21,7 @@ from .formats.json_format import dumps
 from .generator import PRESETS, generate, generate_preset
 from .instance import Instance
 from .registry import methods, solvers
-from .solution import evaluate
+from .solution import Problem, evaluate
 from .solve import resolve_budget, solve
 
 INSTANCE_HELP = (
@@ -234,6 +234,80 @@ def cmd_longevity(args: argparse.Namespace) -> int:
     return 0
 
 
+#: The built-in example of ``dcr-opt gap-report`` with no arguments (about a minute on 2 cores).
+BUILTIN_EXPERIMENT = dict(
+    instances=["@example", "@thesis-small:1"], budgets=["40Wh", "60Wh"],
+    problems=["tsp", "csp"], methods=["greedy1", "greedy2", "ils", "marl", "mtz", "lazy"],
+    solvers=["highs", "cbc"], warm_starts=["none", "ils"], method_seeds=[0], time_limit=10.0)
+
+
+def _csv(text: str | None) -> list[str] | None:
+    return None if text is None else [t.strip() for t in text.split(",") if t.strip()]
+
+
+def experiment_from_args(args: argparse.Namespace):
+    """The experiment of a gap-report command line: TOML first, flags on top."""
+    from .experiment import Experiment, parse_seeds
+
+    if args.config:
+        exp = Experiment.from_toml(args.config)
+    elif not args.instances and not args.generate:
+        exp = Experiment(**BUILTIN_EXPERIMENT)
+    else:
+        exp = Experiment()
+    flags = {
+        "instances": args.instances or None, "generate": args.generate,
+        "seeds": parse_seeds(args.seeds) if args.seeds else None,
+        "budgets": _csv(args.budgets), "problems": _csv(args.problems),
+        "methods": _csv(args.methods), "solvers": _csv(args.solvers),
+        "warm_starts": _csv(args.warm_starts),
+        "method_seeds": parse_seeds(args.method_seeds) if args.method_seeds else None,
+        "time_limit": args.time_limit, "tr": args.tr,
+    }
+    for k, v in flags.items():
+        if v is not None:
+            setattr(exp, k, v)
+    for p in exp.problems:
+        Problem.parse(p)
+    return exp
+
+
+def cmd_gap_report(args: argparse.Namespace) -> int:
+    from .experiment import expand
+    from .report import derive, summarise, write
+    from .runner import progress_bar, run_all
+    from .store import RunStore
+
+    out = Path(args.from_dir or args.out)
+    if args.from_dir:
+        if not (out / "runs.sqlite").exists():
+            raise DcrError(f"{out}: no runs.sqlite to rebuild the report from")
+        store = RunStore(out)
+        rows = store.rows()
+    else:
+        runs = expand(experiment_from_args(args))
+        store = RunStore(out, fresh=args.fresh)
+        done = len({r.key for r in runs} & store.keys())
+        print(f"{len(runs)} runs, {done} already in {store.path}", file=sys.stderr)
+        run_all(runs, store, jobs=args.jobs or (os.cpu_count() or 1),
+                progress=None if args.quiet else progress_bar, scheduler=args.scheduler)
+        keys = {r.key for r in runs}
+        rows = [r for r in store.rows() if r.get("key") in keys]
+    store.close()
+    files = write(rows, out, plots=not args.no_plots)
+    cols = ("method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap",
+            "mean_gap_to_best")
+    print("  ".join(f"{c:>16}" for c in cols))
+    for s in summarise(derive(rows)):
+        print("  ".join(f"{_cell(s[c]):>16}" for c in cols))
+    print(f"wrote {files['md']}, {files['csv']}, {files['jsonl']}")
+    return 0
+
+
+def _cell(v: Any) -> str:
+    return "" if v is None else f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="dcr-opt", description=(
         "Optimisation models and heuristics for data collection in robotic sensor networks: "
@@ -312,6 +386,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=cmd_longevity)
+
+    p = sub.add_parser("gap-report", help="run an experiment and report gaps, bounds, times",
+                       description="Without arguments: a built-in example (the example field "
+                       "and thesis-small seed 1, 40 and 60 Wh, BC-TSP and BC-CSP, greedy1, "
+                       "greedy2, ils, marl, mtz and lazy on HiGHS and CBC with and without an "
+                       "ils warm start, 10 s per exact run).")
+    p.add_argument("instances", nargs="*", help="instance files, folders, globs or @built-ins")
+    p.add_argument("--generate", metavar="PRESET", choices=sorted(PRESETS),
+                   help="generated instances from a preset (with --seeds)")
+    p.add_argument("--seeds", metavar="1-10", help="generator seeds (default 1)")
+    p.add_argument("--budgets", metavar="Q,Q", help="budgets, comma-separated")
+    p.add_argument("--problems", metavar="tsp,csp", help="problems (default tsp)")
+    p.add_argument("--methods", metavar="M,M", help="methods (default greedy2,lazy)")
+    p.add_argument("--solvers", metavar="highs,cbc", help="solvers of exact methods")
+    p.add_argument("--warm-starts", metavar="none,ils", help="warm starts of exact methods")
+    p.add_argument("--method-seeds", metavar="0-4", help="seeds of randomised methods")
+    p.add_argument("--time-limit", type=float, metavar="S", help="per run (default 60)")
+    p.add_argument("--tr", type=float, metavar="METRES", help="override Tr of every instance")
+    p.add_argument("--config", metavar="TOML", help="experiment file (flags override it)")
+    p.add_argument("--out", default="out/gap-report", metavar="DIR",
+                   help="output folder (default out/gap-report)")
+    p.add_argument("--fresh", action="store_true", help="discard finished runs and start over")
+    p.add_argument("--from", dest="from_dir", metavar="DIR",
+                   help="rebuild the report from DIR/runs.sqlite without running anything")
+    p.add_argument("--jobs", type=int, metavar="N", help="parallel runs (default: one per core)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run on a Dask distributed cluster instead (extra dcr-opt[dask])")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_gap_report)
 
     p = sub.add_parser("methods", help="list registered methods and available solvers")
     p.set_defaults(func=cmd_methods)

@@ -1,0 +1,162 @@
+"""gap-report: store and resume, row invariants, agreement of exact methods, config = flags."""
+
+import json
+
+import pytest
+
+from dcr_opt.cli import build_parser, experiment_from_args, main
+from dcr_opt.experiment import Experiment, expand, parse_seeds
+from dcr_opt.formats import read_instance
+from dcr_opt.metrics import performance_profile, primal_gap, primal_integral
+from dcr_opt.runner import run_all
+from dcr_opt.solution import evaluate, relative_gap
+from dcr_opt.store import RunStore
+
+SMALL = Experiment(instances=["@example"], budgets=["30Wh", "45Wh"], problems=["tsp", "csp"],
+                   methods=["greedy2", "ils", "lazy", "mtz-dl"], solvers=["highs", "cbc"],
+                   warm_starts=["none", "greedy2"], method_seeds=[0, 1], time_limit=30)
+
+
+def test_gap_and_primal_integral_formulas():
+    assert relative_gap(120, 100) == pytest.approx(20 / 120)
+    assert primal_gap(None, 50) == 1.0 and primal_gap(0, 0) == 0.0
+    # no incumbent for 2 s (gap 1), then 80 of 100 (gap 0.2) for 3 s, then optimal for 5 s
+    trace = [(2.0, 80.0), (5.0, 100.0)]
+    assert primal_integral(trace, 10.0, 100.0) == pytest.approx(2.0 + 0.6)
+    assert primal_integral([], 4.0, 10.0) == pytest.approx(4.0)
+    prof = performance_profile({"a": {"c1": 1.0, "c2": None}, "b": {"c1": 3.0, "c2": 2.0}},
+                               [1.0, 3.0])
+    assert prof == {"a": [0.5, 0.5], "b": [0.5, 1.0]}
+
+
+def test_seed_ranges():
+    assert parse_seeds("1-3,7") == [1, 2, 3, 7] and parse_seeds(4) == [4]
+
+
+class Stop(Exception):
+    pass
+
+
+def test_store_resumes_after_interruption(tmp_path):
+    runs = expand(SMALL)
+    store = RunStore(tmp_path)
+
+    def interrupt(k, n, t):
+        if k == 5:
+            raise Stop
+
+    with pytest.raises(Stop):
+        run_all(runs, store, jobs=1, progress=interrupt)
+    assert len(store.keys()) == 5
+    store.close()
+    store = RunStore(tmp_path)  # a new process would open it the same way
+    executed = run_all(runs, store, jobs=2)
+    assert executed == len(runs) - 5
+    rows = store.rows()
+    assert len(rows) == len(runs) and len({r["key"] for r in rows}) == len(runs)
+    assert run_all(runs, store, jobs=1) == 0  # nothing left to do
+    inst = read_instance(__import__("dcr_opt.data", fromlist=["x"]).example_path())
+    optimal: dict = {}
+    for r in rows:
+        assert r["status"] != "error", r.get("error")
+        assert r["validated"]
+        if r["bound"] is not None:
+            assert r["objective"] <= r["bound"] + 1e-9
+        ev = evaluate(inst, r["problem"], r["budget_distance"], r["route"])
+        assert ev.objective == r["objective"]
+        if r["status"] == "optimal":
+            optimal.setdefault((r["problem"], r["budget"]), set()).add(r["objective"])
+    assert optimal and all(len(v) == 1 for v in optimal.values())
+    store.close()
+
+
+def test_toml_and_flags_give_identical_runs(tmp_path):
+    toml = tmp_path / "exp.toml"
+    toml.write_text("""
+[experiment]
+instances = ["@example"]
+generate = "thesis-small"
+seeds = "1-2"
+budgets = ["30Wh", "45Wh"]
+problems = ["tsp", "csp"]
+methods = ["greedy2", "marl", "lazy"]
+solvers = ["highs", "cbc"]
+warm_starts = ["none", "ils"]
+method_seeds = [0, 1]
+time_limit = 5.0
+""")
+    parser = build_parser()
+    a = experiment_from_args(parser.parse_args(["gap-report", "--config", str(toml)]))
+    b = experiment_from_args(parser.parse_args([
+        "gap-report", "@example", "--generate", "thesis-small", "--seeds", "1-2",
+        "--budgets", "30Wh,45Wh", "--problems", "tsp,csp", "--methods", "greedy2,marl,lazy",
+        "--solvers", "highs,cbc", "--warm-starts", "none,ils", "--method-seeds", "0,1",
+        "--time-limit", "5"]))
+    ka, kb = [r.key for r in expand(a)], [r.key for r in expand(b)]
+    assert ka == kb and len(ka) == 3 * 2 * 2 * (1 + 2 + 2 * 2)
+
+
+def test_cli_gap_report_outputs_and_rebuild(tmp_path, capsys):
+    out = tmp_path / "gr"
+    argv = ["gap-report", "@example", "--budgets", "30Wh", "--problems", "tsp,csp",
+            "--methods", "greedy2,lazy", "--solvers", "highs", "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    header = (out / "results.csv").read_text().splitlines()[0].split(",")
+    for col in ("instance", "n", "problem", "budget", "method", "solver", "warm_start", "seed",
+                "status", "objective", "bound", "gap", "root_bound", "root_gap", "runtime_s",
+                "time_to_first_s", "time_to_best_s", "nodes", "cuts", "primal_integral",
+                "gap_to_best", "validated"):
+        assert col in header
+    rows = [json.loads(x) for x in (out / "results.jsonl").read_text().splitlines()]
+    assert len(rows) == 4 and all(r["validated"] for r in rows)
+    report = (out / "report.md").read_text()
+    assert "## Per method" in report and "performance_profile.png" in report
+    assert (out / "performance_profile.png").exists()
+    (out / "report.md").unlink()
+    assert main(["gap-report", "--from", str(out), "--no-plots"]) == 0
+    assert (out / "report.md").exists()
+    assert main(["gap-report", "--from", str(tmp_path / "nothing")]) == 2
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["--methods", "nope"], "unknown method"),
+    (["--problems", "vrp"], "problem"),
+    (["/no/such/file.json"], "no such file"),
+    (["--seeds", "x"], "seeds"),
+])
+def test_cli_gap_report_errors(tmp_path, capsys, argv, needle):
+    base = ["gap-report", "--out", str(tmp_path), "--quiet"]
+    if not any(a.startswith("/") for a in argv):
+        base.append("@example")
+    code = main(base + argv)
+    err = capsys.readouterr().err
+    assert code == 2 and needle in err and len(err.strip().splitlines()) == 1
+
+
+def test_dask_path_matches_local_path(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    exp = Experiment(instances=["@example"], budgets=["30Wh"], problems=["tsp", "csp"],
+                     methods=["greedy2", "ils", "lazy"], solvers=["highs"], time_limit=30)
+    runs = expand(exp)
+    local = RunStore(tmp_path / "local")
+    run_all(runs, local, jobs=1)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
+                                  dashboard_address=None, processes=True) as cluster:
+        remote = RunStore(tmp_path / "dask")
+        assert run_all(runs, remote, scheduler=cluster.scheduler_address) == len(runs)
+
+    def essence(store):
+        return sorted((r["key"], r["status"], r["objective"], tuple(r["route"]))
+                      for r in store.rows())
+
+    assert essence(local) == essence(remote)
+
+
+def test_documented_example_experiment_expands():
+    from pathlib import Path
+
+    toml = Path(__file__).resolve().parents[1] / "docs" / "example-experiment.toml"
+    runs = expand(Experiment.from_toml(toml))
+    # 3 instances x 2 budgets x 2 problems x (greedy2 + ils x2 + marl x2 + 2 exact x 2 x 2)
+    assert len(runs) == 3 * 2 * 2 * (1 + 2 + 2 + 2 * 2 * 2)
