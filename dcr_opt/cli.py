@@ -13,44 +13,20 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__
-from .data import example_path, network_path
 from .energy import DEFAULT_ROBOT, FlatRate, RobotModel, RollingResistance
 from .errors import DcrError
-from .formats import FORMATS, read_instance
+from .formats import FORMATS
 from .formats.json_format import dumps
 from .generator import PRESETS, generate, generate_preset
-from .instance import Instance
 from .registry import methods, solvers
 from .solution import Problem, evaluate
 from .solve import resolve_budget, solve
-
-INSTANCE_HELP = (
-    "instance file (JSON, OPLib, Tsiligirides/Chao, thesis network), or a built-in: "
-    "@example, @NAME for a thesis network (@N1, @Network1, @T1 ...), "
-    "@PRESET:SEED for a generated field (@thesis-small:3)"
-)
+from .sources import INSTANCE_HELP, load_instance
 
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, exit 2 (argparse's own convention)
         self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def load_instance(spec: str, fmt: str | None = None, tr: float | None = None) -> Instance:
-    """Resolve an INSTANCE argument: a path or an ``@`` built-in."""
-    if spec.startswith("@"):
-        name = spec[1:]
-        m = re.fullmatch(r"([\w-]+):(\d+)", name)
-        if m and m.group(1) in PRESETS:
-            return generate_preset(m.group(1), int(m.group(2)), transmission_range=tr)
-        path = example_path() if name == "example" else network_path(name)
-        if not path.exists():
-            raise DcrError(f"unknown built-in instance {spec!r} (use @example, @N1..@N8, "
-                           f"@Network1..@Network5, @T1..@T5 or @PRESET:SEED with presets "
-                           f"{', '.join(PRESETS)})")
-        inst = read_instance(path, transmission_range=tr)
-        return inst if name == "example" else dataclasses.replace(inst, name=name)
-    return read_instance(spec, fmt, transmission_range=tr)
 
 
 def _robot(args: argparse.Namespace) -> RobotModel:

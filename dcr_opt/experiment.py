@@ -103,7 +103,7 @@ def parse_seeds(value: Any) -> list[int]:
 
 def expand(exp: Experiment) -> list[RunSpec]:
     """Every run of the experiment (see the module docstring)."""
-    from .cli import load_instance  # the CLI's instance resolution, one place
+    from .sources import load_instance
 
     sources = list(exp.instances)
     if exp.generate:

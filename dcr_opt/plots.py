@@ -13,6 +13,14 @@ import matplotlib.pyplot as plt  # noqa: E402
 from .longevity import StrategyHistory  # noqa: E402
 
 
+def save(fig, path: Path, dpi: int = 110) -> Path:
+    """Lay out, write and close a figure."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def longevity_plots(histories: Sequence[StrategyHistory], out: Path) -> list[Path]:
     """``alive.png`` (living sensors per round) and ``delivered.png`` (cumulative packets)."""
     paths = []
@@ -28,11 +36,7 @@ def longevity_plots(histories: Sequence[StrategyHistory], out: Path) -> list[Pat
         ax.set_ylabel(ylabel)
         ax.legend()
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        path = out / fname
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
+        paths.append(save(fig, out / fname))
     return paths
 
 
@@ -50,11 +54,7 @@ def lifetime_plot(rows: Sequence[dict], out: Path) -> Path:
     ax.set_xlabel("packets per round")
     ax.set_ylabel("rounds until the first sensor dies")
     ax.legend()
-    fig.tight_layout()
-    path = out / "lifetime.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save(fig, out / "lifetime.png")
 
 
 def _cumsum(values):

@@ -167,10 +167,7 @@ def _markdown(rows, summary, figs) -> str:
 
 
 def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plots import plt, save
 
     figs: dict[str, Path] = {}
     # 1. packets against budget per method (the thesis's bar charts), per instance/problem
@@ -194,10 +191,7 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
         ax.set_ylabel("packets collected (mean over seeds)")
         ax.set_title(f"{inst} ({prob.upper()})")
         ax.legend(fontsize=7)
-        fig.tight_layout()
-        path = out / f"packets_{_safe(inst)}_{prob}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        path = save(fig, out / f"packets_{_safe(inst)}_{prob}.png")
         figs[f"packets {inst} {prob}"] = path
     # 2. primal and dual bound against time for exact runs
     exact = [r for r in rows if r.get("trace")]
@@ -216,10 +210,7 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
         ax.set_xlabel("time (s)")
         ax.set_ylabel("packets: primal (solid), bound (dashed)")
         ax.legend(fontsize=6)
-        fig.tight_layout()
-        path = out / "bounds_over_time.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        path = save(fig, out / "bounds_over_time.png")
         figs["bounds over time"] = path
     # 3. Dolan-More performance profile of the time to proof
     times: dict[str, dict[str, float | None]] = defaultdict(dict)
@@ -238,10 +229,7 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
         ax.set_ylabel("share of cases proved optimal")
         ax.set_ylim(0, 1.02)
         ax.legend(fontsize=7)
-        fig.tight_layout()
-        path = out / "performance_profile.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        path = save(fig, out / "performance_profile.png")
         figs["performance profile"] = path
     # 4. best route per case on the field
     figs.update(_route_plots(rows, out, plt))
@@ -249,7 +237,8 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
 
 
 def _route_plots(rows, out, plt) -> dict[str, Path]:
-    from .cli import load_instance
+    from .plots import save
+    from .sources import load_instance
 
     figs = {}
     best: dict[tuple, dict] = {}
@@ -275,10 +264,7 @@ def _route_plots(rows, out, plt) -> dict[str, Path]:
         ax.set_aspect("equal")
         ax.set_title(f"{inst_name} {prob.upper()} {budget}: {r['objective']} packets "
                      f"({method_label(r)})", fontsize=8)
-        fig.tight_layout()
-        path = out / f"route_{_safe(inst_name)}_{prob}_{_safe(str(budget))}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        path = save(fig, out / f"route_{_safe(inst_name)}_{prob}_{_safe(str(budget))}.png")
         figs[f"route {inst_name} {prob} {budget}"] = path
     return figs
 

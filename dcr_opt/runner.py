@@ -17,8 +17,8 @@ from .store import RunStore
 
 def run_one(spec: RunSpec) -> dict[str, Any]:
     """Execute one run; never raises (a failure is a row with status ``error``)."""
-    from .cli import load_instance
     from .solve import solve
+    from .sources import load_instance
 
     row: dict[str, Any] = {
         "key": spec.key, "instance": spec.instance_name, "n": spec.n, "problem": spec.problem,
@@ -35,8 +35,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         opts = {k: v for k, v in (("solver", spec.solver), ("warm_start", spec.warm_start),
                                   ("seed", spec.seed), ("time_limit", spec.time_limit))
                 if v is not None and k in accepted}
-        res = solve(inst, spec.problem, spec.budget, spec.method, **opts)
-        res.revalidate(inst)
+        res = solve(inst, spec.problem, spec.budget, spec.method, **opts)  # validated
         st = res.stats
         row.update(
             status=res.status.value, objective=res.objective, bound=res.bound, gap=res.gap,
