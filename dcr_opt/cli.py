@@ -261,7 +261,12 @@ def cmd_gap_report(args: argparse.Namespace) -> int:
         store = RunStore(out)
         rows = store.rows()
     else:
-        runs = expand(experiment_from_args(args))
+        if args.preset == "thesis":
+            from .thesis import thesis_runs
+
+            runs = thesis_runs()
+        else:
+            runs = expand(experiment_from_args(args))
         store = RunStore(out, fresh=args.fresh)
         done = len({r.key for r in runs} & store.keys())
         print(f"{len(runs)} runs, {done} already in {store.path}", file=sys.stderr)
@@ -270,7 +275,20 @@ def cmd_gap_report(args: argparse.Namespace) -> int:
         keys = {r.key for r in runs}
         rows = [r for r in store.rows() if r.get("key") in keys]
     store.close()
-    files = write(rows, out, plots=not args.no_plots)
+    sections = []
+    if any(r.get("group") for r in rows):
+        from .thesis import claims_section
+
+        sections.append(claims_section(rows))
+    if args.longevity:
+        from .longevity import LongevityConfig, markdown_section
+
+        cases = list(dict.fromkeys((r["source"], r.get("tr"), r["budget"]) for r in rows
+                                   if r.get("source")))[:3]
+        sections.append(markdown_section(
+            [(load_instance(src, None, tr), b) for src, tr, b in cases],
+            LongevityConfig(rounds=args.longevity_rounds)))
+    files = write(rows, out, plots=not args.no_plots, sections=sections)
     cols = ("method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap",
             "mean_gap_to_best")
     print("  ".join(f"{c:>16}" for c in cols))
@@ -389,6 +407,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, metavar="N", help="parallel runs (default: one per core)")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                    help="run on a Dask distributed cluster instead (extra dcr-opt[dask])")
+    p.add_argument("--preset", choices=["thesis"],
+                   help="the thesis's chapter 6 experiments on its own networks, with a table "
+                        "of its claims (582 runs; several minutes on 2 cores)")
+    p.add_argument("--longevity", action="store_true",
+                   help="add a network-longevity section (tsp:greedy2 against csp:greedy2 on "
+                        "the first three instance/budget pairs)")
+    p.add_argument("--longevity-rounds", type=int, default=1000, metavar="N",
+                   help="rounds of the longevity section (default 1000)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_gap_report)

@@ -40,6 +40,8 @@ class RunSpec:
     time_limit: float | None = None
     tr: float | None = None
     fmt: str | None = None
+    options: tuple[tuple[str, Any], ...] = ()  # further method options, e.g. (("agents", 5),)
+    group: str | None = None  # an experiment's own label (the thesis preset's figures)
 
     @property
     def key(self) -> str:

@@ -287,3 +287,21 @@ def lifetime_sweep(instance: Instance, strategies: Sequence[Strategy], budget,
             rows.append({"packets_per_round": f"{lo}-{hi}", "strategy": h.strategy,
                          "fnd": h.fnd, "rounds": len(h.rounds)})
     return rows
+
+
+def markdown_section(cases: Sequence[tuple[Instance, str]], config: LongevityConfig,
+                     strategies: Sequence[str] = ("tsp:greedy2", "csp:greedy2")) -> str:
+    """A report section: first / half / last node dead per strategy for each (instance, budget)."""
+    lines = ["## Network longevity", "",
+             f"Rounds of {config.packets_per_round[0]}-{config.packets_per_round[1]} packets per "
+             f"sensor, battery {config.battery_j:g} J, {config.store_j:g} J per stored packet, "
+             f"first-order radio model, at most {config.rounds} rounds (docs/longevity.md).", "",
+             "| instance | budget | strategy | fnd | hnd | lnd | delivered_fraction |",
+             "|---|---|---|---|---|---|---|"]
+    for inst, budget in cases:
+        for h in simulate(inst, [Strategy.parse(s) for s in strategies], budget, config):
+            s = h.summary()
+            frac = "" if s["delivered_fraction"] is None else f"{s['delivered_fraction']:.4f}"
+            lines.append(f"| {inst.name} | {budget} | {h.strategy} | {s['fnd'] or '-'} | "
+                         f"{s['hnd'] or '-'} | {s['lnd'] or '-'} | {frac} |")
+    return "\n".join(lines) + "\n"

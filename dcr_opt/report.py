@@ -13,7 +13,8 @@ from .data import DATA_DIR
 from .metrics import performance_profile, primal_integral, shifted_geometric_mean
 from .solution import relative_gap
 
-CSV_COLUMNS = ["instance", "n", "problem", "budget", "method", "solver", "warm_start", "seed",
+CSV_COLUMNS = ["instance", "n", "problem", "budget", "method", "options", "solver", "warm_start",
+               "seed",
                "status", "objective", "bound", "gap", "root_bound", "root_gap", "runtime_s",
                "time_to_first_s", "time_to_best_s", "nodes", "cuts", "primal_integral",
                "gap_to_best", "validated", "best_known", "best_known_source", "length", "error"]
@@ -30,6 +31,8 @@ def published_values() -> dict[tuple[str, float], float]:
 
 def method_label(row: dict[str, Any]) -> str:
     label = row["method"]
+    if row.get("options"):
+        label += "[" + ",".join(f"{k}={v}" for k, v in sorted(row["options"].items())) + "]"
     if row.get("solver"):
         label += f"/{row['solver']}"
     if row.get("warm_start") not in (None, "none"):
@@ -103,6 +106,12 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
+def _cell(key: str, v: Any) -> Any:
+    if key == "options":
+        return ";".join(f"{k}={x}" for k, x in sorted((v or {}).items()))
+    return _fmt(v) if isinstance(v, float) else v
+
+
 def _fmt(v: Any) -> str:
     if v is None:
         return ""
@@ -111,8 +120,10 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-def write(rows: list[dict[str, Any]], out: Path, plots: bool = True) -> dict[str, Path]:
-    """Write results.csv, results.jsonl, report.md and the PNG plots into ``out``."""
+def write(rows: list[dict[str, Any]], out: Path, plots: bool = True,
+          sections: list[str] = ()) -> dict[str, Path]:
+    """Write results.csv, results.jsonl, report.md (with extra markdown ``sections`` after
+    the tables) and the PNG plots into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     rows = sorted(derive(rows), key=lambda r: (r["instance"], r["problem"], str(r["budget"]),
                                                method_label(r), str(r.get("seed"))))
@@ -121,18 +132,17 @@ def write(rows: list[dict[str, Any]], out: Path, plots: bool = True) -> dict[str
     with open(files["csv"], "w", newline="", encoding="utf-8") as fh:
         w = csv.DictWriter(fh, fieldnames=CSV_COLUMNS, extrasaction="ignore")
         w.writeheader()
-        w.writerows({k: _fmt(r.get(k)) if isinstance(r.get(k), float) else r.get(k)
-                     for k in CSV_COLUMNS} for r in rows)
+        w.writerows({k: _cell(k, r.get(k)) for k in CSV_COLUMNS} for r in rows)
     with open(files["jsonl"], "w", encoding="utf-8") as fh:
         for r in rows:
             fh.write(json.dumps(r) + "\n")
     summary = summarise(rows)
     figs = _plots(rows, out) if plots else {}
-    files["md"].write_text(_markdown(rows, summary, figs), encoding="utf-8")
+    files["md"].write_text(_markdown(rows, summary, figs, sections), encoding="utf-8")
     return files
 
 
-def _markdown(rows, summary, figs) -> str:
+def _markdown(rows, summary, figs, sections=()) -> str:
     n_cases = len({(r["instance"], r["problem"], r["budget"]) for r in rows})
     lines = ["# Gap report", "",
              f"{len(rows)} runs over {n_cases}"
@@ -155,6 +165,8 @@ def _markdown(rows, summary, figs) -> str:
     for r in rows:
         vals = dict(r, method=method_label(r))
         lines.append("| " + " | ".join(_fmt(vals.get(c)) for c in cols) + " |")
+    for section in sections:
+        lines += ["", section.rstrip()]
     errors = [r for r in rows if r.get("status") == "error"]
     if errors:
         lines += ["", "## Errors", ""]

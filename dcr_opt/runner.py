@@ -24,7 +24,8 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         "key": spec.key, "instance": spec.instance_name, "n": spec.n, "problem": spec.problem,
         "budget": spec.budget, "method": spec.method, "solver": spec.solver,
         "warm_start": spec.warm_start or "none", "seed": spec.seed,
-        "source": spec.instance, "tr": spec.tr,
+        "source": spec.instance, "tr": spec.tr, "options": dict(spec.options),
+        "group": spec.group,
     }
     t0 = time.perf_counter()
     try:
@@ -35,6 +36,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         opts = {k: v for k, v in (("solver", spec.solver), ("warm_start", spec.warm_start),
                                   ("seed", spec.seed), ("time_limit", spec.time_limit))
                 if v is not None and k in accepted}
+        opts.update(spec.options)
         res = solve(inst, spec.problem, spec.budget, spec.method, **opts)  # validated
         st = res.stats
         row.update(

@@ -4,8 +4,9 @@ Polling points are chosen greedily like Prim's algorithm grows a tree: the cost 
 candidate is its distance to the nearest point already chosen (the depot first), and the
 next point minimises ``cost / |newly covered sensors|`` (``yang``) or
 ``cost / newly covered packets`` (``yang-packets``, the thesis's criterion). Each
-chosen point is inserted into the tour at its cheapest position and the tour is
-shortened by 2-opt; a candidate whose insertion would break the budget is passed over,
+chosen point is inserted into the tour at its cheapest position (2-opt shortens the
+tour after every fifth point and at the end); a candidate whose insertion would break
+the budget is passed over,
 and the algorithm stops when no candidate fits. For BC-TSP a point covers only itself.
 """
 
@@ -51,12 +52,13 @@ def yang_route(instance: Instance, problem: Problem, budget: float, *,
         k = idx[np.lexsort((cand[idx], alpha[idx]))[0]]
         v = int(cand[k])
         route.insert(int(pos[k]) + 1, v)
-        route = two_opt(dist, route)
+        if len(route) % 5 == 0:  # 2-opt every fifth point keeps n = 1000 well under 1 s
+            route = two_opt(dist, route)
         length = route_cost(dist, route)
         chosen[v] = True
         col.visit(v)
         tree_dist = np.minimum(tree_dist, dist[v])
-    return route
+    return two_opt(dist, route)
 
 
 def _yang(instance: Instance, problem: Problem, budget: float, by_packets: bool,
@@ -83,7 +85,7 @@ def yang(instance: Instance, problem: Problem, budget: float) -> Result:
     Notes
     -----
     Each step scores every candidate (:math:`O(n \\cdot k)` for the insertion costs of a
-    tour of ``k`` points) and runs 2-opt on the tour: :math:`O(n k^2)` per step at worst.
+    tour of ``k`` points); every fifth step runs 2-opt on the tour, :math:`O(k^2)` a pass.
     The thesis's simulator cut the tree at the first MST edge where twice the tree cost
     exceeded the budget; this version grows a real tour and checks its length.
 

@@ -160,3 +160,40 @@ def test_documented_example_experiment_expands():
     runs = expand(Experiment.from_toml(toml))
     # 3 instances x 2 budgets x 2 problems x (greedy2 + ils x2 + marl x2 + 2 exact x 2 x 2)
     assert len(runs) == 3 * 2 * 2 * (1 + 2 + 2 + 2 * 2 * 2)
+
+
+def test_thesis_preset_plan_and_claims():
+    from collections import Counter
+
+    from dcr_opt.thesis import claims, thesis_runs
+
+    runs = thesis_runs()
+    groups = Counter(r.group for r in runs)
+    assert groups == {"fig12": 120, "fig21": 256, "fig24": 150, "fig25": 40, "fig18": 16}
+    assert len({r.key for r in runs}) == len(runs)
+    assert {dict(r.options).get("agents") for r in runs if r.group == "fig18"} == {1, 5, 10, 15}
+    rows = [
+        {"group": "fig21", "instance": "N1", "budget": "50Wh", "method": "lazy",
+         "status": "optimal", "objective": 100},
+        {"group": "fig21", "instance": "N1", "budget": "50Wh", "method": "marl", "objective": 99},
+        {"group": "fig12", "method": "greedy2", "objective": 130},
+        {"group": "fig12", "method": "yang", "objective": 100},
+        {"group": "fig12", "method": "marl", "objective": 140},
+        {"group": "fig24", "instance": "T1", "budget": "1kWh", "method": "greedy2",
+         "problem": "tsp", "objective": 100},
+        {"group": "fig24", "instance": "T1", "budget": "1kWh", "method": "greedy2",
+         "problem": "csp", "objective": 141},
+    ]
+    c = claims(rows)
+    assert [x["holds"] for x in c] == [False, True, True, True, None]
+    assert "1.00% below" in c[0]["measured"] and "+41.0%" in c[2]["measured"]
+
+
+def test_longevity_section_in_report(tmp_path, capsys):
+    out = tmp_path / "gr"
+    assert main(["gap-report", "@example", "--budgets", "60Wh", "--methods", "greedy2",
+                 "--out", str(out), "--quiet", "--no-plots", "--longevity",
+                 "--longevity-rounds", "50"]) == 0
+    report = (out / "report.md").read_text()
+    assert "## Network longevity" in report and "csp:greedy2" in report
+    capsys.readouterr()
