@@ -109,7 +109,7 @@ class HighsBackend:
             "threads": int(options.threads),
             "random_seed": int(options.seed),
             # Objectives are integer packet counts: any gap below 1 proves optimality.
-            "mip_abs_gap": 1.0 - 1e-6,
+            "mip_abs_gap": 1.0 - 1e-4,
             "mip_rel_gap": float(options.mip_gap),
             "solve_relaxation": False,
         })
@@ -310,7 +310,7 @@ class CbcBackend:
         del stop_when, min_time
         opt = pyo.SolverFactory("cbc", executable=self.exe)
         opt.options["ratioGap"] = float(self.options.mip_gap)
-        opt.options["allowableGap"] = 1.0 - 1e-6  # integer objective
+        opt.options["allowableGap"] = 1.0 - 1e-4  # integer objective
         opt.options["randomCbcSeed"] = int(self.options.seed) + 1
         if self.options.threads and self.options.threads > 1:
             opt.options["threads"] = int(self.options.threads)
@@ -323,7 +323,9 @@ class CbcBackend:
         status = ("optimal" if tc == "optimal" else "infeasible" if tc == "infeasible"
                   else "limit" if tc in ("maxTimeLimit", "maxIterations", "intermediateNonInteger",
                                          "maxEvaluations") else "error")
-        bound = obj if status == "optimal" else cbc_log_bound(log, obj)
+        bound = cbc_log_bound(log, obj)
+        if bound is None and status == "optimal" and obj is not None:
+            bound = obj + 1.0 - 1e-4  # proved within CBC's allowable (absolute) gap
         m = re.search(r"Enumerated nodes:\s+(\d+)", log)
         nodes = int(m.group(1)) if m else None
         return MipOutcome(status, obj, bound, nodes, _var_value if obj is not None else None,

@@ -110,6 +110,8 @@ class _Best:
             return False
         t = self.now()
         self.route, self.objective = list(route), ev.objective
+        if self.bound is not None and self.bound < ev.objective:
+            self.bound = float(ev.objective)  # a valid bound can only be off by tolerance
         self.first_s = t if self.first_s is None else self.first_s
         self.best_s = t
         self.trace.append((t, float(ev.objective), self.bound))
@@ -117,6 +119,8 @@ class _Best:
 
     def tighten(self, bound: float | None) -> None:
         b = int_bound(bound)
+        if b is not None and self.objective is not None and b < self.objective:
+            b = float(self.objective)  # below a validated route only by solver tolerance
         if b is not None and (self.bound is None or b < self.bound):
             self.bound = b
             self.trace.append((self.now(), None if self.objective is None
@@ -227,10 +231,10 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
         for inc in out.incumbents:
             absorb(inc.value, new_cuts)
         final_is_route = out.value is not None and absorb(out.value, new_cuts)
-        if out.status == "optimal" and final_is_route:
-            best.tighten(out.objective)  # optimal for a relaxation and feasible: proved
-            break
+        # The dual bound, not the objective: the solvers stop at an absolute gap below 1.
         best.tighten(out.bound)
+        if out.status == "optimal" and final_is_route:
+            break  # optimal for a relaxation and feasible: proved (within the gap)
         if form.add_cut is None or not new_cuts:
             break
         ordered = sorted(new_cuts, key=lambda c: (len(c[0]), sorted(c[0])))
