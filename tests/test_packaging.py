@@ -41,3 +41,8 @@ def test_wheel_ships_namespaced_packages(tmp_path):
     out = subprocess.run([str(venv / "bin" / "dcr-opt"), "solve", "@example", "--json"],
                          check=True, capture_output=True, text=True, cwd=tmp_path)
     assert '"validated": true' in out.stdout
+    # the main job's machinery (store, report, packaged known values) from the wheel alone
+    subprocess.run([str(venv / "bin" / "dcr-opt"), "gap-report", "@example", "--budgets", "30Wh",
+                    "--methods", "greedy2,lazy", "--out", str(tmp_path / "gr"), "--quiet",
+                    "--no-plots", "--jobs", "1"], check=True, capture_output=True, cwd=tmp_path)
+    assert (tmp_path / "gr" / "report.md").exists()
