@@ -1,0 +1,36 @@
+"""Every tutorial's code runs (the same blocks markdown-exec runs at the site build)."""
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+BLOCK = re.compile(r"^```python exec=\"true\"[^\n]*\n(.*?)^```", re.S | re.M)
+
+
+@pytest.mark.parametrize("page", sorted((DOCS / "tutorials").glob("*.md")), ids=lambda p: p.name)
+def test_tutorial_code_runs(page, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    blocks = BLOCK.findall(page.read_text(encoding="utf-8"))
+    assert blocks, f"no executable block in {page.name}"
+    namespace: dict = {"__name__": "__tutorial__"}
+    for code in blocks:
+        exec(compile(code, str(page), "exec"), namespace)
+    capsys.readouterr()
+
+
+@pytest.mark.skipif(shutil.which("mkdocs") is None and not os.environ.get("CI"),
+                    reason="mkdocs not installed (the test extra installs it)")
+def test_strict_docs_build(tmp_path):
+    root = DOCS.parent
+    env = dict(os.environ, NO_MKDOCS_2_WARNING="1")
+    proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir",
+                           str(tmp_path / "site")], cwd=root, capture_output=True, text=True,
+                          env=env)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    assert (tmp_path / "site" / "reference" / "cli" / "index.html").exists()
