@@ -23,6 +23,12 @@ nav:
   - Tutorials:
       - Quick start: tutorials/01-quick-start.md
       - Comparing formulations: tutorials/02-formulations.md
+      - Warm starts: tutorials/03-warm-starts.md
+      - BC-CSP against BC-TSP: tutorials/04-csp-vs-tsp.md
+      - Network longevity: tutorials/05-longevity.md
+      - Reproducing the thesis: tutorials/06-thesis.md
+      - Benchmarks from the literature: tutorials/07-literature.md
+      - Extending the toolkit: tutorials/08-extending.md
   - Reference:
       - File formats: formats.md
       - Energy models: energy.md
@@ -38,4 +44,5 @@ nav:
       - Thesis preset: thesis-report/report.md
 exclude_docs: |
   *.jsonl
+  oplib/
   *.csv
