@@ -169,7 +169,8 @@ def cmd_longevity(args: argparse.Namespace) -> int:
     opts = {"time_limit": args.time_limit, "seed": args.method_seed}
     strategies = [lg.Strategy.parse(s, **opts) for s in (args.strategy or
                                                          ["tsp:greedy2", "csp:greedy2"])]
-    histories = lg.simulate(inst, strategies, budget, cfg, _robot(args))
+    robot = _robot(args)
+    histories = lg.simulate(inst, strategies, budget, cfg, robot)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "rounds.csv", "w", encoding="utf-8") as fh:
@@ -185,7 +186,7 @@ def cmd_longevity(args: argparse.Namespace) -> int:
     ranges = ([_range(x) for x in args.sweep.split(",")] if args.sweep else
               list(lg.THESIS_SWEEP) if args.preset == "thesis" else None)
     if ranges:
-        sweep = lg.lifetime_sweep(inst, strategies, budget, cfg, ranges, _robot(args))
+        sweep = lg.lifetime_sweep(inst, strategies, budget, cfg, ranges, robot)
     (out / "summary.json").write_text(json.dumps(
         {"instance": inst.name, "budget": str(budget), "strategies": summary,
          "lifetime_sweep": sweep}, indent=2) + "\n", encoding="utf-8")
@@ -198,9 +199,7 @@ def cmd_longevity(args: argparse.Namespace) -> int:
     cols = ("strategy", "rounds", "fnd", "hnd", "lnd", "delivered", "lost", "delivered_fraction")
     print("  ".join(f"{c:>18}" for c in cols))
     for row in summary.values():
-        cells = [("-" if row[c] is None else f"{row[c]:.4f}" if isinstance(row[c], float)
-                  else str(row[c])) for c in cols]
-        print("  ".join(f"{c:>18}" for c in cells))
+        print("  ".join(f"{_cell(row[c], '-', '.4f'):>18}" for c in cols))
     if sweep:
         print("first node dies, by packets per round:")
         for r in sweep:
@@ -250,7 +249,7 @@ def experiment_from_args(args: argparse.Namespace):
 
 def cmd_gap_report(args: argparse.Namespace) -> int:
     from .experiment import expand
-    from .report import derive, summarise, write
+    from .report import write
     from .runner import progress_bar, run_all
     from .store import RunStore
 
@@ -288,18 +287,19 @@ def cmd_gap_report(args: argparse.Namespace) -> int:
         sections.append(markdown_section(
             [(load_instance(src, None, tr), b) for src, tr, b in cases],
             LongevityConfig(rounds=args.longevity_rounds)))
-    files = write(rows, out, plots=not args.no_plots, sections=sections)
+    files, summary = write(rows, out, plots=not args.no_plots, sections=sections)
     cols = ("method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap",
             "mean_gap_to_best")
     print("  ".join(f"{c:>16}" for c in cols))
-    for s in summarise(derive(rows)):
+    for s in summary:
         print("  ".join(f"{_cell(s[c]):>16}" for c in cols))
     print(f"wrote {files['md']}, {files['csv']}, {files['jsonl']}")
     return 0
 
 
-def _cell(v: Any) -> str:
-    return "" if v is None else f"{v:.4g}" if isinstance(v, float) else str(v)
+def _cell(v: Any, none: str = "", digits: str = ".4g") -> str:
+    """A terminal-table cell."""
+    return none if v is None else f"{v:{digits}}" if isinstance(v, float) else str(v)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -268,8 +268,7 @@ def _plan(base: Instance, strat: Strategy, travel: float, alive: np.ndarray,
             return (base.ids[base.start], base.ids[base.end])
         if not config.charge_robot_rx:
             return res.route
-        rx_m = robot.distance_for(config.radio.rx() * res.objective) if hasattr(
-            robot, "distance_for") else 0.0
+        rx_m = robot.distance_for(config.radio.rx() * res.objective)
         if res.length + rx_m <= travel + 1e-9:
             return res.route
         budget = travel - rx_m

@@ -121,9 +121,9 @@ def _fmt(v: Any) -> str:
 
 
 def write(rows: list[dict[str, Any]], out: Path, plots: bool = True,
-          sections: list[str] = ()) -> dict[str, Path]:
+          sections: list[str] = ()) -> tuple[dict[str, Path], list[dict[str, Any]]]:
     """Write results.csv, results.jsonl, report.md (with extra markdown ``sections`` after
-    the tables) and the PNG plots into ``out``."""
+    the tables) and the PNG plots into ``out``; return the files and the per-method summary."""
     out.mkdir(parents=True, exist_ok=True)
     rows = sorted(derive(rows), key=lambda r: (r["instance"], r["problem"], str(r["budget"]),
                                                method_label(r), str(r.get("seed"))))
@@ -139,7 +139,7 @@ def write(rows: list[dict[str, Any]], out: Path, plots: bool = True,
     summary = summarise(rows)
     figs = _plots(rows, out) if plots else {}
     files["md"].write_text(_markdown(rows, summary, figs, sections), encoding="utf-8")
-    return files
+    return files, summary
 
 
 def _markdown(rows, summary, figs, sections=()) -> str:

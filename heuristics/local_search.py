@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from dcr_opt.instance import Instance
-from dcr_opt.solution import Problem
+from dcr_opt.solution import Problem, collected_mask
 
 from .common import Collector, slack_budget
 
@@ -146,8 +146,7 @@ def drop_to_budget(instance: Instance, problem: Problem, budget: float, route: l
 
 
 def route_value(instance: Instance, problem: Problem, route: list[int]) -> int:
-    from dcr_opt.solution import collected_mask
-
+    """Packets a route collects (the validator's own rule, without the checks)."""
     return int(instance.packets[collected_mask(instance, problem, route)].sum())
 
 

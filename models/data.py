@@ -126,9 +126,3 @@ class FormulationData:
     def nodes(self) -> tuple[int, ...]:
         """Start, reachable stops and (if distinct) end, as instance indices."""
         return (self.s, *self.stops) + (() if self.closed else (self.t,))
-
-    def upper_bound(self) -> int:
-        """Trivial bound: everything that any reachable stop could collect."""
-        if self.csp:
-            return self.constant + sum(self.prize(j) for j in self.cover)
-        return self.constant + sum(self.prize(v) for v in self.stops)
