@@ -11,6 +11,8 @@ Parts (each row of ``heuristics_quality.csv`` says which):
    took 11 s, 46 s and 91 s on this machine (issue 4);
 3. ``marl-small``: MARL against the exact optimum (``lazy``) on thesis-small instances
    at 50, 70, 90 and 110 Wh over 10 seeds;
+   parts 2 and 3 run ``marl`` (learned route polished by local search) and ``marl-no-ls``
+   (``local_search=False``, the thesis's algorithm alone) side by side;
 4. ``ils-random``: ILS (time limit 2 s) against ``lazy`` (60 s) on 100-sensor random
    instances at 40 km;
 5. ``ils-oplib``: ILS (time limit 2 s) on the OPLib instances with n <= 152 against the
@@ -69,31 +71,36 @@ def main() -> None:
 
     net = read_instance(network_path("Network1"))
     seeds = range(3) if args.quick else range(5)
+    variants = (("marl", {}), ("marl-no-ls", {"local_search": False}))
     for b in ("0.5kWh", "1kWh", "2kWh") if "marl-network1" in parts else ():
         g, _ = timed(net, "tsp", b, "greedy2")
-        vals, times = [], []
-        for seed in seeds:
-            r, dt = timed(net, "tsp", b, "marl", seed=seed)
-            vals.append(r.objective)
-            times.append(dt)
-        emit({"part": "marl-network1", "instance": "Network1", "budget": b, "method": "marl",
-              "mean_objective": statistics.mean(vals), "objectives": vals,
-              "greedy2": g.objective, "mean_runtime_s": round(statistics.mean(times), 3),
-              "max_runtime_s": round(max(times), 3)})
+        for label, extra in variants:
+            vals, times = [], []
+            for seed in seeds:
+                r, dt = timed(net, "tsp", b, "marl", seed=seed, **extra)
+                vals.append(r.objective)
+                times.append(dt)
+            emit({"part": "marl-network1", "instance": "Network1", "budget": b, "method": label,
+                  "mean_objective": statistics.mean(vals), "objectives": vals,
+                  "greedy2": g.objective, "mean_runtime_s": round(statistics.mean(times), 3),
+                  "max_runtime_s": round(max(times), 3)})
 
     small_seeds = range(3) if args.quick else range(10)
     for wh in (50, 70, 90, 110) if "marl-small" in parts else ():
-        gaps = []
+        gaps: dict[str, list[float]] = {label: [] for label, _ in variants}
         for seed in small_seeds:
             inst = generate_preset("thesis-small", seed)
             opt = solve(inst, "tsp", f"{wh}Wh", "lazy", time_limit=120, warm_start="ils")
-            r = solve(inst, "tsp", f"{wh}Wh", "marl", seed=seed)
             ref = opt.bound if opt.bound is not None else opt.objective
-            gaps.append((ref - r.objective) / ref if ref else 0.0)
-            emit({"part": "marl-small", "instance": inst.name, "budget": f"{wh}Wh",
-                  "method": "marl", "objective": r.objective, "exact": opt.objective,
-                  "exact_status": opt.status.value, "gap_to_bound": gaps[-1]})
-        emit({"part": "marl-small-mean", "budget": f"{wh}Wh", "mean_gap": statistics.mean(gaps)})
+            for label, extra in variants:
+                r = solve(inst, "tsp", f"{wh}Wh", "marl", seed=seed, **extra)
+                gaps[label].append((ref - r.objective) / ref if ref else 0.0)
+                emit({"part": "marl-small", "instance": inst.name, "budget": f"{wh}Wh",
+                      "method": label, "objective": r.objective, "exact": opt.objective,
+                      "exact_status": opt.status.value, "gap_to_bound": gaps[label][-1]})
+        for label, _ in variants:
+            emit({"part": "marl-small-mean", "budget": f"{wh}Wh", "method": label,
+                  "mean_gap": statistics.mean(gaps[label])})
 
     rs_seeds = range(1, 4) if args.quick else range(1, 11)
     gaps = []

@@ -56,3 +56,11 @@ def feasible_mask(instance: Instance, here: int, remaining: float,
     """Budget-feasible nodes: unvisited ``u`` with ``d(here, u) + d(u, end) <= remaining``."""
     d = instance.dist
     return unvisited & (d[here] + d[:, instance.end] <= remaining)
+
+
+def csr(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Row pointers and column indices (int64) of a boolean matrix's true entries."""
+    rows, cols = np.nonzero(mask)
+    ptr = np.zeros(mask.shape[0] + 1, dtype=np.int64)
+    np.add.at(ptr, rows + 1, 1)
+    return np.cumsum(ptr), cols.astype(np.int64)

@@ -11,73 +11,102 @@ from dcr_opt.instance import Instance
 from dcr_opt.registry import register_method
 from dcr_opt.solution import Problem, Result
 
+from . import route_kernels as rk
+from .common import csr, slack_budget
 from .greedy import greedy2_route
-from .local_search import greedy_insertion, polish, route_cost, route_value
+from .local_search import route_cost, route_value
+
+#: Nearest neighbours per location used by the spatial ruin moves.
+NEIGHBOURS = 20
 
 
-def _better(val: int, length: float, ref_val: int, ref_len: float) -> bool:
-    return val > ref_val or (val == ref_val and length < ref_len - 1e-9)
+def _kernel_data(instance: Instance, problem: Problem):
+    """CSR of what each stop collects, float packets, candidate stops (see route_kernels)."""
+    cover = instance.covers if problem is Problem.CSP else np.eye(instance.size, dtype=bool)
+    cov_ptr, cov_idx = csr(cover)
+    packets = instance.packets.astype(np.float64)
+    sensors = instance.sensors
+    gains = cover[sensors].astype(np.float64) @ packets
+    cand = np.ascontiguousarray(sensors[gains > 0], dtype=np.int64)
+    dist = np.ascontiguousarray(instance.dist, dtype=np.float64)
+    return dist, cand, cov_ptr, cov_idx, packets
+
+
+def _nearest(dist: np.ndarray) -> np.ndarray:
+    k = min(NEIGHBOURS, dist.shape[0] - 1)
+    order = np.argsort(dist, axis=1, kind="stable")
+    return np.ascontiguousarray(order[:, 1:k + 1] if k > 0 else order[:, :0], dtype=np.int64)
+
+
+def local_optimum(instance: Instance, problem: Problem, budget: float,
+                  route: Sequence[int]) -> list[int]:
+    """``route`` (indices, start to end) dropped to the budget, then locally optimal.
+
+    Stops with the smallest loss / saving ratio go first; then 2-opt, Or-opt, insertion
+    and 1-1 exchanges run while the value grows (:func:`route_kernels.polish_route`).
+    The exact cut loop uses it to repair a MIP solution's depot cycle.
+    """
+    dist, cand, cov_ptr, cov_idx, packets = _kernel_data(instance, problem)
+    arr = np.zeros(instance.size + 2, dtype=np.int64)
+    arr[:len(route)] = route
+    k = rk.polish_route(arr, len(route), slack_budget(budget), dist, cand, cov_ptr, cov_idx,
+                        packets)
+    return [int(v) for v in arr[:k]]
 
 
 def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
-              iterations: int = 300, time_limit: float | None = None,
-              start: Sequence[int] | None = None) -> list[int]:
+              iterations: int = 2000, time_limit: float | None = None,
+              start: Sequence[int] | None = None, max_stale: int = 2000,
+              threshold: float = 0.05, tabu: float = 0.5) -> list[int]:
     """Best route (indices, start to end) found by the iterated local search.
 
-    Each iteration ruins the current route (removes a random segment or random stops,
-    up to 30% of them), recreates it by noisy greedy insertion, and polishes it
-    (2-opt, Or-opt, insertion into the freed budget). A candidate replaces the current
-    route when it collects more, or as much on a shorter route, or with probability
-    0.05; after 40 iterations without improvement the search restarts from the best.
-    The best route is never worse than ``start``.
+    Starts from ``start`` (default: Greedy 2's route), polished. Each iteration ruins a
+    copy of the current route (removes a random segment or random stops, up to half of
+    them, or inserts random nodes and drops the worst ratios back to the budget),
+    recreates it by noisy ``gain / extra`` or ``gain**2 / extra`` insertion, and polishes it
+    (2-opt, Or-opt, insertion into the freed budget, 1-1 exchanges). The copy becomes the
+    current route when it is better or within ``threshold`` of the best; after
+    ``max_stale`` iterations without a new best the search restarts from the best. The
+    result is never worse than ``start``. Kernels: :mod:`route_kernels` (numba).
     """
-    rng = np.random.Generator(np.random.PCG64(seed))
-    dist = instance.dist
+    if iterations < 0:
+        raise ValueError("iterations must be >= 0")
+    dist, cand, cov_ptr, cov_idx, packets = _kernel_data(instance, problem)
+    near = _nearest(dist)
+    cap = slack_budget(budget)
     if start is None:
         start = greedy2_route(instance, problem, budget) + [instance.end]
-    best = list(start)
-    best_val, best_len = route_value(instance, problem, best), route_cost(dist, best)
-    cur = polish(instance, problem, budget, best)
-    cur_val, cur_len = route_value(instance, problem, cur), route_cost(dist, cur)
-    if _better(cur_val, cur_len, best_val, best_len):
-        best, best_val, best_len = list(cur), cur_val, cur_len
+    start = [int(v) for v in start]
+    size = instance.size + 2
+    best = np.zeros(size, dtype=np.int64)
+    best[:len(start)] = start
+    best_k = len(start)
+    rk.seed_rng(seed)
+    cur = best.copy()
+    cur_k = rk.polish_route(cur, best_k, cap, dist, cand, cov_ptr, cov_idx, packets)
+    if (route_value(instance, problem, list(cur[:cur_k])), -route_cost(dist, list(cur[:cur_k]))
+            ) > (route_value(instance, problem, start), -route_cost(dist, start)):
+        best[:] = cur
+        best_k = cur_k
     t_end = None if time_limit is None else time.perf_counter() + time_limit
-    stale = 0
-    for _ in range(iterations):
+    stale, done = 0, 0
+    chunk = 25 if time_limit is not None else iterations
+    while done < iterations:
         if t_end is not None and time.perf_counter() > t_end:
             break
-        inner = cur[1:-1]
-        cand = list(cur)
-        if inner:
-            k = int(rng.integers(1, max(2, int(np.ceil(0.3 * len(inner)))) + 1))
-            k = min(k, len(inner))
-            if rng.random() < 0.5:
-                pos = int(rng.integers(0, len(inner) - k + 1))
-                kept = inner[:pos] + inner[pos + k:]
-            else:
-                drop = set(rng.choice(len(inner), size=k, replace=False).tolist())
-                kept = [v for i, v in enumerate(inner) if i not in drop]
-            cand = [cur[0], *kept, cur[-1]]
-        cand = greedy_insertion(instance, problem, budget, cand, rng=rng, noise=0.3)
-        cand = polish(instance, problem, budget, cand)
-        val, length = route_value(instance, problem, cand), route_cost(dist, cand)
-        if _better(val, length, cur_val, cur_len) or rng.random() < 0.05:
-            cur, cur_val, cur_len = cand, val, length
-        if _better(val, length, best_val, best_len):
-            best, best_val, best_len = list(cand), val, length
-            stale = 0
-        else:
-            stale += 1
-        if stale >= 40:
-            cur, cur_val, cur_len, stale = list(best), best_val, best_len, 0
-    return best
+        step = min(chunk, iterations - done)
+        cur_k, best_k, stale = rk.ils_chunk(cur, cur_k, best, best_k, step, stale, cap, dist,
+                                            cand, near, cov_ptr, cov_idx, packets, max_stale,
+                                            threshold, tabu)
+        done += step
+    return [int(v) for v in best[:best_k]]
 
 
 @register_method("ils", kind="heuristic", randomized=True,
                  options=("seed", "iterations", "time_limit"),
                  summary="Iterated local search: ruin & recreate, 2-opt, Or-opt, insertion")
 def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
-        iterations: int = 300, time_limit: float | None = None) -> Result:
+        iterations: int = 2000, time_limit: float | None = None) -> Result:
     """Iterated local search for the orienteering problem and its covering variant.
 
     Parameters
@@ -85,9 +114,9 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     instance, problem, budget
         The instance, ``Problem.TSP`` or ``Problem.CSP``, and the budget as a distance.
     seed
-        Seed of the PCG64 generator; the same seed gives the same route.
+        Seed of the (numba) generator; the same seed gives the same route.
     iterations
-        Ruin-and-recreate iterations (default 300).
+        Ruin-and-recreate iterations (default 2000, about half a second at 100 sensors).
     time_limit
         Optional cap in seconds; with it the result can depend on the machine's speed.
 
@@ -98,16 +127,22 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
 
     Notes
     -----
-    One iteration costs a few insertion and 2-opt passes, :math:`O(k n)` and
-    :math:`O(k^2)` for ``k`` stops. Insertion gains are what a stop adds now, so BC-CSP
-    never counts a sensor twice.
+    One iteration costs a few insertion, exchange and 2-opt passes, :math:`O(k n)`,
+    :math:`O(k^2 n)` and :math:`O(k^2)` for ``k`` stops, compiled with numba (cached
+    after the first call). Gains are what a stop adds now and losses what only it
+    collects, so BC-CSP never counts a sensor twice. Half of the ruins forbid the
+    removed nodes from coming back in the same iteration (a one-iteration tabu), which
+    keeps the search from falling straight back into the route it ruined.
 
     References
     ----------
     G. Kobeaga, M. Merino and J. A. Lozano, *An efficient evolutionary algorithm for the
     orienteering problem*, Computers & Operations Research 90 (2018) 42-59 (the
-    insertion / 2-opt operators); H. R. Lourenco, O. Martin and T. Stutzle, *Iterated
-    local search*, Handbook of Metaheuristics, 2003.
+    insertion / 2-opt operators and the drop rule); G. Schrimpf, J. Schneider,
+    H. Stamm-Wilbrandt and G. Dueck, *Record breaking optimization results using the ruin
+    and recreate principle*, Journal of Computational Physics 159 (2000) 139-171;
+    H. R. Lourenco, O. Martin and T. Stutzle, *Iterated local search*, Handbook of
+    Metaheuristics, 2003.
 
     Examples
     --------
@@ -124,7 +159,7 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
 
 
 def improve(instance: Instance, problem: Problem, budget: float, result: Result, *,
-            seed: int = 0, iterations: int = 300) -> Result:
+            seed: int = 0, iterations: int = 2000) -> Result:
     """Run the ILS from ``result``'s route; the returned route is never worse."""
     if result.route is None:
         return result

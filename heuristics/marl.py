@@ -17,7 +17,10 @@ the episode is reinforced. Deviations (``docs/deviations.md``):
 - the execution stage picks the argmax-``Q`` node among unvisited budget-feasible nodes
   that add packets, then goes to the end node (the thesis's argmax over all nodes can
   revisit nodes and break the budget); the result is the better of that route and the
-  best agent route seen while learning.
+  best agent route seen while learning;
+- both routes are then polished by local search (2-opt, Or-opt, insertion into the freed
+  budget, 1-1 exchanges), as ant-colony methods customarily are (``local_search=False``
+  returns the learned routes untouched).
 """
 
 from __future__ import annotations
@@ -30,7 +33,9 @@ from dcr_opt.instance import Instance
 from dcr_opt.registry import register_method
 from dcr_opt.solution import Problem, Result
 
-from .common import slack_budget
+from .common import csr, slack_budget
+from .ils import local_optimum
+from .local_search import route_cost, route_value
 
 #: With the thesis's W = 10,000, a route collecting every packet is reinforced by half
 #: the initial Q value (``W / REWARD_SCALE * Q0``).
@@ -245,25 +250,19 @@ def _execute(q, dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors
     return route[:k + 1].copy(), prize
 
 
-def _csr(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    rows, cols = np.nonzero(mask)
-    ptr = np.zeros(mask.shape[0] + 1, dtype=np.int64)
-    np.add.at(ptr, rows + 1, 1)
-    return np.cumsum(ptr), cols.astype(np.int64)
-
-
 def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
                episodes: int = 10_000, agents: int = 10, alpha: float = 0.1,
                gamma: float = 0.3, q0: float = 0.5, delta: float = 1.0, beta: float = 2.0,
-               w: float = 10_000.0, reward: str = "scaled") -> list[int]:
+               w: float = 10_000.0, reward: str = "scaled", local_search: bool = True
+               ) -> list[int]:
     """Route (indices, start to end) learned by MARL; see the module docstring."""
     if reward not in ("scaled", "thesis"):
         raise DcrError(f"reward must be 'scaled' or 'thesis', got {reward!r}")
     if episodes < 0 or agents < 1:
         raise ValueError("episodes must be >= 0 and agents >= 1")
     cover = instance.covers if problem is Problem.CSP else np.eye(instance.size, dtype=bool)
-    cov_ptr, cov_idx = _csr(cover)
-    rev_ptr, rev_idx = _csr(cover.T)
+    cov_ptr, cov_idx = csr(cover)
+    rev_ptr, rev_idx = csr(cover.T)
     dist = np.ascontiguousarray(instance.dist, dtype=np.float64)
     packets = instance.packets.astype(np.float64)
     mask = np.zeros(instance.size, dtype=np.bool_)
@@ -275,19 +274,23 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
                                        beta, w, reward == "thesis", seed)
     executed, exec_prize = _execute(q, dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t,
                                     mask, cap)
-    if episodes > 0 and learned_prize > exec_prize:
-        return [int(v) for v in learned]
-    return [int(v) for v in executed]
+    routes = [[int(v) for v in executed]]
+    if episodes > 0:
+        routes.append([int(v) for v in learned])
+    if local_search:
+        routes = [local_optimum(instance, problem, budget, r) for r in routes]
+    dist = instance.dist
+    return max(routes, key=lambda r: (route_value(instance, problem, r), -route_cost(dist, r)))
 
 
 @register_method("marl", kind="heuristic", randomized=True,
                  options=("seed", "episodes", "agents", "alpha", "gamma", "q0", "delta", "beta",
-                          "w", "reward"),
+                          "w", "reward", "local_search"),
                  summary="Thesis Algorithm 3: multi-agent Q-learning (numba-compiled)")
 def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
          episodes: int = 10_000, agents: int = 10, alpha: float = 0.1, gamma: float = 0.3,
          q0: float = 0.5, delta: float = 1.0, beta: float = 2.0, w: float = 10_000.0,
-         reward: str = "scaled") -> Result:
+         reward: str = "scaled", local_search: bool = True) -> Result:
     """Multi-agent reinforcement learning for BC-TSP / BC-CSP (thesis Algorithm 3).
 
     Parameters
@@ -301,6 +304,10 @@ def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     reward
         ``"scaled"`` (default): delayed reward ``(W / 20000) * Q0 * P / P_all``;
         ``"thesis"``: the thesis's ``W / P`` (no reward when ``P = 0``).
+    local_search
+        Polish the executed and the best learned route with 2-opt, Or-opt, insertion and
+        1-1 exchanges (:func:`dcr_opt.heuristics.ils.local_optimum`) and return the better
+        (default ``True``; ``False`` is the thesis's algorithm alone).
 
     Returns
     -------
@@ -315,7 +322,10 @@ def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     References
     ----------
     Thesis, chapter 5 (``../shared/seed``); L. M. Gambardella and M. Dorigo, *Ant-Q: a
-    reinforcement learning approach to the traveling salesman problem*, ICML 1995.
+    reinforcement learning approach to the traveling salesman problem*, ICML 1995;
+    M. Dorigo and L. M. Gambardella, *Ant colony system: a cooperative learning approach
+    to the traveling salesman problem*, IEEE Trans. Evolutionary Computation 1 (1997)
+    53-66 (local search on the ants' tours).
 
     Examples
     --------
@@ -326,8 +336,8 @@ def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     """
     route = marl_route(instance, problem, budget, seed=seed, episodes=episodes, agents=agents,
                        alpha=alpha, gamma=gamma, q0=q0, delta=delta, beta=beta, w=w,
-                       reward=reward)
+                       reward=reward, local_search=local_search)
     stats = dict(seed=seed, episodes=episodes, agents=agents, alpha=alpha, gamma=gamma, q0=q0,
-                 delta=delta, beta=beta, w=w, reward=reward)
+                 delta=delta, beta=beta, w=w, reward=reward, local_search=local_search)
     return Result.from_route(instance, problem, budget, instance.to_ids(route), method="marl",
                              stats=stats)

@@ -73,10 +73,18 @@ def _var_value(v: Any) -> float:
 
 @contextlib.contextmanager
 def _log_to_stderr(enabled: bool):
-    if enabled:
-        with contextlib.redirect_stdout(sys.stderr):
-            yield
-    else:
+    """Send what Pyomo echoes of a solver log to standard error.
+
+    Pyomo captures file descriptors 1 and 2 while HiGHS runs and copies the log to
+    ``sys.stdout``; that copy goes to a duplicate of descriptor 2, not to ``sys.stderr``
+    itself, which would write back into the captured pipe (and hang).
+    """
+    if not enabled:
+        yield
+        return
+    sys.stderr.flush()
+    with os.fdopen(os.dup(sys.stderr.fileno()), "w", buffering=1) as err, \
+            contextlib.redirect_stdout(err):
         yield
 
 
@@ -123,6 +131,7 @@ class HighsBackend:
                      "update_named_expressions", "update_objective"):
             setattr(uc, flag, False)
         self._incumbents: list[Incumbent] = []
+        self._reduced: ValueOf | None = None
         self._t0 = 0.0
         self._stop_when: Callable[[ValueOf], bool] | None = None
         self._min_time = 0.0
@@ -171,9 +180,22 @@ class HighsBackend:
         finally:
             self.opt.highs_options["solve_relaxation"] = False
         if res.best_feasible_objective is None:
+            self._reduced = None
             return None, None
         sol = self.opt._solver_model.getSolution()
+        self._reduced = self._column_values(sol.col_dual)
         return float(res.best_feasible_objective), self._column_values(sol.col_value)
+
+    def reduced_costs(self) -> ValueOf | None:
+        """Reduced costs of the last LP relaxation solved (None without one)."""
+        return self._reduced
+
+    def fix_to_zero(self, variables: list[Any]) -> None:
+        """Set the upper bound of ``variables`` to 0 in the model and in HiGHS."""
+        for v in variables:
+            v.setub(0)
+        if variables:
+            self.opt.update_variables(variables)
 
     def solve_mip(self, time_limit: float | None, warm_start: bool,
                   stop_when: Callable[[ValueOf], bool] | None = None,
@@ -282,6 +304,14 @@ class CbcBackend:
         finally:
             quiet.setLevel(level)
         return float(pyo.value(self.model.packets))
+
+    def reduced_costs(self) -> ValueOf | None:
+        """CBC's LP duals are not read back: no reduced-cost fixing with CBC."""
+        return None
+
+    def fix_to_zero(self, variables: list[Any]) -> None:
+        for v in variables:  # each solve writes the model anew
+            v.setub(0)
 
     def solve_lp(self) -> tuple[float | None, ValueOf | None]:
         ints = [v for v in self.model.component_data_objects(pyo.Var, active=True)

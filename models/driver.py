@@ -134,17 +134,17 @@ class _Best:
 
 def _repair(instance: Instance, problem: Problem, budget: float,
             route: list[int] | None) -> list[int] | None:
-    from dcr_opt.heuristics.local_search import drop_to_budget, polish
+    from dcr_opt.heuristics.ils import local_optimum
 
     if route is None:
         return None
-    return polish(instance, problem, budget, drop_to_budget(instance, problem, budget, route))
+    return local_optimum(instance, problem, budget, route)
 
 
 def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget: float, *,
                 solver: str = "highs", time_limit: float | None = None, mip_gap: float = 0.0,
                 threads: int = 1, seed: int = 0, verbose: bool = False, warm_start: Any = None,
-                root_rounds: int = 100) -> Result:
+                root_rounds: int = 1000) -> Result:
     """Solve one case exactly with ``form`` on ``solver``; see the module docstring."""
     if time_limit is not None and not (time_limit > 0):
         raise DcrError(f"time limit must be > 0 seconds, got {time_limit}")
@@ -173,14 +173,35 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
     opts = SolverOptions(time_limit, mip_gap, threads, seed, verbose)
     backend = spec.factory(m, opts)
 
+    fixed: list[Any] = []
+    fixed_ids: set[int] = set()
+
+    def fix_by_reduced_cost(bound: float | None, vals: ValueOf | None,
+                            reduced: ValueOf | None) -> None:
+        """Fix to 0 every x and y at 0 in an LP relaxation (value ``bound``) whose reduced
+        cost shows that a route using it collects at most the best route's packets."""
+        if bound is None or vals is None or reduced is None or best.objective is None:
+            return
+        slack = bound - best.objective - 1 + 1e-3
+        new = [v for comp in (m.x, m.y) for v in comp.values()
+               if id(v) not in fixed_ids and v.ub is not None and v.ub > 0
+               and vals(v) < 1e-9 and abs(reduced(v)) > slack]
+        backend.fix_to_zero(new)
+        fixed.extend(new)
+        fixed_ids.update(id(v) for v in new)
+        stats["fixed_by_reduced_cost"] = len(fixed)
+
     lp, values = backend.solve_lp()
     stats["root_lp_bound"] = lp
     root = lp
+    last_lp = (lp, values, backend.reduced_costs())
     if form.separate is not None and values is not None:
         for _ in range(root_rounds):
             if deadline is not None and time.perf_counter() > t0 + 0.5 * time_limit:
                 notes.append("root cutting planes stopped at half the time limit")
                 break
+            if stats["rounds"] % 10 == 0:
+                fix_by_reduced_cost(*last_lp)
             cuts = form.separate(m, values)
             if not cuts:
                 break
@@ -191,7 +212,10 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
             if values is None:
                 break
             root = lp
-    stats["root_bound"] = root
+            last_lp = (lp, values, backend.reduced_costs())
+    # With fixings the LP only holds routes better than the best one: max() keeps it valid.
+    stats["root_bound"] = root if best.objective is None or root is None else max(
+        root, float(best.objective))
     best.tighten(root)
 
     def absorb(val: ValueOf, cuts: set[tuple[frozenset[int], int]]) -> bool:
@@ -213,9 +237,12 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
         remaining = None if deadline is None else deadline - time.perf_counter()
         if remaining is not None and remaining <= 0.05:
             break
+        fix_by_reduced_cost(*last_lp)
         start = best.route is not None
         if start:
             form.set_start(m, best.route)
+            # A start that uses a fixed variable is not feasible for the restricted MIP.
+            start = not any((v.value or 0) > 0.5 for v in fixed)
         # Interrupt a MIP whose incumbent has a subtour once it ran min_time (doubling).
         out: MipOutcome = backend.solve_mip(remaining, start, stop_when=has_subtour,
                                             min_time=patience)
@@ -225,7 +252,10 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
         if out.status == "error":
             notes.append(f"solver ended with {out.message}")
         if out.status == "infeasible":
-            notes.append("the MIP is infeasible")
+            if fixed and best.objective is not None:
+                best.tighten(best.objective)  # nothing better outside the fixed variables
+            else:
+                notes.append("the MIP is infeasible")
             break
         new_cuts: set[tuple[frozenset[int], int]] = set()
         for inc in out.incumbents:

@@ -121,8 +121,25 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
 
 
 def add_gsec(m: pyo.ConcreteModel, subset: frozenset[int], k: int) -> Any:
-    """Add ``x(delta(S)) >= 2 y[k]`` for a set ``S`` of sensors and ``k`` in ``S``; return it."""
-    cut = [e for e in m.E if (e[0] in subset) != (e[1] in subset)]
+    """Add the GSEC of a set ``S`` of sensors and ``k`` in ``S``; return it.
+
+    ``x(delta(S)) >= 2 y[k]`` or, when it has fewer terms, the equivalent (by the degree
+    equations) ``x(E(S)) <= y(S) - y[k]``: a small ``S`` in a large graph has far fewer
+    inner edges than cut edges, and sparse rows keep every LP of the cut loop fast.
+    Edges fixed to 0 are left out of the row.
+    """
+    cut, inner = [], []
+    for e in m.E:
+        if m.x[e].ub == 0:  # fixed to 0 (reduced-cost fixing): the term is 0
+            continue
+        a, b = e[0] in subset, e[1] in subset
+        if a != b:
+            cut.append(e)
+        elif a:
+            inner.append(e)
+    if len(inner) + len(subset) < len(cut):
+        return m.gsec.add(sum(m.x[e] for e in inner)
+                          <= sum(m.y[v] for v in sorted(subset) if v != k))
     return m.gsec.add(sum(m.x[e] for e in cut) >= 2 * m.y[k])
 
 

@@ -15,8 +15,9 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
 
     For each stop ``k`` with ``y[k] > eps`` (largest first) a maximum flow from the start
     (merged with the end when they differ) to ``k`` on the support graph gives a minimum
-    cut; if its value is below ``2 y[k] - eps`` the sink side ``S`` yields a violated cut.
-    Stops inside a set already found this round are skipped.
+    cut; if its value is below ``2 y[k] - eps``, ``S``, the component of ``k`` in the
+    support graph on the sink side, yields a violated cut. Stops inside a set already
+    found this round are skipped.
 
     Notes
     -----
@@ -39,7 +40,10 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
             continue
         value, (_, sink_side) = nx.minimum_cut(g, src, k)
         if value < 2 * yk - eps:
-            subset = frozenset(sink_side) - {data.s, data.t}
+            # Keep k's component of the sink side: dropping the others (unvisited nodes
+            # among them) never lowers the violation, and a small S gives a sparse row.
+            inside = g.subgraph(sink_side - {data.s, data.t})
+            subset = frozenset(nx.node_connected_component(inside, k))
             found.append((subset, k))
             covered |= subset
     return found

@@ -136,3 +136,55 @@ def test_cli_csp_lazy_json(capsys):
     d = json.loads(capsys.readouterr().out)
     assert code == 0 and d["validated"] and d["bound"] is not None and d["status"] == "optimal"
     assert d["objective"] <= d["bound"]
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_reduced_cost_fixing_keeps_the_optimum(problem):
+    fixed = 0
+    for name in sorted(CASES):
+        inst, budget = CASES[name]
+        r = solve(inst, problem, budget, "lazy", time_limit=120, warm_start="ils")
+        assert r.status is Status.OPTIMAL and r.objective == optimum(name, problem)
+        fixed += r.stats.get("fixed_by_reduced_cost", 0)
+    assert fixed > 0  # the fixing ran, and the optimum survived it
+
+
+def test_gsec_rows_are_sparse_and_cut_off_subtours():
+    import pyomo.environ as pyo
+    from pyomo.core.expr.visitor import identify_variables
+
+    from dcr_opt.models import lazy
+
+    inst, budget = CASES["n12-s0"]
+    m = lazy.build_model(inst, "tsp", budget)
+    a, b, c = list(m.V)[:3]
+    assert {(a, b), (b, c), (a, c)} <= set(m.E)
+    small = lazy.add_gsec(m, frozenset({a, b, c}), a)
+    assert len(list(identify_variables(small.body))) <= 5  # 3 inner edges, y_b, y_c
+    big = lazy.add_gsec(m, frozenset(m.V), a)
+    # All sensors: the cut form x(delta(S)) >= 2 y_a (depot edges and y_a) is the sparser.
+    assert len(list(identify_variables(big.body))) <= len(m.V) + 1
+    # The integer subtour a-b-c-a, depot unused, violates both rows.
+    for v in m.component_data_objects(pyo.Var):
+        v.set_value(0)
+    for e in ((a, b), (b, c), (a, c)):
+        m.x[min(e), max(e)].set_value(1)
+    for v in (a, b, c):
+        m.y[v].set_value(1)
+    for row in (small, big):
+        lo, up, body = row.lower, row.upper, pyo.value(row.body)
+        assert (lo is not None and body < pyo.value(lo)) or (up is not None
+                                                              and body > pyo.value(up))
+
+
+def test_verbose_log_goes_to_stderr_without_hanging(tmp_path):
+    import subprocess
+    import sys
+
+    err = tmp_path / "log.txt"
+    with open(err, "w") as fh:
+        proc = subprocess.run([sys.executable, "-m", "dcr_opt.cli", "solve", "@example",
+                               "--budget", "60Wh", "--method", "lazy", "--verbose"],
+                              stdout=subprocess.PIPE, stderr=fh, text=True, timeout=120)
+    assert proc.returncode == 0 and "status optimal" in proc.stdout
+    assert "HiGHS" in err.read_text()
