@@ -71,6 +71,7 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     """
     if iterations < 0:
         raise ValueError("iterations must be >= 0")
+    t_end = None if time_limit is None else time.perf_counter() + time_limit
     dist, cand, cov_ptr, cov_idx, packets = _kernel_data(instance, problem)
     near = _nearest(dist)
     cap = slack_budget(budget)
@@ -88,17 +89,20 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
             ) > (route_value(instance, problem, start), -route_cost(dist, start)):
         best[:] = cur
         best_k = cur_k
-    t_end = None if time_limit is None else time.perf_counter() + time_limit
     stale, done = 0, 0
-    chunk = 25 if time_limit is not None else iterations
+    chunk = 1 if time_limit is not None else iterations  # with a limit: chunks of ~0.05 s
     while done < iterations:
-        if t_end is not None and time.perf_counter() > t_end:
+        t = time.perf_counter()
+        if t_end is not None and t > t_end:
             break
         step = min(chunk, iterations - done)
         cur_k, best_k, stale = rk.ils_chunk(cur, cur_k, best, best_k, step, stale, cap, dist,
                                             cand, near, cov_ptr, cov_idx, packets, max_stale,
                                             threshold, tabu)
         done += step
+        if time_limit is not None:
+            per = (time.perf_counter() - t) / step
+            chunk = max(1, min(1000, int(0.05 / max(per, 1e-9))))
     return [int(v) for v in best[:best_k]]
 
 
@@ -118,7 +122,9 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     iterations
         Ruin-and-recreate iterations (default 2000, about half a second at 100 sensors).
     time_limit
-        Optional cap in seconds; with it the result can depend on the machine's speed.
+        Optional cap in seconds on the whole run, checked between iterations (one
+        iteration at n = 1000 can take up to about a second); with it the result can
+        depend on the machine's speed.
 
     Returns
     -------

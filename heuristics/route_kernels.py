@@ -30,23 +30,26 @@ def route_len(route, k, dist):
 
 
 @numba.njit(cache=True)
-def gain_of(u, cnt, cov_ptr, cov_idx, packets):
+def packets_at_count(u, level, cnt, cov_ptr, cov_idx, packets):
+    """Packets of the locations ``u`` collects that exactly ``level`` stops collect now."""
     g = 0.0
     for a in range(cov_ptr[u], cov_ptr[u + 1]):
         j = cov_idx[a]
-        if cnt[j] == 0:
+        if cnt[j] == level:
             g += packets[j]
     return g
 
 
 @numba.njit(cache=True)
+def gain_of(u, cnt, cov_ptr, cov_idx, packets):
+    """What adding stop ``u`` would collect (its locations nobody collects yet)."""
+    return packets_at_count(u, 0, cnt, cov_ptr, cov_idx, packets)
+
+
+@numba.njit(cache=True)
 def loss_of(v, cnt, cov_ptr, cov_idx, packets):
-    g = 0.0
-    for a in range(cov_ptr[v], cov_ptr[v + 1]):
-        j = cov_idx[a]
-        if cnt[j] == 1:
-            g += packets[j]
-    return g
+    """What removing stop ``v`` would lose (its locations only it collects)."""
+    return packets_at_count(v, 1, cnt, cov_ptr, cov_idx, packets)
 
 
 @numba.njit(cache=True)

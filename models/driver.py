@@ -6,6 +6,10 @@ lazy-constraint callback does not fire today (``../shared/notes/solver-facts.md`
 1. LP relaxation without subtour cuts: ``root_lp_bound``.
 2. Root cutting planes: GSECs separated from fractional LP solutions by minimum
    ``s``-``k`` cuts (max-flow), LP re-solved, until none is violated (``root_bound``).
+   Every 10 rounds and before each MIP, reduced-cost fixing: an ``x`` or ``y`` at 0 in the
+   last LP whose reduced cost shows that using it cannot beat the best route by one packet
+   is fixed to 0 (then the MIP holds only better routes; a start that uses a fixed
+   variable is not passed).
 3. Re-solve loop: each MIP is a relaxation of the problem, so its dual bound is a valid
    upper bound (the smallest is kept). Subtours of its solution and of every improving
    incumbent seen by the callback become GSECs; the depot's cycle of an infeasible
