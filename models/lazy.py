@@ -193,7 +193,11 @@ def _walk(g: nx.MultiGraph, data: FormulationData) -> list[int] | None:
 
 
 def set_start(m: pyo.ConcreteModel, route: Sequence[int]) -> None:
-    """Set variable values to a route (instance indices from start to end)."""
+    """Set variable values to a route (instance indices from start to end).
+
+    Bounds are not checked: the driver may have fixed some of the route's variables to 0
+    (reduced-cost fixing) and then does not pass the values on as a MIP start.
+    """
     data: FormulationData = m.dcr
     for v in m.x.values():
         v.set_value(0)
@@ -203,9 +207,9 @@ def set_start(m: pyo.ConcreteModel, route: Sequence[int]) -> None:
         e = (i, j) if (i, j) in m.x else (j, i)
         if e not in m.x:
             raise KeyError(f"edge {i}-{j} is not in the model")
-        m.x[e].set_value(m.x[e].value + 1)
+        m.x[e].set_value(m.x[e].value + 1, skip_validation=True)
     for v in route[1:-1]:
-        m.y[v].set_value(1)
+        m.y[v].set_value(1, skip_validation=True)
     if data.closed:
         m.y0.set_value(1 if len(route) > 2 else 0)
     set_cover_start(m, data)

@@ -153,7 +153,11 @@ def route_from_values(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float]
 
 
 def set_start(m: pyo.ConcreteModel, route: Sequence[int]) -> None:
-    """Set variable values to the route (instance indices from start to end)."""
+    """Set variable values to the route (instance indices from start to end).
+
+    Bounds are not checked: the driver may have fixed some of the route's variables to 0
+    (reduced-cost fixing) and then does not pass the values on as a MIP start.
+    """
     data: FormulationData = m.dcr
     end = end_label(data)
     for v in m.x.values():
@@ -166,9 +170,9 @@ def set_start(m: pyo.ConcreteModel, route: Sequence[int]) -> None:
     for pos, (i, j) in enumerate(zip(labels[:-1], labels[1:], strict=True)):
         if (i, j) not in m.x:
             raise KeyError(f"arc {i}->{j} is not in the model")
-        m.x[i, j].set_value(1)
+        m.x[i, j].set_value(1, skip_validation=True)
         if j != end:
-            m.y[j].set_value(1)
+            m.y[j].set_value(1, skip_validation=True)
             m.u[j].set_value(pos + 1)
     for k in m.V:
         if not m.y[k].value:
