@@ -7,6 +7,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
 from dcr_opt.registry import register_method
 from dcr_opt.solution import Problem, Result
@@ -61,16 +62,17 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     """Best route (indices, start to end) found by the iterated local search.
 
     Starts from ``start`` (default: Greedy 2's route), polished. Each iteration ruins a
-    copy of the current route (removes a random segment or random stops, up to half of
-    them, or inserts random nodes and drops the worst ratios back to the budget),
-    recreates it by noisy ``gain / extra`` or ``gain**2 / extra`` insertion, and polishes it
-    (2-opt, Or-opt, insertion into the freed budget, 1-1 exchanges). The copy becomes the
+    copy of the current route (removes a random segment, random stops or the stops nearest
+    a random stop, 10-50% of them; or inserts random nodes, or a node and its neighbours,
+    and drops the worst loss / saving ratios back to the budget), recreates it by noisy
+    ``gain / extra`` or ``gain**2 / extra`` insertion, and polishes it (2-opt, Or-opt,
+    insertion into the freed budget, 1-1 exchanges). The copy becomes the
     current route when it is better or within ``threshold`` of the best; after
     ``max_stale`` iterations without a new best the search restarts from the best. The
     result is never worse than ``start``. Kernels: :mod:`route_kernels` (numba).
     """
     if iterations < 0:
-        raise ValueError("iterations must be >= 0")
+        raise DcrError(f"iterations must be >= 0, got {iterations}")
     t_end = None if time_limit is None else time.perf_counter() + time_limit
     dist, cand, cov_ptr, cov_idx, packets = _kernel_data(instance, problem)
     near = _nearest(dist)

@@ -259,7 +259,7 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
     if reward not in ("scaled", "thesis"):
         raise DcrError(f"reward must be 'scaled' or 'thesis', got {reward!r}")
     if episodes < 0 or agents < 1:
-        raise ValueError("episodes must be >= 0 and agents >= 1")
+        raise DcrError(f"episodes must be >= 0 and agents >= 1, got {episodes} and {agents}")
     cover = instance.covers if problem is Problem.CSP else np.eye(instance.size, dtype=bool)
     cov_ptr, cov_idx = csr(cover)
     rev_ptr, rev_idx = csr(cover.T)

@@ -425,7 +425,7 @@ def ils_chunk(cur, cur_k, best, best_k, iters, stale, cap, dist, cand, near, cov
         k, length, a = local_search(cand_route, k, length, cap, dist, cand, inroute, blocked,
                                     cnt, cov_ptr, cov_idx, packets)
         value += a
-        if length > cap:  # cannot happen: every move keeps the budget
+        if length > cap:  # only if even the direct start-end trip breaks the budget
             continue
         if _better(value, length, best_val, best_len):
             best[:k] = cand_route[:k]

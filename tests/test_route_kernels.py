@@ -77,3 +77,13 @@ def test_marl_local_search_never_worse():
         raw = solve(inst, problem, 3000.0, "marl", seed=1, episodes=200, local_search=False)
         polished = solve(inst, problem, 3000.0, "marl", seed=1, episodes=200)
         assert polished.objective >= raw.objective
+
+
+def test_negative_iterations_and_episodes_are_clear_errors():
+    from dcr_opt.errors import DcrError
+
+    inst = generate(10, 1000, 1000, seed=1)
+    with pytest.raises(DcrError, match="iterations"):
+        solve(inst, "tsp", 2000.0, "ils", iterations=-1)
+    with pytest.raises(DcrError, match="episodes"):
+        solve(inst, "tsp", 2000.0, "marl", episodes=-1)
