@@ -316,9 +316,12 @@ def ils_chunk(cur, cur_k, best, best_k, iters, stale, cap, dist, cand, near, cov
               packets, max_stale, threshold, tabu):
     """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
 
-    Each iteration ruins a copy of the current route (a random segment, random stops,
-    or over-filling with random nodes and dropping back to the budget), recreates it by
-    noisy ratio insertion and runs :func:`local_search`. The copy replaces the current
+    Each iteration ruins a copy of the current route (removes a random segment, random
+    stops or the stops nearest a random stop, each with probability 0.2; or over-fills it
+    with random nodes, or a random node and its ``near`` neighbours, each 0.2, 2-opts it
+    and drops back to the budget); with probability ``tabu`` the removed nodes may not
+    return in that iteration. It recreates by noisy ratio insertion and runs
+    :func:`local_search`. The copy replaces the current
     route when it is better, or within ``threshold`` (relative) of the best; after
     ``max_stale`` iterations without a new best the search restarts from the best.
     Returns ``(cur_k, best_k, stale)``; the arrays are updated in place.
