@@ -51,6 +51,11 @@ class Collector:
         return added
 
 
+def collects(instance: Instance, problem: Problem) -> np.ndarray:
+    """``m[i, j]``: a stop at ``i`` collects location ``j`` (BC-TSP: only ``i`` itself)."""
+    return instance.covers if problem is Problem.CSP else np.eye(instance.size, dtype=bool)
+
+
 def feasible_mask(instance: Instance, here: int, remaining: float,
                   unvisited: np.ndarray) -> np.ndarray:
     """Budget-feasible nodes: unvisited ``u`` with ``d(here, u) + d(u, end) <= remaining``."""

@@ -13,7 +13,7 @@ from dcr_opt.registry import register_method
 from dcr_opt.solution import Problem, Result
 
 from . import route_kernels as rk
-from .common import csr, slack_budget
+from .common import collects, csr, slack_budget
 from .greedy import greedy2_route
 from .local_search import route_cost, route_value
 
@@ -23,7 +23,7 @@ NEIGHBOURS = 20
 
 def _kernel_data(instance: Instance, problem: Problem):
     """CSR of what each stop collects, float packets, candidate stops (see route_kernels)."""
-    cover = instance.covers if problem is Problem.CSP else np.eye(instance.size, dtype=bool)
+    cover = collects(instance, problem)
     cov_ptr, cov_idx = csr(cover)
     packets = instance.packets.astype(np.float64)
     sensors = instance.sensors

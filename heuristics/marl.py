@@ -33,7 +33,7 @@ from dcr_opt.instance import Instance
 from dcr_opt.registry import register_method
 from dcr_opt.solution import Problem, Result
 
-from .common import csr, slack_budget
+from .common import collects, csr, slack_budget
 from .ils import local_optimum
 from .local_search import route_cost, route_value
 
@@ -260,7 +260,7 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
         raise DcrError(f"reward must be 'scaled' or 'thesis', got {reward!r}")
     if episodes < 0 or agents < 1:
         raise DcrError(f"episodes must be >= 0 and agents >= 1, got {episodes} and {agents}")
-    cover = instance.covers if problem is Problem.CSP else np.eye(instance.size, dtype=bool)
+    cover = collects(instance, problem)
     cov_ptr, cov_idx = csr(cover)
     rev_ptr, rev_idx = csr(cover.T)
     dist = np.ascontiguousarray(instance.dist, dtype=np.float64)

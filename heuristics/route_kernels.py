@@ -182,6 +182,23 @@ def remove_at(route, k, pos):
 
 
 @numba.njit(cache=True)
+def put_in(route, k, pos, u, inroute, cnt, cov_ptr, cov_idx, packets):
+    """Make ``u`` a stop after ``route[pos]``; return ``(k, value added)``."""
+    k = insert_at(route, k, pos, u)
+    inroute[u] = True
+    return k, add_stop(u, cnt, cov_ptr, cov_idx, packets, 1)
+
+
+@numba.njit(cache=True)
+def take_out(route, k, pos, inroute, cnt, cov_ptr, cov_idx, packets):
+    """Remove the stop at ``route[pos]``; return ``(k, the stop, value lost)``."""
+    v = route[pos]
+    k = remove_at(route, k, pos)
+    inroute[v] = False
+    return k, v, -add_stop(v, cnt, cov_ptr, cov_idx, packets, -1)
+
+
+@numba.njit(cache=True)
 def fill(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr, cov_idx, packets,
          noise, power):
     """Insert by best ``gain**power / extra`` (times ``U(1-noise, 1+noise)``) while it fits.
@@ -207,10 +224,9 @@ def fill(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr, cov_
                 best_r, best_u, best_pos, best_extra = r, u, pos, extra
         if best_u < 0:
             break
-        k = insert_at(route, k, best_pos, best_u)
+        k, a = put_in(route, k, best_pos, best_u, inroute, cnt, cov_ptr, cov_idx, packets)
         length += best_extra
-        inroute[best_u] = True
-        added += add_stop(best_u, cnt, cov_ptr, cov_idx, packets, 1)
+        added += a
     return k, length, added
 
 
@@ -227,11 +243,9 @@ def drop_to(route, k, length, cap, dist, inroute, cnt, cov_ptr, cov_idx, packets
             r = loss_of(v, cnt, cov_ptr, cov_idx, packets) / max(saving, EPS)
             if r < best_r:
                 best_r, best_p, best_s = r, p, saving
-        v = route[best_p]
-        k = remove_at(route, k, best_p)
+        k, _, loss = take_out(route, k, best_p, inroute, cnt, cov_ptr, cov_idx, packets)
         length -= best_s
-        inroute[v] = False
-        lost -= add_stop(v, cnt, cov_ptr, cov_idx, packets, -1)
+        lost += loss
     return k, length, lost
 
 
@@ -240,19 +254,16 @@ def replace(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr, c
             packets):
     """1-1 exchanges: swap a stop for an unvisited node when the value grows and it fits.
 
-    Returns ``(k, length, value added, changed)``; first improvement over the stops,
-    best exchange for each stop.
+    Returns ``(k, length, value added)``; first improvement over the stops, best
+    exchange for each stop.
     """
     added = 0.0
-    changed = False
     p = 1
     while p < k - 1:
         v = route[p]
         a, b = route[p - 1], route[p + 1]
         saving = dist[a, v] + dist[v, b] - dist[a, b]
-        loss = -add_stop(v, cnt, cov_ptr, cov_idx, packets, -1)
-        k = remove_at(route, k, p)
-        inroute[v] = False
+        k, _, loss = take_out(route, k, p, inroute, cnt, cov_ptr, cov_idx, packets)
         base = length - saving
         best_g, best_u, best_pos, best_extra = loss + EPS, -1, -1, 0.0
         for u in cand:
@@ -267,18 +278,14 @@ def replace(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr, c
             if g > best_g or extra < best_extra:
                 best_g, best_u, best_pos, best_extra = g, u, pos, extra
         if best_u >= 0:
-            k = insert_at(route, k, best_pos, best_u)
-            inroute[best_u] = True
-            add_stop(best_u, cnt, cov_ptr, cov_idx, packets, 1)
+            k, gain = put_in(route, k, best_pos, best_u, inroute, cnt, cov_ptr, cov_idx,
+                             packets)
             length = base + best_extra
-            added += best_g - loss
-            changed = True
+            added += gain - loss
         else:
-            k = insert_at(route, k, p - 1, v)
-            inroute[v] = True
-            add_stop(v, cnt, cov_ptr, cov_idx, packets, 1)
+            k, _ = put_in(route, k, p - 1, v, inroute, cnt, cov_ptr, cov_idx, packets)
         p += 1
-    return k, length, added, changed
+    return k, length, added
 
 
 @numba.njit(cache=True)
@@ -295,8 +302,8 @@ def local_search(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_p
         length = route_len(route, k, dist)
         k, length, a1 = fill(route, k, length, cap, dist, cand, inroute, blocked, cnt,
                              cov_ptr, cov_idx, packets, 0.0, 1.0)
-        k, length, a2, _ = replace(route, k, length, cap, dist, cand, inroute, blocked, cnt,
-                                   cov_ptr, cov_idx, packets)
+        k, length, a2 = replace(route, k, length, cap, dist, cand, inroute, blocked, cnt,
+                                cov_ptr, cov_idx, packets)
         value_added += a1 + a2
         if a1 + a2 <= 0.0:
             break
@@ -353,19 +360,17 @@ def ils_chunk(cur, cur_k, best, best_k, iters, stale, cap, dist, cand, near, cov
             if kind < 0.2:  # a random segment
                 first = 1 + np.random.randint(0, m - size + 1)
                 for _r in range(size):
-                    v = cand_route[first]
-                    k = remove_at(cand_route, k, first)
-                    inroute[v] = False
+                    k, v, loss = take_out(cand_route, k, first, inroute, cnt, cov_ptr,
+                                          cov_idx, packets)
                     blocked[v] = use_tabu
-                    value += add_stop(v, cnt, cov_ptr, cov_idx, packets, -1)
+                    value -= loss
             elif kind < 0.4:  # random stops
                 for _r in range(size):
                     p = 1 + np.random.randint(0, k - 2)
-                    v = cand_route[p]
-                    k = remove_at(cand_route, k, p)
-                    inroute[v] = False
+                    k, v, loss = take_out(cand_route, k, p, inroute, cnt, cov_ptr, cov_idx,
+                                          packets)
                     blocked[v] = use_tabu
-                    value += add_stop(v, cnt, cov_ptr, cov_idx, packets, -1)
+                    value -= loss
             else:  # the stops nearest to a random stop
                 c = cand_route[1 + np.random.randint(0, m)]
                 removed = 0
@@ -375,13 +380,13 @@ def ils_chunk(cur, cur_k, best, best_k, iters, stale, cap, dist, cand, near, cov
                     v = c if a < 0 else near[c, a]
                     if not inroute[v] or v == cand_route[0] or v == cand_route[k - 1]:
                         continue
-                    for p in range(1, k - 1):
-                        if cand_route[p] == v:
-                            k = remove_at(cand_route, k, p)
-                            break
-                    inroute[v] = False
+                    p = 1
+                    while cand_route[p] != v:  # v is a stop, so this ends before k - 1
+                        p += 1
+                    k, _, loss = take_out(cand_route, k, p, inroute, cnt, cov_ptr, cov_idx,
+                                          packets)
                     blocked[v] = use_tabu
-                    value += add_stop(v, cnt, cov_ptr, cov_idx, packets, -1)
+                    value -= loss
                     removed += 1
         else:  # over-fill with random nodes (or a random node's neighbours), drop to budget
             nf = 0
@@ -412,9 +417,9 @@ def ils_chunk(cur, cur_k, best, best_k, iters, stale, cap, dist, cand, near, cov
                     if inroute[u]:
                         continue
                     _, pos = cheapest_position(u, cand_route, k, dist)
-                    k = insert_at(cand_route, k, pos, u)
-                    inroute[u] = True
-                    value += add_stop(u, cnt, cov_ptr, cov_idx, packets, 1)
+                    k, a = put_in(cand_route, k, pos, u, inroute, cnt, cov_ptr, cov_idx,
+                                  packets)
+                    value += a
                 two_opt(cand_route, k, dist)
                 length = route_len(cand_route, k, dist)
                 k, length, lost = drop_to(cand_route, k, length, cap, dist, inroute, cnt,

@@ -18,7 +18,7 @@ from dcr_opt.instance import Instance
 from dcr_opt.registry import register_method
 from dcr_opt.solution import Problem, Result
 
-from .common import Collector, slack_budget
+from .common import Collector, collects, slack_budget
 from .local_search import insertion_costs, route_cost, two_opt
 
 
@@ -27,7 +27,7 @@ def yang_route(instance: Instance, problem: Problem, budget: float, *,
     """Route (indices, start to end) of the budget-constrained spanning-tree covering."""
     dist = instance.dist
     col = Collector(instance, problem)
-    covers = instance.covers if problem is Problem.CSP else np.eye(instance.size, dtype=bool)
+    covers = collects(instance, problem)
     route = [instance.start, instance.end]
     length = route_cost(dist, route)
     cap = slack_budget(budget)
