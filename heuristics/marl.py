@@ -286,7 +286,7 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
 @register_method("marl", kind="heuristic", randomized=True,
                  options=("seed", "episodes", "agents", "alpha", "gamma", "q0", "delta", "beta",
                           "w", "reward", "local_search"),
-                 summary="Thesis Algorithm 3: multi-agent Q-learning (numba-compiled)")
+                 summary="Thesis Algorithm 3: multi-agent Q-learning (numba), then local search")
 def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
          episodes: int = 10_000, agents: int = 10, alpha: float = 0.1, gamma: float = 0.3,
          q0: float = 0.5, delta: float = 1.0, beta: float = 2.0, w: float = 10_000.0,

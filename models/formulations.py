@@ -16,4 +16,5 @@ LAZY = Formulation("lazy", lazy.build_model, lazy.set_start, lazy.route_from_val
 
 register_formulation(MTZ, "MTZ formulation (thesis ILP, corrected), one MIP solve")
 register_formulation(MTZ_DL, "MTZ with Desrochers-Laporte lifting, one MIP solve")
-register_formulation(LAZY, "Undirected formulation with GSECs: root cuts + re-solve loop")
+register_formulation(LAZY, "Undirected formulation with GSECs: root cuts, reduced-cost fixing,"
+                           " re-solve loop")
