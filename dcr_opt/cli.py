@@ -19,7 +19,7 @@ from .formats import FORMATS
 from .formats.json_format import dumps
 from .generator import PRESETS, generate, generate_preset
 from .registry import methods, solvers
-from .solution import Problem, evaluate
+from .solution import Problem, Status, evaluate
 from .solve import resolve_budget, solve
 from .sources import INSTANCE_HELP, load_instance
 
@@ -34,7 +34,9 @@ def _robot(args: argparse.Namespace) -> RobotModel:
         if args.mass is None or args.crr is None:
             raise DcrError("--robot rolling needs --mass KG and --crr COEFFICIENT")
         return RollingResistance(args.mass, args.crr)
-    return FlatRate(args.joules_per_metre) if args.joules_per_metre else DEFAULT_ROBOT
+    if args.joules_per_metre is not None:
+        return FlatRate(args.joules_per_metre)
+    return DEFAULT_ROBOT
 
 
 def _add_instance_args(p: argparse.ArgumentParser) -> None:
@@ -71,7 +73,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         print(json.dumps(result.to_dict(), indent=2 if args.pretty else None))
     else:
         print(result.summary())
-    return 0
+    return 1 if result.status is Status.ERROR else 0
 
 
 def cmd_validate(args: argparse.Namespace) -> int:
@@ -109,10 +111,24 @@ def cmd_generate(args: argparse.Namespace) -> int:
                         else 500.0, budget=args.budget, name=args.name)
     text = dumps(inst)
     if args.output:
-        Path(args.output).write_text(text, encoding="utf-8")
+        target = Path(args.output)
+        if target.is_dir():
+            raise DcrError(f"-o {target}: is a folder (give a file name)")
+        if not target.parent.is_dir():
+            raise DcrError(f"-o {target}: folder {target.parent} does not exist")
+        target.write_text(text, encoding="utf-8")
     else:
         sys.stdout.write(text)
     return 0
+
+
+def out_dir(path: str | Path) -> Path:
+    """An output folder, made if missing; a one-line error when a file is in the way."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise DcrError(f"--out {p}: a file is in the way (give a folder)")
+    p.mkdir(parents=True, exist_ok=True)
+    return p
 
 
 def _range(text: str) -> tuple[int, int]:
@@ -130,8 +146,14 @@ def _size(text: str) -> tuple[float, float]:
 
 
 def cmd_methods(args: argparse.Namespace) -> int:
-    rows = [(m.name, m.kind, m.summary, ", ".join(sorted(m.options)) or "none")
-            for m in methods().values()]
+    rows = []
+    for m in methods().values():
+        opts = ", ".join(sorted(m.options)) or "none"
+        if "seed" not in m.options:
+            opts += " (deterministic: --seed is accepted and ignored)"
+        if "warm_start" in m.options:
+            opts += "; warm start by default greedy2 (--warm-start none: unaided)"
+        rows.append((m.name, m.kind, m.summary, opts))
     w = max(len(r[0]) for r in rows)
     print("methods:")
     for name, kind, summary, opts in rows:
@@ -171,8 +193,7 @@ def cmd_longevity(args: argparse.Namespace) -> int:
                                                          ["tsp:greedy2", "csp:greedy2"])]
     robot = _robot(args)
     histories = lg.simulate(inst, strategies, budget, cfg, robot)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = out_dir(args.out)
     with open(out / "rounds.csv", "w", encoding="utf-8") as fh:
         fh.write("round,strategy,alive,min_energy_j,mean_energy_j,sensed,delivered,lost,"
                  "buffered\n")
@@ -248,32 +269,42 @@ def experiment_from_args(args: argparse.Namespace):
 
 
 def cmd_gap_report(args: argparse.Namespace) -> int:
-    from .experiment import expand
-    from .report import write
-    from .runner import progress_bar, run_all
     from .store import RunStore
 
-    out = Path(args.from_dir or args.out)
     if args.from_dir:
-        if not (out / "runs.sqlite").exists():
-            raise DcrError(f"{out}: no runs.sqlite to rebuild the report from")
-        store = RunStore(out)
-        rows = store.rows()
-    else:
-        if args.preset == "thesis":
-            from .thesis import thesis_runs
+        with RunStore(args.from_dir, writer=False) as store:
+            rows = store.rows()
+        return _write_gap_report(args, Path(args.from_dir), rows, errors=0, lost=0)
+    if args.preset == "thesis":
+        from .thesis import thesis_runs
 
-            runs = thesis_runs()
-        else:
-            runs = expand(experiment_from_args(args))
-        store = RunStore(out, fresh=args.fresh)
-        done = len({r.key for r in runs} & store.keys())
+        runs = thesis_runs()
+    else:
+        from .experiment import expand
+
+        runs = expand(experiment_from_args(args))  # every name and number checked first
+    if args.jobs is not None and args.jobs < 1:
+        raise DcrError(f"--jobs must be >= 1, got {args.jobs}")
+    out = out_dir(args.out)
+    from .runner import progress_bar, run_all
+
+    with RunStore(out, fresh=args.fresh) as store:
+        done = len({r.key for r in runs} & store.done_keys())
         print(f"{len(runs)} runs, {done} already in {store.path}", file=sys.stderr)
-        run_all(runs, store, jobs=args.jobs or (os.cpu_count() or 1),
-                progress=None if args.quiet else progress_bar, scheduler=args.scheduler)
+        outcome = run_all(runs, store, jobs=args.jobs or (os.cpu_count() or 1),
+                          progress=None if args.quiet else progress_bar,
+                          scheduler=args.scheduler)
         keys = {r.key for r in runs}
         rows = [r for r in store.rows() if r.get("key") in keys]
-    store.close()
+    errors = sum(r.get("status") == "error" for r in rows)
+    return _write_gap_report(args, out, rows, errors=errors, lost=outcome.lost)
+
+
+def _write_gap_report(args: argparse.Namespace, out: Path, rows: list[dict[str, Any]], *,
+                      errors: int, lost: int) -> int:
+    """Report files and the terminal table; 1 when a run of the sweep ended in error."""
+    from .report import write
+
     sections = []
     if any(r.get("group") for r in rows):
         from .thesis import claims_section
@@ -294,7 +325,13 @@ def cmd_gap_report(args: argparse.Namespace) -> int:
     for s in summary:
         print("  ".join(f"{_cell(s[c]):>16}" for c in cols))
     print(f"wrote {files['md']}, {files['csv']}, {files['jsonl']}")
-    return 0
+    if errors:
+        print(f"dcr-opt: {errors} of {len(rows)} runs ended in error (column 'error' of "
+              f"{files['csv']}); a resume runs them again", file=sys.stderr)
+    if lost:
+        print(f"dcr-opt: {lost} runs were lost with a failed worker; run the same command "
+              "again to run them", file=sys.stderr)
+    return 1 if errors or lost else 0
 
 
 def _cell(v: Any, none: str = "", digits: str = ".4g") -> str:
@@ -313,12 +350,17 @@ def build_parser() -> argparse.ArgumentParser:
     _add_instance_args(p)
     p.add_argument("--method", default="greedy2", help="registered method (see `dcr-opt "
                    "methods`); default greedy2")
-    p.add_argument("--solver", help="MIP solver for exact methods (highs, cbc)")
-    p.add_argument("--time-limit", type=float, metavar="S", help="time limit in seconds")
-    p.add_argument("--mip-gap", type=float, metavar="G", help="relative MIP gap to stop at")
-    p.add_argument("--threads", type=int, metavar="N", help="solver threads")
-    p.add_argument("--seed", type=int, metavar="N", help="random seed (randomised methods)")
-    p.add_argument("--warm-start", metavar="METHOD", help="MIP start from a heuristic's route")
+    p.add_argument("--solver", help="MIP solver of exact methods (default highs; `dcr-opt "
+                   "methods` lists the solvers)")
+    p.add_argument("--time-limit", type=float, metavar="S",
+                   help="wall-clock limit in seconds (methods that take one; default: none)")
+    p.add_argument("--mip-gap", type=float, metavar="G",
+                   help="relative MIP gap to stop at (default 0: prove optimality)")
+    p.add_argument("--threads", type=int, metavar="N", help="solver threads (default 1)")
+    p.add_argument("--seed", type=int, metavar="N", help="random seed (default 0; "
+                   "deterministic methods accept and ignore it)")
+    p.add_argument("--warm-start", metavar="METHOD", help="exact methods: MIP start from this "
+                   "heuristic's route, or none (default greedy2)")
     p.add_argument("--improve", action="store_const", const=True,
                    help="improve the method's route with local search")
     p.add_argument("--verbose", action="store_true", help="solver log to stderr")
@@ -335,7 +377,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("generate", help="write a seeded random instance as JSON")
     p.add_argument("--preset", choices=sorted(PRESETS),
                    help="; ".join(f"{k}: {v.summary}" for k, v in PRESETS.items()))
-    p.add_argument("--n", type=int, help="number of sensors")
+    p.add_argument("--nodes", "--n", dest="n", type=int, metavar="N",
+                   help="number of sensors (default: the preset's)")
     p.add_argument("--size", default="1000x1000", help="field LxW in metres (default 1000x1000)")
     p.add_argument("--packets", metavar="LO:HI", help="packets range, inclusive (default 0:100)")
     p.add_argument("--seed", type=int, default=0, help="seed (default 0)")
@@ -390,13 +433,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--generate", metavar="PRESET", choices=sorted(PRESETS),
                    help="generated instances from a preset (with --seeds)")
     p.add_argument("--seeds", metavar="1-10", help="generator seeds (default 1)")
-    p.add_argument("--budgets", metavar="Q,Q", help="budgets, comma-separated")
+    p.add_argument("--budgets", metavar="Q,Q",
+                   help="budgets, comma-separated (default: each instance's own budget)")
     p.add_argument("--problems", metavar="tsp,csp", help="problems (default tsp)")
     p.add_argument("--methods", metavar="M,M", help="methods (default greedy2,lazy)")
-    p.add_argument("--solvers", metavar="highs,cbc", help="solvers of exact methods")
-    p.add_argument("--warm-starts", metavar="none,ils", help="warm starts of exact methods")
-    p.add_argument("--method-seeds", metavar="0-4", help="seeds of randomised methods")
-    p.add_argument("--time-limit", type=float, metavar="S", help="per run (default 60)")
+    p.add_argument("--solvers", metavar="highs,cbc",
+                   help="solvers of exact methods (default highs)")
+    p.add_argument("--warm-starts", metavar="none,ils",
+                   help="warm starts of exact methods (default none: formulations unaided)")
+    p.add_argument("--method-seeds", metavar="0-4", help="seeds of randomised methods "
+                   "(default 0)")
+    p.add_argument("--time-limit", type=float, metavar="S",
+                   help="wall-clock limit per run (default 60; the built-in example 10)")
     p.add_argument("--tr", type=float, metavar="METRES", help="override Tr of every instance")
     p.add_argument("--config", metavar="TOML", help="experiment file (flags override it)")
     p.add_argument("--out", default="out/gap-report", metavar="DIR",
@@ -424,13 +472,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; 0 on success, 1 when a run ended in error, 2 on a user error.
+
+    Set ``DCR_OPT_DEBUG=1`` to see the traceback of an internal error.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         return args.func(args)
     except DcrError as exc:
-        print(f"dcr-opt: error: {exc}", file=sys.stderr)
+        print(f"dcr-opt: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("dcr-opt: interrupted", file=sys.stderr)
@@ -438,6 +494,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except BrokenPipeError:  # output piped into `head` and the like
         sys.stdout = open(os.devnull, "w")  # noqa: SIM115
         return 0
+    except OSError as exc:  # a file or folder the user named
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"dcr-opt: error: {where}{_one_line(exc.strerror or exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:
+        if os.environ.get("DCR_OPT_DEBUG"):
+            raise
+        print(f"dcr-opt: internal error: {exc.__class__.__name__}: {_one_line(exc)} "
+              "(please report it; DCR_OPT_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

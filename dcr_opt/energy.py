@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 from .errors import BudgetError
 
@@ -77,6 +77,7 @@ def parse_budget(text: str | float | int) -> Budget:
                       f"(energy: J, kJ, MJ, Wh, kWh; length: m, km)")
 
 
+@runtime_checkable
 class RobotModel(Protocol):
     """Turns a robot's battery energy (J) into travel distance (m)."""
 
@@ -95,8 +96,9 @@ class FlatRate:
     name: str = "flat"
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.joules_per_metre) and self.joules_per_metre > 0):
-            raise BudgetError("joules per metre must be > 0")
+        jpm = self.joules_per_metre
+        if not (isinstance(jpm, int | float) and math.isfinite(jpm) and jpm > 0):
+            raise BudgetError(f"joules per metre must be a finite number > 0, got {jpm}")
 
     def distance_for(self, energy_j: float) -> float:
         return energy_j / self.joules_per_metre
@@ -115,8 +117,10 @@ class RollingResistance:
     name: str = "rolling"
 
     def __post_init__(self) -> None:
-        if not (self.mass_kg > 0 and self.c_rr > 0 and self.g > 0):
-            raise BudgetError("rolling-resistance model needs mass > 0, C_rr > 0 and g > 0")
+        values = (self.mass_kg, self.c_rr, self.g)
+        if not all(isinstance(v, int | float) and math.isfinite(v) and v > 0 for v in values):
+            raise BudgetError("rolling-resistance model needs finite mass > 0, C_rr > 0 and "
+                              f"g > 0, got mass {self.mass_kg}, C_rr {self.c_rr}, g {self.g}")
 
     def distance_for(self, energy_j: float) -> float:
         return energy_j / (self.mass_kg * self.g * self.c_rr)
@@ -142,7 +146,11 @@ def budget_distance(budget: Budget | str | float, unit: str | None,
         raise BudgetError(f"budget {b.text!r} has a unit but this instance's distances are "
                           "unitless: give a bare number")
     metres = b.value if b.kind == "length" else robot.distance_for(b.value)
-    return metres / LENGTH_UNITS[unit]
+    distance = metres / LENGTH_UNITS[unit]
+    if not math.isfinite(distance):
+        raise BudgetError(f"budget {b.text!r} is not a finite distance with the {robot.name} "
+                          "robot model")
+    return distance
 
 
 @dataclass(frozen=True)

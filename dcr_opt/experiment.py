@@ -10,13 +10,16 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import re
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
 from . import __version__
+from .energy import budget_distance
 from .errors import DcrError
+from .options import check_seed, check_time_limit
 from .registry import get_method
 
 try:  # Python >= 3.11
@@ -42,6 +45,18 @@ class RunSpec:
     fmt: str | None = None
     options: tuple[tuple[str, Any], ...] = ()  # further method options, e.g. (("agents", 5),)
     group: str | None = None  # an experiment's own label (the thesis preset's figures)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready fields (options as ``[name, value]`` pairs)."""
+        d = asdict(self)
+        d["options"] = [list(kv) for kv in self.options]
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> RunSpec:
+        d = dict(d)
+        d["options"] = tuple((str(k), v) for k, v in d.get("options", ()))
+        return cls(**d)
 
     @property
     def key(self) -> str:
@@ -71,36 +86,120 @@ class Experiment:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Experiment:
+        p = Path(path)
+        if p.is_dir():
+            raise DcrError(f"{path}: is a folder, not a TOML config file")
         try:
-            data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+            data = tomllib.loads(p.read_text(encoding="utf-8"))
         except FileNotFoundError:
             raise DcrError(f"{path}: no such config file") from None
+        except UnicodeDecodeError:
+            raise DcrError(f"{path}: not UTF-8 text (TOML files are UTF-8)") from None
+        except OSError as exc:
+            raise DcrError(f"{path}: cannot read ({exc.strerror or exc})") from None
         except tomllib.TOMLDecodeError as exc:
             raise DcrError(f"{path}: malformed TOML ({exc})") from None
         exp = data.get("experiment", data)
+        if not isinstance(exp, dict):
+            raise DcrError(f"{path}: [experiment] must be a table")
         known = set(cls.__dataclass_fields__)
         extra = sorted(set(exp) - known)
         if extra:
             raise DcrError(f"{path}: unknown key(s) {extra} (allowed: {sorted(known)})")
-        if "seeds" in exp:
-            exp["seeds"] = parse_seeds(exp["seeds"])
-        return cls(**exp)
+        try:
+            return cls(**{k: _TOML_TYPES[k](k, v) for k, v in exp.items()})
+        except DcrError as exc:
+            raise DcrError(f"{path}: {exc}") from None
 
 
-def parse_seeds(value: Any) -> list[int]:
-    """``"1-10"``, ``"1,3,5"``, ``7`` or a list of ints."""
+def _names(key: str, value: Any) -> list[str]:
+    if isinstance(value, str):
+        value = [value]
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise DcrError(f"{key} must be a list of names, got {value!r}")
+    return list(value)
+
+
+def _budgets(key: str, value: Any) -> list[str]:
+    if isinstance(value, str | int | float) and not isinstance(value, bool):
+        value = [value]
+    if not isinstance(value, list) or not all(
+            isinstance(v, str | int | float) and not isinstance(v, bool) for v in value):
+        raise DcrError(f"{key} must be a list of quantities such as \"40Wh\", got {value!r}")
+    return [str(v) for v in value]
+
+
+def _optional_number(key: str, value: Any) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise DcrError(f"{key} must be a number, got {value!r}")
+    return float(value)
+
+
+def _optional_name(key: str, value: Any) -> str | None:
+    if value is not None and not isinstance(value, str):
+        raise DcrError(f"{key} must be a name, got {value!r}")
+    return value
+
+
+_TOML_TYPES = {
+    "instances": _names, "generate": _optional_name,
+    "seeds": lambda k, v: parse_seeds(v, k), "budgets": _budgets, "problems": _names,
+    "methods": _names, "solvers": _names, "warm_starts": _names,
+    "method_seeds": lambda k, v: parse_seeds(v, k), "time_limit": _optional_number,
+    "tr": _optional_number,
+}
+
+
+def parse_seeds(value: Any, what: str = "seeds") -> list[int]:
+    """``"1-10"``, ``"1,3,5"``, ``7`` or a list of ints, each in ``[0, 2**31 - 1]``."""
+    if isinstance(value, bool):
+        raise DcrError(f"{what} must look like 1-10 or 1,2,3, got {value!r}")
     if isinstance(value, int):
-        return [value]
+        return [check_seed(value)]
     if isinstance(value, list):
-        return [int(v) for v in value]
+        return [check_seed(v) for v in value]
+    if not isinstance(value, str):
+        raise DcrError(f"{what} must look like 1-10 or 1,2,3, got {value!r}")
     out = []
-    for part in str(value).split(","):
+    for part in value.split(","):
         m = re.fullmatch(r"\s*(\d+)\s*(?:-\s*(\d+)\s*)?", part)
         if not m:
-            raise DcrError(f"seeds must look like 1-10 or 1,2,3, got {value!r}")
-        lo, hi = int(m.group(1)), int(m.group(2) or m.group(1))
+            raise DcrError(f"{what} must look like 1-10 or 1,2,3, got {value!r}")
+        lo, hi = check_seed(int(m.group(1))), check_seed(int(m.group(2) or m.group(1)))
+        if hi < lo:
+            raise DcrError(f"{what}: range {lo}-{hi} is empty")
+        if hi - lo >= 100_000:
+            raise DcrError(f"{what}: range {lo}-{hi} has more than 100,000 seeds")
         out.extend(range(lo, hi + 1))
     return out
+
+
+def check_experiment(exp: Experiment) -> None:
+    """Every name, number and range of ``exp``, before anything runs (one-line errors)."""
+    from .registry import get_solver
+    from .solution import Problem
+
+    for p in exp.problems:
+        Problem.parse(p)
+    specs = [get_method(m) for m in exp.methods]
+    check_time_limit(exp.time_limit)
+    for seed in [*exp.seeds, *exp.method_seeds]:
+        check_seed(seed)
+    if exp.tr is not None and not (math.isfinite(exp.tr) and exp.tr >= 0):
+        raise DcrError(f"tr must be a finite number >= 0, got {exp.tr}")
+    if any(s.kind == "exact" for s in specs):
+        if not exp.solvers:
+            raise DcrError("no solvers given for the exact methods")
+        for name in exp.solvers:
+            get_solver(name).require()
+        for warm in exp.warm_starts:
+            if warm != "none" and get_method(warm).kind != "heuristic":
+                raise DcrError(f"warm start {warm!r} must be a heuristic or none")
+    for name, values in (("problems", exp.problems), ("methods", exp.methods)):
+        if not values:
+            raise DcrError(f"no {name} given")
 
 
 def expand(exp: Experiment) -> list[RunSpec]:
@@ -110,6 +209,7 @@ def expand(exp: Experiment) -> list[RunSpec]:
     sources = list(exp.instances)
     if exp.generate:
         sources += [f"@{exp.generate}:{s}" for s in exp.seeds]
+    check_experiment(exp)
     sources = [s for src in sources for s in _expand_paths(src)]
     if not sources:
         raise DcrError("no instances given")
@@ -121,6 +221,10 @@ def expand(exp: Experiment) -> list[RunSpec]:
             b = budget if budget is not None else inst.budget
             if b is None:
                 raise DcrError(f"instance {inst.name!r} has no default budget: give budgets")
+            try:
+                budget_distance(b, inst.unit)
+            except DcrError as exc:
+                raise DcrError(f"budget {b!r} on {inst.name}: {exc}") from None
             for problem in exp.problems:
                 for method in exp.methods:
                     spec = get_method(method)

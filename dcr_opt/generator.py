@@ -12,6 +12,7 @@ import numpy as np
 
 from .errors import DcrError, UnknownNameError
 from .instance import Instance
+from .options import check_int, check_real, check_seed
 
 
 @dataclass(frozen=True)
@@ -61,11 +62,13 @@ def generate(n: int, length: float, width: float, *, packets: tuple[int, int] = 
     >>> bool((a.xy == b.xy).all() and (a.packets == b.packets).all())
     True
     """
-    if n < 0:
-        raise DcrError(f"number of sensors must be >= 0, got {n}")
-    if not (length > 0 and width > 0):
-        raise DcrError("field length and width must be > 0")
+    n = check_int("number of sensors", n, low=0)
+    seed = check_seed(seed)
+    length = check_real("field length", length, low=0.0, low_open=True)
+    width = check_real("field width", width, low=0.0, low_open=True)
     lo, hi = packets
+    check_int("packets low", lo)
+    check_int("packets high", hi)
     if lo < 0 or hi < lo:
         raise DcrError(f"packet range must satisfy 0 <= lo <= hi, got {lo}:{hi}")
     rng = np.random.Generator(np.random.PCG64(seed))
@@ -84,9 +87,10 @@ def generate(n: int, length: float, width: float, *, packets: tuple[int, int] = 
 def generate_preset(preset: str, seed: int = 0, *, transmission_range: float | None = None,
                     n: int | None = None, budget: str | None = None) -> Instance:
     """Instance from a named preset (see :data:`PRESETS`), with optional overrides."""
+    seed = check_seed(seed)
     try:
         p = PRESETS[preset]
-    except KeyError:
+    except (KeyError, TypeError):
         raise UnknownNameError(f"unknown preset {preset!r} (known: {', '.join(PRESETS)})") from None
     return generate(n if n is not None else p.n, p.length, p.width, packets=p.packets, seed=seed,
                     transmission_range=(p.transmission_range if transmission_range is None

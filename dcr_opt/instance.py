@@ -16,6 +16,9 @@ from .errors import InstanceError
 
 #: Distances within this absolute tolerance of ``Tr`` still count as "within range".
 COVER_TOL = 1e-9
+#: Packets over all locations may add up to this at most: every sum is exact in float64
+#: (the compiled heuristics) and fits an int64 (the objectives).
+MAX_TOTAL_PACKETS = 2**53
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -87,6 +90,12 @@ class Instance:
         if not np.all(np.isfinite(xy)):
             bad = [ids[i] for i in np.flatnonzero(~np.isfinite(xy).all(axis=1))]
             raise InstanceError(f"non-finite coordinates at node ids {bad}")
+        with np.errstate(over="ignore", invalid="ignore"):
+            span = xy.max(axis=0) - xy.min(axis=0) if n else np.zeros(2)
+            spread = float(np.sum(span * span))
+        if not math.isfinite(spread):
+            raise InstanceError("coordinates too far apart: squared differences overflow "
+                                "(keep the field's extent below about 1e150)")
         raw = np.asarray(self.packets)
         if raw.shape != (n,):
             raise InstanceError(f"packets must have length {n}, got shape {raw.shape}")
@@ -99,6 +108,9 @@ class Instance:
         if np.any(pk < 0):
             bad = [ids[i] for i in np.flatnonzero(pk < 0)]
             raise InstanceError(f"negative packets at node ids {bad}")
+        if float(pk.sum()) > MAX_TOTAL_PACKETS:
+            raise InstanceError(f"packets add up to {float(pk.sum()):.3g}, more than "
+                                f"2**53 = {MAX_TOTAL_PACKETS} (sums must stay exact)")
         tr = float(self.transmission_range)
         if not math.isfinite(tr) or tr < 0:
             raise InstanceError(f"transmission range must be finite and >= 0, got {tr}")

@@ -14,6 +14,7 @@ Examples
 from __future__ import annotations
 
 import importlib
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -38,6 +39,9 @@ class MethodSpec:
     summary: str
     options: frozenset[str] = field(default_factory=frozenset)
     randomized: bool = False
+    #: Called by ``solve()`` before the clock starts: compiles or loads compiled kernels,
+    #: so that ``runtime_s`` measures the algorithm. Receives the call's options.
+    prepare: Callable[[dict[str, Any]], None] | None = None
 
 
 @dataclass(frozen=True)
@@ -61,18 +65,25 @@ class SolverSpec:
 _METHODS: dict[str, MethodSpec] = {}
 _SOLVERS: dict[str, SolverSpec] = {}
 _loaded = False
+#: Held while the built-ins are imported: a Dask worker runs tasks on several threads, and a
+#: thread must never read a half-filled registry.
+_LOCK = threading.RLock()
 
 
 def register_method(name: str, *, kind: str, summary: str, options: tuple[str, ...] = (),
-                    randomized: bool = False) -> Callable[[Callable], Callable]:
+                    randomized: bool = False,
+                    prepare: Callable[[dict[str, Any]], None] | None = None
+                    ) -> Callable[[Callable], Callable]:
     """Decorator registering ``func`` as method ``name``."""
     if kind not in ("heuristic", "exact"):
         raise ValueError(f"kind must be 'heuristic' or 'exact', got {kind!r}")
 
     def deco(func: Callable) -> Callable:
-        if name in _METHODS and _METHODS[name].func is not func:
-            raise ValueError(f"method {name!r} is already registered")
-        _METHODS[name] = MethodSpec(name, func, kind, summary, frozenset(options), randomized)
+        with _LOCK:
+            if name in _METHODS and _METHODS[name].func is not func:
+                raise ValueError(f"method {name!r} is already registered")
+            _METHODS[name] = MethodSpec(name, func, kind, summary, frozenset(options),
+                                        randomized, prepare)
         return func
 
     return deco
@@ -83,18 +94,25 @@ def register_solver(name: str, *, probe: Callable[[], str | None], summary: str
     """Decorator registering a solver back-end factory under ``name``."""
 
     def deco(factory: Callable) -> Callable:
-        _SOLVERS[name] = SolverSpec(name, factory, probe, summary)
+        with _LOCK:
+            if name in _SOLVERS and _SOLVERS[name].factory is not factory:
+                raise ValueError(f"solver {name!r} is already registered")
+            _SOLVERS[name] = SolverSpec(name, factory, probe, summary)
         return factory
 
     return deco
 
 
 def _load_builtins() -> None:
+    """Import the built-in methods and solvers once; other threads wait until it is done."""
     global _loaded
-    if not _loaded:
-        _loaded = True
-        for mod in BUILTIN_MODULES:
-            importlib.import_module(mod)
+    if _loaded:
+        return
+    with _LOCK:
+        if not _loaded:
+            for mod in BUILTIN_MODULES:
+                importlib.import_module(mod)
+            _loaded = True
 
 
 def methods() -> dict[str, MethodSpec]:

@@ -1,12 +1,18 @@
-"""Running the runs of an experiment: one process per run slot, results into the store."""
+"""Running the runs of an experiment: worker processes, results into the store at once."""
 
 from __future__ import annotations
 
+import contextlib
+import json
+import os
+import signal
 import sys
 import time
 import traceback
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
 from typing import Any
 
 from .errors import DcrError
@@ -33,7 +39,9 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         if inst.content_hash() != spec.instance_hash:
             raise DcrError(f"instance {spec.instance} changed since the sweep was planned")
         accepted = get_method(spec.method).options
-        opts = {k: v for k, v in (("solver", spec.solver), ("warm_start", spec.warm_start),
+        # "none" is said explicitly: an exact method's own default is a greedy2 warm start.
+        opts = {k: v for k, v in (("solver", spec.solver),
+                                  ("warm_start", spec.warm_start or "none"),
                                   ("seed", spec.seed), ("time_limit", spec.time_limit))
                 if v is not None and k in accepted}
         opts.update(spec.options)
@@ -54,44 +62,103 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     return row
 
 
+@dataclass
+class SweepOutcome:
+    """What :func:`run_all` did: runs executed, how many ended in error, how many were lost
+    (a worker died before reporting; they run again on the next resume)."""
+
+    executed: int = 0
+    errors: int = 0
+    lost: int = 0
+
+    def __int__(self) -> int:
+        return self.executed
+
+    def __eq__(self, other: object) -> bool:  # ``run_all(...) == 3`` compares executed runs
+        if isinstance(other, int):
+            return self.executed == other
+        return NotImplemented
+
+
 def run_all(runs: Sequence[RunSpec], store: RunStore, jobs: int = 1,
             progress: Callable[[int, int, float], None] | None = None,
-            scheduler: str | None = None) -> int:
-    """Run what the store does not hold yet; return how many runs were executed.
+            scheduler: str | None = None) -> SweepOutcome:
+    """Run what the store does not hold yet (or holds as an error); say what happened.
 
-    ``jobs`` local processes, or the Dask distributed cluster at ``scheduler``
-    (``tcp://HOST:PORT``, optional extra ``dcr-opt[dask]``). Each finished run is stored
-    at once by this process, whichever executed it.
+    ``jobs`` local worker processes, or the Dask distributed cluster at ``scheduler``
+    (``tcp://HOST:PORT``, optional extra ``dcr-opt[dask]``), where every run executes in a
+    process of its own. Each finished run is stored at once by this process, whichever
+    executed it. On Ctrl-C the workers and their solver processes are stopped and the
+    finished runs stay stored; ``KeyboardInterrupt`` is raised again.
     """
-    done = store.keys()
+    done = store.done_keys()
     todo = [r for r in runs if r.key not in done]
+    outcome = SweepOutcome()
+    if not todo:
+        return outcome
     t0 = time.perf_counter()
+
+    def record(k: int, row: dict[str, Any]) -> None:
+        store.put(row["key"], row)
+        outcome.executed += 1
+        outcome.errors += row.get("status") == "error"
+        if progress:
+            progress(k, len(todo), time.perf_counter() - t0)
+
     if scheduler:
-        return _run_dask(todo, store, scheduler, progress, t0)
-    if jobs <= 1 or len(todo) <= 1:
-        for k, spec in enumerate(todo, 1):
-            store.put(spec.key, run_one(spec))
-            if progress:
-                progress(k, len(todo), time.perf_counter() - t0)
-        return len(todo)
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        _run_dask(todo, scheduler, record, outcome)
+    else:
+        _run_local(todo, max(1, int(jobs)), record, outcome)
+    return outcome
+
+
+def _die_with_parent(sig: int) -> None:
+    """Linux: this process gets ``sig`` when its parent dies (even by ``kill -9``)."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, sig)  # PR_SET_PDEATHSIG
+
+
+def _worker_init() -> None:
+    """A pool worker leads its own process group (its CBC processes join it), ignores Ctrl-C
+    (the sweep's process handles it) and takes its group down on SIGTERM or when the sweep's
+    process dies."""
+    os.setpgrp()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, lambda *_: os.killpg(os.getpgrp(), signal.SIGKILL))
+    _die_with_parent(signal.SIGTERM)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    for pid in list(getattr(pool, "_processes", {}) or {}):  # no public accessor exists
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.kill(pid, signal.SIGTERM)
+
+
+def _run_local(todo: Sequence[RunSpec], jobs: int, record: Callable[[int, dict], None],
+               outcome: SweepOutcome) -> None:
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(todo)), initializer=_worker_init)
+    clean = False
+    try:
         futures = {pool.submit(run_one, spec): spec for spec in todo}
         for k, fut in enumerate(as_completed(futures), 1):
-            spec = futures[fut]
             try:
                 row = fut.result()
-            except Exception as exc:  # a worker died
-                row = {"key": spec.key, "instance": spec.instance_name, "problem": spec.problem,
-                       "budget": spec.budget, "method": spec.method, "status": "error",
-                       "error": f"worker failed: {exc}", "validated": False}
-            store.put(spec.key, row)
-            if progress:
-                progress(k, len(todo), time.perf_counter() - t0)
-    return len(todo)
+            except BrokenProcessPool:  # a worker died: its runs were never reported
+                outcome.lost += 1
+                continue
+            record(k, row)
+        clean = True
+    finally:
+        if not clean:  # Ctrl-C, or the caller's progress callback raised
+            _stop_workers(pool)
+        pool.shutdown(wait=clean, cancel_futures=True)
 
 
-def _run_dask(todo: Sequence[RunSpec], store: RunStore, scheduler: str,
-              progress: Callable[[int, int, float], None] | None, t0: float) -> int:
+def _run_dask(todo: Sequence[RunSpec], scheduler: str, record: Callable[[int, dict], None],
+              outcome: SweepOutcome) -> None:
     try:
         from distributed import Client
         from distributed import as_completed as dask_completed
@@ -102,24 +169,77 @@ def _run_dask(todo: Sequence[RunSpec], store: RunStore, scheduler: str,
     except (OSError, TimeoutError) as exc:
         raise DcrError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
     try:
-        futures = client.map(run_one, list(todo), pure=False)
+        # Each run in a process of its own: Dask runs tasks on several threads of a worker,
+        # and solver log capture and compiled kernels are not thread-safe there. A killed
+        # worker's task is retried on another worker by the scheduler.
+        futures = client.map(run_isolated, [spec.to_dict() for spec in todo], pure=False)
         for k, fut in enumerate(dask_completed(futures), 1):
-            row = fut.result()
-            store.put(row["key"], row)
-            if progress:
-                progress(k, len(todo), time.perf_counter() - t0)
+            try:
+                row = fut.result()
+            except Exception:  # the scheduler gave the run up (KilledWorker ...)
+                outcome.lost += 1
+                continue
+            record(k, row)
     finally:
         client.close()
-    return len(todo)
+
+
+def run_isolated(spec: dict[str, Any]) -> dict[str, Any]:
+    """:func:`run_one` in a fresh Python process (the Dask path); never raises."""
+    import subprocess
+    import tempfile
+
+    with tempfile.TemporaryDirectory(prefix="dcr-opt-run-") as tmp:
+        src, dst = os.path.join(tmp, "spec.json"), os.path.join(tmp, "row.json")
+        with open(src, "w", encoding="utf-8") as fh:
+            json.dump(spec, fh)
+        proc = subprocess.run([sys.executable, "-m", "dcr_opt.runner", src, dst],
+                              stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE, text=True,
+                              preexec_fn=lambda: _die_with_parent(signal.SIGKILL))
+        if proc.returncode == 0 and os.path.exists(dst):
+            with open(dst, encoding="utf-8") as fh:
+                return json.load(fh)
+        run = RunSpec.from_dict(spec)
+        tail = " ".join(proc.stderr.split()[-30:])
+        return _error_row(run, f"run process exited with status {proc.returncode}: {tail}")
+
+
+def _error_row(spec: RunSpec, error: str) -> dict[str, Any]:
+    return {"key": spec.key, "instance": spec.instance_name, "n": spec.n,
+            "problem": spec.problem, "budget": spec.budget, "method": spec.method,
+            "solver": spec.solver, "warm_start": spec.warm_start or "none", "seed": spec.seed,
+            "status": "error", "error": error, "validated": False}
 
 
 def progress_bar(k: int, n: int, elapsed: float) -> None:
-    """A one-line progress bar with ETA on stderr."""
+    """A one-line progress bar with ETA on stderr; plain lines when it is not a terminal."""
+    eta = elapsed / k * (n - k) if k else 0.0
+    if not sys.stderr.isatty():
+        step = max(1, n // 20)
+        if k == n or k % step == 0:
+            sys.stderr.write(f"{k}/{n} runs, elapsed {elapsed:.1f} s, ETA {eta:.1f} s\n")
+            sys.stderr.flush()
+        return
     width = 30
     filled = int(width * k / max(n, 1))
-    eta = elapsed / k * (n - k) if k else 0.0
     sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {k}/{n} "
                      f"elapsed {elapsed:6.1f} s, ETA {eta:6.1f} s")
     if k == n:
         sys.stderr.write("\n")
     sys.stderr.flush()
+
+
+def _main(argv: Sequence[str]) -> int:
+    """``python -m dcr_opt.runner SPEC.json ROW.json``: one run, for :func:`run_isolated`."""
+    src, dst = argv
+    with open(src, encoding="utf-8") as fh:
+        spec = RunSpec.from_dict(json.load(fh))
+    row = run_one(spec)
+    with open(dst, "w", encoding="utf-8") as fh:
+        json.dump(row, fh)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(_main(sys.argv[1:]))

@@ -10,6 +10,7 @@ import numpy as np
 from .energy import DEFAULT_ROBOT, Budget, RobotModel, budget_distance
 from .errors import BudgetError, DcrError
 from .instance import Instance
+from .options import check_common
 from .registry import get_method
 from .solution import Problem, Result, Status, within_budget
 
@@ -54,13 +55,21 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
     >>> solve(inst, "tsp", 20, "greedy2").route
     (0, 1, 2, 0)
     """
+    if not isinstance(instance, Instance):
+        raise DcrError(f"instance must be an Instance (see read_instance), got "
+                       f"{type(instance).__name__}")
+    if not isinstance(method, str):
+        raise DcrError(f"method must be a method's name, got {type(method).__name__}")
+    if not isinstance(robot, RobotModel):
+        raise DcrError(f"robot must be a robot model such as FlatRate(), got {robot!r}")
     problem = Problem.parse(problem)
     dist_budget = resolve_budget(instance, budget, robot)
     spec = get_method(method)
     improve = bool(options.pop("improve", False))
+    check_common(options)
     improve_seed = int(options.get("seed", 0) or 0)
-    if improve and "seed" in options and "seed" not in spec.options:
-        options.pop("seed")  # the seed goes to the improving local search
+    if "seed" in options and "seed" not in spec.options:
+        options.pop("seed")  # deterministic: the seed changes nothing (or goes to --improve)
     unknown = sorted(set(options) - spec.options)
     if unknown:
         accepted = ", ".join(sorted(spec.options)) or "none"
@@ -72,6 +81,10 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
             instance, problem, dist_budget, method=method, status=Status.INFEASIBLE,
             notes=(f"budget {dist_budget:g} is shorter than the start-end distance "
                    f"{instance.dist[s, t]:g}",))
+    if spec.prepare is not None:
+        spec.prepare(options)  # compiles kernels: not part of runtime_s
+    if improve:
+        get_method("ils").prepare({})
     t0 = time.perf_counter()
     result = spec.func(instance, problem, dist_budget, **options)
     if improve:
@@ -81,9 +94,11 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
     elapsed = time.perf_counter() - t0
     result.revalidate(instance)
     notes = result.notes
-    if result.route is not None and len(result.route) == 2 and not any_sensor_reachable(
-            instance, dist_budget):
-        notes = notes + ("budget too small to visit any sensor: empty tour",)
+    if result.route is not None and len(result.route) == 2:
+        if instance.n_sensors == 0:
+            notes = notes + ("the instance has no sensors: empty tour",)
+        elif not any_sensor_reachable(instance, dist_budget):
+            notes = notes + ("budget too small to visit any sensor: empty tour",)
     return dataclasses.replace(result, runtime_s=elapsed, notes=notes)
 
 

@@ -7,10 +7,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
+from dcr_opt.options import check_int, check_seed, check_time_limit
 from dcr_opt.registry import register_method
-from dcr_opt.solution import Problem, Result
+from dcr_opt.solution import Problem, Result, Status, evaluate
 
 from . import route_kernels as rk
 from .common import collects, csr, slack_budget
@@ -71,8 +71,9 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     ``max_stale`` iterations without a new best the search restarts from the best. The
     result is never worse than ``start``. Kernels: :mod:`route_kernels` (numba).
     """
-    if iterations < 0:
-        raise DcrError(f"iterations must be >= 0, got {iterations}")
+    iterations = check_int("iterations", iterations, low=0)
+    seed = check_seed(seed)
+    time_limit = check_time_limit(time_limit)
     t_end = None if time_limit is None else time.perf_counter() + time_limit
     dist, cand, cov_ptr, cov_idx, packets = _kernel_data(instance, problem)
     near = _nearest(dist)
@@ -108,7 +109,30 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     return [int(v) for v in best[:best_k]]
 
 
-@register_method("ils", kind="heuristic", randomized=True,
+def warm_up_instance() -> Instance:
+    """Three sensors, range 1: the smallest case on which every kernel runs."""
+    return Instance.from_points("warm-up", (0, 0), [(1, 1, 0, 3), (2, 0, 1, 4), (3, 1, 1, 2)],
+                                transmission_range=1.0)
+
+
+_warm = False
+
+
+def warm_up(options: dict | None = None) -> None:
+    """Compile (or load from the cache) every kernel of ``ils`` and ``local_optimum`` once
+    per process, on a three-sensor case, so that no run's ``runtime_s`` includes it."""
+    global _warm
+    if _warm:
+        return
+    inst = warm_up_instance()
+    for problem in Problem:
+        ils_route(inst, problem, 3.0, iterations=3)
+        ils_route(inst, problem, 3.0, iterations=3, time_limit=1.0)
+        local_optimum(inst, problem, 3.0, [0, 1, 2, 0])
+    _warm = True
+
+
+@register_method("ils", kind="heuristic", randomized=True, prepare=warm_up,
                  options=("seed", "iterations", "time_limit"),
                  summary="Iterated local search: ruin & recreate, 2-opt, Or-opt, insertion")
 def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
@@ -174,6 +198,16 @@ def improve(instance: Instance, problem: Problem, budget: float, result: Result,
     start = instance.to_indices(result.route)
     route = ils_route(instance, problem, budget, seed=seed, iterations=iterations, start=start)
     stats = dict(result.stats, improved_from=result.objective)
+    ids = instance.to_ids(route)
+    value = evaluate(instance, problem, budget, ids).objective
+    if result.bound is not None and value > result.bound:
+        # The bound was wrong: a validated route beats it. Say so; never report it as proved.
+        return Result.without_route(
+            instance, problem, budget, method=f"{result.method}+ils", status=Status.ERROR,
+            solver=result.solver, stats=stats,
+            notes=(*result.notes, f"inconsistent: local search found {value} packets, above "
+                   f"the bound {result.bound:g} that {result.method} reported",
+                   f"best route {' '.join(map(str, ids))} ({value} packets)"))
     return Result.from_route(instance, problem, budget, instance.to_ids(route),
                              method=f"{result.method}+ils", status=result.status,
                              bound=result.bound, solver=result.solver, stats=stats,

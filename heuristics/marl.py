@@ -25,16 +25,17 @@ the episode is reinforced. Deviations (``docs/deviations.md``):
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from dcr_opt.compiled import jit
 from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
+from dcr_opt.options import check_int, check_real, check_seed
 from dcr_opt.registry import register_method
 from dcr_opt.solution import Problem, Result
 
 from .common import collects, csr, slack_budget
-from .ils import local_optimum
+from .ils import local_optimum, warm_up_instance
 from .local_search import route_cost, route_value
 
 #: With the thesis's W = 10,000, a route collecting every packet is reinforced by half
@@ -42,7 +43,7 @@ from .local_search import route_cost, route_value
 REWARD_SCALE = 20_000.0
 
 
-@numba.njit(cache=True)
+@jit
 def _feasible_max_q(q, dist, r, t, left, visited, gain):
     best = 0.0
     found = False
@@ -55,7 +56,7 @@ def _feasible_max_q(q, dist, r, t, left, visited, gain):
     return best
 
 
-@numba.njit(cache=True)
+@jit
 def _visit(v, gain, covered, cov_ptr, cov_idx, rev_ptr, rev_idx, packets):
     """Collect at ``v``; update the marginal gains; return the packets added."""
     added = 0.0
@@ -69,7 +70,7 @@ def _visit(v, gain, covered, cov_ptr, cov_idx, rev_ptr, rev_idx, packets):
     return added
 
 
-@numba.njit(cache=True)
+@jit
 def _learn(dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors_mask, budget,
            episodes, agents, alpha, gamma, q0, delta, beta, w_reward, thesis_reward, seed):
     np.random.seed(seed)  # noqa: NPY002  (numba supports the legacy generator only)
@@ -210,7 +211,7 @@ def _learn(dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors_mask
     return q, best_route[:best_len].copy(), best_prize
 
 
-@numba.njit(cache=True)
+@jit
 def _execute(q, dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors_mask, budget):
     n = dist.shape[0]
     gain = np.zeros(n)
@@ -258,8 +259,15 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
     """Route (indices, start to end) learned by MARL; see the module docstring."""
     if reward not in ("scaled", "thesis"):
         raise DcrError(f"reward must be 'scaled' or 'thesis', got {reward!r}")
-    if episodes < 0 or agents < 1:
-        raise DcrError(f"episodes must be >= 0 and agents >= 1, got {episodes} and {agents}")
+    episodes = check_int("episodes", episodes, low=0)
+    agents = check_int("agents", agents, low=1)
+    seed = check_seed(seed)
+    alpha, gamma, q0 = (check_real(k, v, low=0.0, high=1.0)
+                        for k, v in (("alpha", alpha), ("gamma", gamma), ("q0", q0)))
+    delta, beta = (check_real(k, v, low=0.0) for k, v in (("delta", delta), ("beta", beta)))
+    w = check_real("w", w, low=0.0, low_open=True)
+    if not isinstance(local_search, bool):
+        raise DcrError(f"local_search must be True or False, got {local_search!r}")
     cover = collects(instance, problem)
     cov_ptr, cov_idx = csr(cover)
     rev_ptr, rev_idx = csr(cover.T)
@@ -283,7 +291,22 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
     return max(routes, key=lambda r: (route_value(instance, problem, r), -route_cost(dist, r)))
 
 
-@register_method("marl", kind="heuristic", randomized=True,
+_warm = False
+
+
+def warm_up(options: dict | None = None) -> None:
+    """Compile (or load from the cache) the learning kernels and the local search once per
+    process, on a three-sensor case, so that no run's ``runtime_s`` includes it."""
+    global _warm
+    if _warm:
+        return
+    inst = warm_up_instance()
+    for problem in Problem:
+        marl_route(inst, problem, 3.0, episodes=2, agents=2)
+    _warm = True
+
+
+@register_method("marl", kind="heuristic", randomized=True, prepare=warm_up,
                  options=("seed", "episodes", "agents", "alpha", "gamma", "q0", "delta", "beta",
                           "w", "reward", "local_search"),
                  summary="Thesis Algorithm 3: multi-agent Q-learning (numba), then local search")

@@ -10,18 +10,19 @@ ever counted twice. The loop itself is written out in :func:`ils_chunk`.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from dcr_opt.compiled import jit
 
 EPS = 1e-9
 
 
-@numba.njit(cache=True)
+@jit
 def seed_rng(seed):
     np.random.seed(seed)
 
 
-@numba.njit(cache=True)
+@jit
 def route_len(route, k, dist):
     total = 0.0
     for i in range(k - 1):
@@ -29,7 +30,7 @@ def route_len(route, k, dist):
     return total
 
 
-@numba.njit(cache=True)
+@jit
 def packets_at_count(u, level, cnt, cov_ptr, cov_idx, packets):
     """Packets of the locations ``u`` collects that exactly ``level`` stops collect now."""
     g = 0.0
@@ -40,19 +41,19 @@ def packets_at_count(u, level, cnt, cov_ptr, cov_idx, packets):
     return g
 
 
-@numba.njit(cache=True)
+@jit
 def gain_of(u, cnt, cov_ptr, cov_idx, packets):
     """What adding stop ``u`` would collect (its locations nobody collects yet)."""
     return packets_at_count(u, 0, cnt, cov_ptr, cov_idx, packets)
 
 
-@numba.njit(cache=True)
+@jit
 def loss_of(v, cnt, cov_ptr, cov_idx, packets):
     """What removing stop ``v`` would lose (its locations only it collects)."""
     return packets_at_count(v, 1, cnt, cov_ptr, cov_idx, packets)
 
 
-@numba.njit(cache=True)
+@jit
 def add_stop(u, cnt, cov_ptr, cov_idx, packets, sign):
     """Add (``sign = 1``) or remove (``-1``) stop ``u``; return the change in value."""
     delta = 0.0
@@ -69,7 +70,7 @@ def add_stop(u, cnt, cov_ptr, cov_idx, packets, sign):
     return delta
 
 
-@numba.njit(cache=True)
+@jit
 def load(route, k, inroute, cnt, cov_ptr, cov_idx, packets):
     """Reset ``inroute`` and ``cnt`` to ``route[:k]``; return its value."""
     inroute[:] = False
@@ -83,7 +84,7 @@ def load(route, k, inroute, cnt, cov_ptr, cov_idx, packets):
     return value
 
 
-@numba.njit(cache=True)
+@jit
 def two_opt(route, k, dist):
     """First-improvement 2-opt (endpoints fixed) until no reversal shortens the route."""
     improved = True
@@ -108,7 +109,7 @@ def two_opt(route, k, dist):
     return changed
 
 
-@numba.njit(cache=True)
+@jit
 def or_opt(route, k, dist, max_seg):
     """Move segments of 1..max_seg stops (either orientation) while the route shortens."""
     changed = False
@@ -154,7 +155,7 @@ def or_opt(route, k, dist, max_seg):
     return changed
 
 
-@numba.njit(cache=True)
+@jit
 def cheapest_position(u, route, k, dist):
     best, pos = np.inf, -1
     for i in range(k - 1):
@@ -165,7 +166,7 @@ def cheapest_position(u, route, k, dist):
     return best, pos
 
 
-@numba.njit(cache=True)
+@jit
 def insert_at(route, k, pos, u):
     """Insert ``u`` after ``route[pos]``; return the new ``k``."""
     for s in range(k, pos + 1, -1):
@@ -174,14 +175,14 @@ def insert_at(route, k, pos, u):
     return k + 1
 
 
-@numba.njit(cache=True)
+@jit
 def remove_at(route, k, pos):
     for s in range(pos, k - 1):
         route[s] = route[s + 1]
     return k - 1
 
 
-@numba.njit(cache=True)
+@jit
 def put_in(route, k, pos, u, inroute, cnt, cov_ptr, cov_idx, packets):
     """Make ``u`` a stop after ``route[pos]``; return ``(k, value added)``."""
     k = insert_at(route, k, pos, u)
@@ -189,7 +190,7 @@ def put_in(route, k, pos, u, inroute, cnt, cov_ptr, cov_idx, packets):
     return k, add_stop(u, cnt, cov_ptr, cov_idx, packets, 1)
 
 
-@numba.njit(cache=True)
+@jit
 def take_out(route, k, pos, inroute, cnt, cov_ptr, cov_idx, packets):
     """Remove the stop at ``route[pos]``; return ``(k, the stop, value lost)``."""
     v = route[pos]
@@ -198,7 +199,7 @@ def take_out(route, k, pos, inroute, cnt, cov_ptr, cov_idx, packets):
     return k, v, -add_stop(v, cnt, cov_ptr, cov_idx, packets, -1)
 
 
-@numba.njit(cache=True)
+@jit
 def fill(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr, cov_idx, packets,
          noise, power):
     """Insert by best ``gain**power / extra`` (times ``U(1-noise, 1+noise)``) while it fits.
@@ -230,7 +231,7 @@ def fill(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr, cov_
     return k, length, added
 
 
-@numba.njit(cache=True)
+@jit
 def drop_to(route, k, length, cap, dist, inroute, cnt, cov_ptr, cov_idx, packets):
     """Remove the stop with the smallest loss / saving ratio until the route fits."""
     lost = 0.0
@@ -249,7 +250,7 @@ def drop_to(route, k, length, cap, dist, inroute, cnt, cov_ptr, cov_idx, packets
     return k, length, lost
 
 
-@numba.njit(cache=True)
+@jit
 def replace(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr, cov_idx,
             packets):
     """1-1 exchanges: swap a stop for an unvisited node when the value grows and it fits.
@@ -288,7 +289,7 @@ def replace(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr, c
     return k, length, added
 
 
-@numba.njit(cache=True)
+@jit
 def local_search(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr, cov_idx,
                  packets):
     """Shorten (2-opt, Or-opt), fill the freed budget, exchange; repeat while value grows.
@@ -313,12 +314,12 @@ def local_search(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_p
     return k, length, value_added
 
 
-@numba.njit(cache=True)
+@jit
 def _better(val, length, ref_val, ref_len):
     return val > ref_val + EPS or (val > ref_val - EPS and length < ref_len - 1e-7)
 
 
-@numba.njit(cache=True)
+@jit
 def ils_chunk(cur, cur_k, best, best_k, iters, stale, cap, dist, cand, near, cov_ptr, cov_idx,
               packets, max_stale, threshold, tabu):
     """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
@@ -450,7 +451,7 @@ def ils_chunk(cur, cur_k, best, best_k, iters, stale, cap, dist, cand, near, cov
     return cur_k, best_k, stale
 
 
-@numba.njit(cache=True)
+@jit
 def polish_route(route, k, cap, dist, cand, cov_ptr, cov_idx, packets):
     """Drop stops until ``route[:k]`` fits ``cap`` (:func:`drop_to`), then
     :func:`local_search`, in place; return the new ``k``."""

@@ -56,6 +56,7 @@ class MipOutcome:
     value: ValueOf | None  # values of the final solution, None without one
     incumbents: list[Incumbent] = field(default_factory=list)
     message: str = ""
+    note: str = ""  # something the run's notes should say (a solution the solver lost)
 
 
 @dataclass(frozen=True)
@@ -136,6 +137,7 @@ class HighsBackend:
         self._stop_when: Callable[[ValueOf], bool] | None = None
         self._min_time = 0.0
         self._interrupt = False
+        self._after_lp = False
         self.opt._solver_model.cbMipImprovingSolution.subscribe(self._on_incumbent)
         self.opt._solver_model.cbMipInterrupt.subscribe(self._on_interrupt_check)
 
@@ -169,17 +171,21 @@ class HighsBackend:
         # Always written: HiGHS keeps user_interrupt set from one run to the next.
         event.data_in.user_interrupt = self._interrupt
 
-    def solve_lp(self) -> tuple[float | None, ValueOf | None]:
+    def solve_lp(self, time_limit: float | None = None
+                 ) -> tuple[float | None, ValueOf | None]:
         """Solve the LP relaxation of the current model; (objective, values) or (None, None)."""
         self.opt.highs_options["solve_relaxation"] = True
         self.opt.config.warmstart = False
-        self.opt.config.time_limit = None
+        self.opt.config.time_limit = None if time_limit is None else max(0.01, time_limit)
+        self._after_lp = True
         try:
             with _log_to_stderr(self.options.verbose):
                 res = self.opt.solve(self.model)
         finally:
             self.opt.highs_options["solve_relaxation"] = False
-        if res.best_feasible_objective is None:
+        from pyomo.contrib.appsi.base import TerminationCondition as TC
+
+        if res.best_feasible_objective is None or res.termination_condition != TC.optimal:
             self._reduced = None
             return None, None
         sol = self.opt._solver_model.getSolution()
@@ -189,6 +195,16 @@ class HighsBackend:
     def reduced_costs(self) -> ValueOf | None:
         """Reduced costs of the last LP relaxation solved (None without one)."""
         return self._reduced
+
+    def reset(self) -> None:
+        """Drop HiGHS's solver state (basis, solution), keeping the model and its rows.
+
+        A MIP solved right after an LP relaxation on the same HiGHS object has reported
+        the optimal objective with the values of another solution (highspy 1.16); a
+        cleared solver does not.
+        """
+        self.opt._solver_model.clearSolver()
+        self._after_lp = False
 
     def fix_to_zero(self, variables: list[Any]) -> None:
         """Set the upper bound of ``variables`` to 0 in the model and in HiGHS."""
@@ -204,6 +220,8 @@ class HighsBackend:
         after ``min_time`` seconds satisfies it (the cut loop's lazy-constraint stand-in)."""
         from pyomo.contrib.appsi.base import TerminationCondition as TC
 
+        if self._after_lp:
+            self.reset()
         self.opt.highs_options["solve_relaxation"] = False
         self.opt.config.warmstart = warm_start
         self.opt.config.time_limit = None if time_limit is None else max(0.01, time_limit)
@@ -293,7 +311,10 @@ class CbcBackend:
             with open(log, encoding="utf-8", errors="replace") as fh:
                 return res, fh.read()
 
-    def _load(self, res: Any) -> float | None:
+    def _load(self, res: Any, integer: bool) -> float | None:
+        """Load CBC's solution file; None without one, or (``integer``) when it is not
+        integral: after a time stop CBC 2.10 can write the LP relaxation there instead of
+        its best integer solution."""
         if len(res.solution) == 0:
             return None
         quiet = logging.getLogger("pyomo.core")
@@ -303,7 +324,18 @@ class CbcBackend:
             self.model.solutions.load_from(res)
         finally:
             quiet.setLevel(level)
+        if integer and not all(abs(v.value - round(v.value)) <= 1e-6 for v in self._integers
+                               if v.value is not None):
+            return None
         return float(pyo.value(self.model.packets))
+
+    @property
+    def _integers(self) -> list[Any]:
+        return [v for v in self.model.component_data_objects(pyo.Var, active=True)
+                if v.is_integer()]
+
+    def reset(self) -> None:
+        """Nothing to reset: every CBC solve is a new process."""
 
     def reduced_costs(self) -> ValueOf | None:
         """CBC's LP duals are not read back: no reduced-cost fixing with CBC."""
@@ -313,16 +345,24 @@ class CbcBackend:
         for v in variables:  # each solve writes the model anew
             v.setub(0)
 
-    def solve_lp(self) -> tuple[float | None, ValueOf | None]:
-        ints = [v for v in self.model.component_data_objects(pyo.Var, active=True)
-                if v.is_integer()]
-        saved = [(v, v.domain, v.lb, v.ub) for v in ints]
+    def _factory(self, time_limit: float | None) -> Any:
+        opt = pyo.SolverFactory("cbc", executable=self.exe)
+        if time_limit is not None:
+            # CBC's own limit on wall clock (its default counts CPU seconds); Pyomo's
+            # ``timelimit`` would also kill the process on overrun.
+            opt.options["sec"] = max(1, int(math.ceil(time_limit)))
+            opt.options["timeMode"] = "elapsed"
+        return opt
+
+    def solve_lp(self, time_limit: float | None = None
+                 ) -> tuple[float | None, ValueOf | None]:
+        saved = [(v, v.domain, v.lb, v.ub) for v in self._integers]
         for v, _, lb, ub in saved:
             v.domain = pyo.Reals
             v.setlb(lb)
             v.setub(ub)
         try:
-            res, _ = self._run(pyo.SolverFactory("cbc", executable=self.exe), False)
+            res, _ = self._run(self._factory(time_limit), False)
         finally:
             for v, dom, lb, ub in saved:
                 v.domain = dom
@@ -330,7 +370,7 @@ class CbcBackend:
                 v.setub(ub)
         if str(res.solver.termination_condition) != "optimal":
             return None, None
-        obj = self._load(res)
+        obj = self._load(res, integer=False)
         return (obj, _var_value) if obj is not None else (None, None)
 
     def solve_mip(self, time_limit: float | None, warm_start: bool,
@@ -338,28 +378,42 @@ class CbcBackend:
                   min_time: float = 0.0) -> MipOutcome:
         """Solve the MIP (CBC has no callbacks here: ``stop_when`` is ignored)."""
         del stop_when, min_time
-        opt = pyo.SolverFactory("cbc", executable=self.exe)
+        opt = self._factory(time_limit)
         opt.options["ratioGap"] = float(self.options.mip_gap)
         opt.options["allowableGap"] = 1.0 - 1e-4  # integer objective
         opt.options["randomCbcSeed"] = int(self.options.seed) + 1
         if self.options.threads and self.options.threads > 1:
             opt.options["threads"] = int(self.options.threads)
-        if time_limit is not None:
-            # CBC's own limit; Pyomo's ``timelimit`` would also kill the process on overrun.
-            opt.options["sec"] = max(1, int(math.ceil(time_limit)))
         res, log = self._run(opt, warm_start)
         tc = str(res.solver.termination_condition)
-        obj = self._load(res)
+        obj = self._load(res, integer=True)
         status = ("optimal" if tc == "optimal" else "infeasible" if tc == "infeasible"
                   else "limit" if tc in ("maxTimeLimit", "maxIterations", "intermediateNonInteger",
                                          "maxEvaluations") else "error")
+        note = ""
+        logged = cbc_log_incumbent(log)
+        if obj is None and logged is not None:
+            note = (f"CBC logged an integer solution of {logged:g} but its solution file held "
+                    f"no integer solution ({tc}); the best route seen is kept")
+        if status == "optimal" and obj is None:
+            status = "error"
         bound = cbc_log_bound(log, obj)
         if bound is None and status == "optimal" and obj is not None:
             bound = obj + 1.0 - 1e-4  # proved within CBC's allowable (absolute) gap
         m = re.search(r"Enumerated nodes:\s+(\d+)", log)
         nodes = int(m.group(1)) if m else None
         return MipOutcome(status, obj, bound, nodes, _var_value if obj is not None else None,
-                          [], message=tc)
+                          [], message=tc, note=note)
+
+
+def cbc_log_incumbent(log: str) -> float | None:
+    """The best integer objective CBC's log reports (``Integer solution of -V``), or None."""
+    found = re.findall(r"Integer solution of\s+(\S+)", log)
+    values = []
+    for text in found:
+        with contextlib.suppress(ValueError):
+            values.append(abs(float(text)))
+    return max(values) if values else None
 
 
 def cbc_log_bound(log: str, objective: float | None) -> float | None:

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-from scipy.sparse.csgraph import floyd_warshall
+from scipy.sparse.csgraph import csgraph_from_dense, floyd_warshall
 
 from dcr_opt.instance import Instance
 from dcr_opt.solution import LENGTH_ATOL, LENGTH_RTOL, Problem
@@ -63,7 +63,10 @@ class FormulationData:
         d = self.instance.dist
         if d.shape[0] > 3000:
             return d
-        return floyd_warshall(np.asarray(d, dtype=float), directed=True)
+        # A dense matrix given to scipy reads 0 as "no edge"; co-located points have
+        # distance 0, so the graph is built with only infinities as missing entries.
+        graph = csgraph_from_dense(np.asarray(d, dtype=float), null_value=np.inf)
+        return floyd_warshall(graph, directed=True)
 
     @cached_property
     def stops(self) -> tuple[int, ...]:

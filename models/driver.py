@@ -3,21 +3,29 @@
 ``mtz`` is one MIP solve. ``lazy`` is a cut loop on a persistent model, because HiGHS's
 lazy-constraint callback does not fire today (``../shared/notes/solver-facts.md``):
 
-1. LP relaxation without subtour cuts: ``root_lp_bound``.
-2. Root cutting planes: GSECs separated from fractional LP solutions by minimum
+1. Warm start: a heuristic's route (default ``greedy2``; ``"none"`` for none), validated;
+   its time counts in the run.
+2. LP relaxation without subtour cuts: ``root_lp_bound``.
+3. Root cutting planes: GSECs separated from fractional LP solutions by minimum
    ``s``-``k`` cuts (max-flow), LP re-solved, until none is violated (``root_bound``).
    Every 10 rounds and before each MIP, reduced-cost fixing: an ``x`` or ``y`` at 0 in the
    last LP whose reduced cost shows that using it cannot beat the best route by one packet
    is fixed to 0 (then the MIP holds only better routes; a start that uses a fixed
    variable is not passed).
-3. Re-solve loop: each MIP is a relaxation of the problem, so its dual bound is a valid
+4. Re-solve loop: each MIP is a relaxation of the problem, so its dual bound is a valid
    upper bound (the smallest is kept). Subtours of its solution and of every improving
-   incumbent seen by the callback become GSECs; the depot's cycle of an infeasible
-   solution, repaired by 2-opt / Or-opt and insertion, is validated and becomes the next
-   MIP start when it is the best route so far. It stops when a MIP solution has no
-   subtour (then it is optimal), when the best route reaches the bound, or at the time limit.
+   incumbent seen by the callback become GSECs; the depot's cycle of every incumbent,
+   repaired by 2-opt / Or-opt and insertion, is validated and becomes the next MIP start
+   when it is the best route so far. It stops when a MIP solution has no subtour (then it
+   is optimal), when the best route reaches the bound, or at the time limit.
 
-Objectives are integer packet counts, so a bound ``b`` is reported as ``floor(b + 1e-6)``.
+Objectives are integer packet counts, so a bound ``b`` is reported as ``floor(b + tol)``.
+Nothing is papered over: every MIP solution's objective is recomputed from its values
+(a mismatch is solved again on a cleared solver, then reported), and a bound below a
+validated route is an error (status ``error``, both numbers in the notes), never raised
+to the route's value. The one exception is proved, not assumed: once variables are fixed
+by reduced cost, the restricted model holds only routes better than the incumbent, so
+``max(bound, incumbent)`` is the valid bound.
 """
 
 from __future__ import annotations
@@ -25,10 +33,11 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import pyomo.environ as pyo
+from pyomo.repn import generate_standard_repn
 
 from dcr_opt.errors import DcrError, InvalidRouteError
 from dcr_opt.instance import Instance
@@ -39,6 +48,17 @@ from .backends import MipOutcome, SolverOptions, ValueOf
 
 EXACT_OPTIONS = ("solver", "time_limit", "mip_gap", "threads", "seed", "verbose", "warm_start",
                  "root_rounds")
+
+#: The warm start of every exact method unless the caller says otherwise (``"none"``).
+DEFAULT_WARM_START = "greedy2"
+
+#: A bound or objective may be off by this much (relative, at least this absolute) and
+#: still be read as agreeing: the solvers' feasibility tolerances, nothing more.
+AGREE_TOL = 1e-6
+
+
+def agree_tol(value: float) -> float:
+    return AGREE_TOL * max(1.0, abs(value))
 
 
 @dataclass(frozen=True)
@@ -55,13 +75,23 @@ class Formulation:
 
 
 def int_bound(bound: float | None) -> float | None:
-    """Integer objectives: a bound ``b`` can be tightened to ``floor(b + 1e-6)``."""
-    return None if bound is None else float(math.floor(bound + 1e-6))
+    """Integer objectives: a bound ``b`` can be tightened to ``floor(b + tol)``.
+
+    ``tol`` stays below 1e-5: the solvers stop at an absolute gap of ``1 - 1e-4``, so a
+    bound of ``obj + 0.9999`` must still round down to ``obj``.
+    """
+    if bound is None:
+        return None
+    return float(math.floor(bound + min(agree_tol(bound), 1e-5)))
 
 
-def resolve_warm_start(instance: Instance, problem: Problem, budget: float,
-                       warm_start: Any) -> tuple[list[int] | None, str | None]:
-    """A warm start given as a Solution, a route of ids, a Result, or a method name."""
+def resolve_warm_start(instance: Instance, problem: Problem, budget: float, warm_start: Any,
+                       time_limit: float | None = None) -> tuple[list[int] | None, str | None]:
+    """A warm start given as a Solution, a route of ids, a Result, or a method name.
+
+    ``None`` and ``"none"`` mean no warm start. A heuristic that takes a time limit gets at
+    most half of ``time_limit``.
+    """
     if warm_start is None or warm_start == "none":
         return None, None
     if isinstance(warm_start, str):
@@ -71,17 +101,22 @@ def resolve_warm_start(instance: Instance, problem: Problem, budget: float,
         spec = get_method(warm_start)
         if spec.kind != "heuristic":
             raise DcrError(f"warm start {warm_start!r} must be a heuristic")
-        res = solve(instance, problem, budget, warm_start,
-                    **({"seed": 0} if "seed" in spec.options else {}))
+        opts: dict[str, Any] = {"seed": 0} if "seed" in spec.options else {}
+        if time_limit is not None and "time_limit" in spec.options:
+            opts["time_limit"] = 0.5 * time_limit
+        res = solve(instance, problem, budget, warm_start, **opts)
         if res.route is None:
             return None, warm_start
         return instance.to_indices(res.route), warm_start
     if isinstance(warm_start, Result):
         route = warm_start.route
         label = warm_start.method
-    else:
+    elif isinstance(warm_start, Solution | Sequence) and not isinstance(warm_start, bytes):
         route = warm_start.route if isinstance(warm_start, Solution) else tuple(warm_start)
         label = "given route"
+    else:
+        raise DcrError(f"warm start must be a heuristic's name, a route, a Solution or a "
+                       f"Result, got {type(warm_start).__name__}")
     if route is None:
         return None, label
     evaluate(instance, problem, budget, route)  # raises on an invalid start
@@ -89,13 +124,22 @@ def resolve_warm_start(instance: Instance, problem: Problem, budget: float,
 
 
 class _Best:
-    """The best validated route so far and the primal/dual trace."""
+    """The best validated route so far, where it came from, the bound, and the trace.
+
+    ``restricted`` is set once reduced-cost fixing has removed variables: from then on
+    the model holds only routes better than the incumbent, and ``max(bound, incumbent)``
+    is the valid bound. Any other bound below a validated route is recorded in
+    ``conflicts`` (the run then ends with status ``error``).
+    """
 
     def __init__(self, instance: Instance, problem: Problem, budget: float, t0: float) -> None:
         self.instance, self.problem, self.budget, self.t0 = instance, problem, budget, t0
         self.route: list[int] | None = None
         self.objective: int | None = None
+        self.source: str | None = None
         self.bound: float | None = None
+        self.restricted = False
+        self.conflicts: list[str] = []
         self.first_s: float | None = None
         self.best_s: float | None = None
         self.trace: list[tuple[float, float | None, float | None]] = []
@@ -103,7 +147,8 @@ class _Best:
     def now(self) -> float:
         return time.perf_counter() - self.t0
 
-    def offer(self, route: list[int] | None) -> bool:
+    def offer(self, route: list[int] | None, source: str) -> bool:
+        """Validate ``route``; keep it if it is the best so far. True if kept."""
         if route is None:
             return False
         try:
@@ -113,27 +158,71 @@ class _Best:
         if self.objective is not None and ev.objective <= self.objective:
             return False
         t = self.now()
-        self.route, self.objective = list(route), ev.objective
-        if self.bound is not None and self.bound < ev.objective:
-            self.bound = float(ev.objective)  # a valid bound can only be off by tolerance
+        self.route, self.objective, self.source = list(route), ev.objective, source
+        if self.bound is not None and ev.objective > self.bound:
+            self.conflict(f"the {source} collects {ev.objective} packets, above the bound "
+                          f"{self.bound:g} proved earlier")
         self.first_s = t if self.first_s is None else self.first_s
         self.best_s = t
         self.trace.append((t, float(ev.objective), self.bound))
         return True
 
-    def tighten(self, bound: float | None) -> None:
+    def tighten(self, bound: float | None, what: str) -> None:
+        """Take ``bound`` (from ``what``) if it is smaller than the current one."""
         b = int_bound(bound)
-        if b is not None and self.objective is not None and b < self.objective:
-            b = float(self.objective)  # below a validated route only by solver tolerance
-        if b is not None and (self.bound is None or b < self.bound):
+        if b is None:
+            return
+        if self.objective is not None and b < self.objective:
+            if not self.restricted:
+                self.conflict(f"{what} gave the bound {bound:.10g}, below the validated "
+                              f"{self.source} of {self.objective} packets")
+                return
+            b = float(self.objective)  # nothing better outside the fixed variables
+        if self.bound is None or b < self.bound:
             self.bound = b
             self.trace.append((self.now(), None if self.objective is None
                                else float(self.objective), b))
+
+    def conflict(self, text: str) -> None:
+        self.conflicts.append(text)
 
     @property
     def closed(self) -> bool:
         return (self.objective is not None and self.bound is not None
                 and self.objective >= self.bound - 1e-9)
+
+
+@dataclass
+class _Loop:
+    """What one exact run carries from step to step."""
+
+    form: Formulation
+    instance: Instance
+    problem: Problem
+    budget: float
+    model: pyo.ConcreteModel
+    backend: Any
+    best: _Best
+    deadline: float | None
+    stats: dict[str, Any]
+    notes: list[str] = field(default_factory=list)
+    fixed: list[Any] = field(default_factory=list)
+    fixed_ids: set[int] = field(default_factory=set)
+    last_lp: tuple[float | None, ValueOf | None, ValueOf | None] = (None, None, None)
+    hit_limit: bool = False
+    _objective: Any = None
+
+    def remaining(self) -> float | None:
+        return None if self.deadline is None else self.deadline - time.perf_counter()
+
+    def objective_at(self, val: ValueOf) -> float:
+        """The model's objective recomputed from a solution's values."""
+        if self._objective is None:
+            repn = generate_standard_repn(self.model.packets.expr, compute_values=True)
+            self._objective = (float(repn.constant or 0.0),
+                               list(zip(repn.linear_coefs, repn.linear_vars, strict=True)))
+        const, terms = self._objective
+        return const + sum(float(c) * val(v) for c, v in terms)
 
 
 def _repair(instance: Instance, problem: Problem, budget: float,
@@ -145,28 +234,232 @@ def _repair(instance: Instance, problem: Problem, budget: float,
     return local_optimum(instance, problem, budget, route)
 
 
+def _fix_by_reduced_cost(run: _Loop) -> None:
+    """Fix to 0 every x and y at 0 in the last LP relaxation whose reduced cost shows that
+    a route using it collects at most the best route's packets."""
+    bound, vals, reduced = run.last_lp
+    best = run.best
+    if bound is None or vals is None or reduced is None or best.objective is None:
+        return
+    slack = bound - best.objective - 1 + 1e-3
+    m = run.model
+    new = [v for comp in (m.x, m.y) for v in comp.values()
+           if id(v) not in run.fixed_ids and v.ub is not None and v.ub > 0
+           and vals(v) < 1e-9 and abs(reduced(v)) > slack]
+    if not new:
+        return
+    run.backend.fix_to_zero(new)
+    run.fixed.extend(new)
+    run.fixed_ids.update(id(v) for v in new)
+    best.restricted = True
+    run.stats["fixed_by_reduced_cost"] = len(run.fixed)
+
+
+def _solve_lp(run: _Loop) -> tuple[float | None, ValueOf | None]:
+    lp, values = run.backend.solve_lp(run.remaining())
+    if values is not None and lp is not None:
+        check = run.objective_at(values)
+        if abs(check - lp) > agree_tol(lp):
+            run.notes.append(f"the LP relaxation reported {lp:g} but its values give "
+                             f"{check:g}; its bound is not used")
+            return None, None
+        run.last_lp = (lp, values, run.backend.reduced_costs())
+    return lp, values
+
+
+def _root_cutting_planes(run: _Loop, root_rounds: int, time_limit: float | None) -> None:
+    """LP relaxation, then separation rounds until no cut is violated (step 2)."""
+    t0 = run.best.t0
+    lp, values = _solve_lp(run)
+    run.stats["root_lp_bound"] = lp
+    root = lp
+    form = run.form
+    if form.separate is not None and values is not None:
+        for _ in range(root_rounds):
+            if time_limit is not None and time.perf_counter() > t0 + 0.5 * time_limit:
+                run.notes.append("root cutting planes stopped at half the time limit")
+                break
+            if run.stats["rounds"] % 10 == 0:
+                _fix_by_reduced_cost(run)
+            cuts = form.separate(run.model, values)
+            if not cuts:
+                break
+            run.backend.add_rows([form.add_cut(run.model, subset, k) for subset, k in cuts])
+            run.stats["cuts"] += len(cuts)
+            run.stats["rounds"] += 1
+            lp, values = _solve_lp(run)
+            if values is None:
+                break
+            root = lp
+    best = run.best
+    # With fixings the LP only holds routes better than the best one: max() keeps it valid.
+    run.stats["root_bound"] = root if best.objective is None or root is None else (
+        max(root, float(best.objective)) if best.restricted else root)
+    best.tighten(root, "the root LP relaxation")
+
+
+def _absorb(run: _Loop, val: ValueOf, cuts: set[tuple[frozenset[int], int]],
+            source: str) -> bool:
+    """Offer a MIP solution; True if it has no subtour (then it is a real route)."""
+    route, subtours = run.form.route_from_values(run.model, val)
+    if not subtours:
+        run.best.offer(route, source)
+        return route is not None
+    packets = run.instance.packets
+    for tour in subtours:
+        cuts.add((frozenset(tour), max(tour, key=lambda v: (packets[v], -v))))
+    run.best.offer(_repair(run.instance, run.problem, run.budget, route),
+                   f"repaired {source}")
+    return False
+
+
+def _checked_mip(run: _Loop, start: bool, patience: float) -> MipOutcome:
+    """One MIP solve whose reported objective agrees with its solution's values.
+
+    A disagreement (HiGHS has reported 211 with a solution worth 92 after an LP solve on
+    the same object) is solved once more on a cleared solver; a second one is a conflict.
+    """
+    form = run.form
+
+    def has_subtour(val: ValueOf) -> bool:
+        return bool(form.add_cut is not None and form.route_from_values(run.model, val)[1])
+
+    for attempt in (1, 2):
+        # Interrupt a MIP whose incumbent has a subtour once it ran min_time (doubling).
+        out: MipOutcome = run.backend.solve_mip(run.remaining(), start, stop_when=has_subtour,
+                                                min_time=patience)
+        run.stats["mip_solves"] += 1
+        run.stats["nodes"] += out.nodes or 0
+        if out.value is None or out.objective is None:
+            return out
+        check = run.objective_at(out.value)
+        if abs(check - out.objective) <= agree_tol(out.objective):
+            return out
+        text = (f"the {run.backend.name} MIP reported objective {out.objective:g} but its "
+                f"solution's values give {check:g}")
+        if attempt == 2:
+            run.best.conflict(text + " (twice, the second time on a cleared solver)")
+            return MipOutcome("error", None, None, out.nodes, None, [], message=text)
+        run.notes.append(text + "; solved again on a cleared solver")
+        run.backend.reset()
+    raise AssertionError("unreachable")
+
+
+def _resolve_loop(run: _Loop) -> None:
+    """MIP, cuts from its subtours, repaired starts, until proved or out of time (step 3)."""
+    best, form, m = run.best, run.form, run.model
+    patience = 0.5
+    while not best.closed and not best.conflicts:
+        remaining = run.remaining()
+        if remaining is not None and remaining <= 0.05:
+            run.hit_limit = True
+            break
+        _fix_by_reduced_cost(run)
+        start = best.route is not None
+        if start:
+            form.set_start(m, best.route)
+            # A start that uses a fixed variable is not feasible for the restricted MIP.
+            start = not any((v.value or 0) > 0.5 for v in run.fixed)
+        out = _checked_mip(run, start, patience)
+        patience = min(2 * patience, 30.0)
+        if out.note:
+            run.notes.append(out.note)
+        if out.status == "error":
+            run.notes.append(f"solver ended with {out.message}")
+            break
+        if out.status == "infeasible":
+            if best.restricted and best.objective is not None:
+                best.tighten(best.objective, "an infeasible restricted MIP")
+            else:
+                best.conflict("the MIP is infeasible, but the empty route is always "
+                              "feasible when the start-end distance fits the budget")
+            break
+        new_cuts: set[tuple[frozenset[int], int]] = set()
+        for inc in out.incumbents:
+            _absorb(run, inc.value, new_cuts, "solver incumbent")
+        final_is_route = out.value is not None and _absorb(run, out.value, new_cuts,
+                                                           "solver solution")
+        # The dual bound, not the objective: the solvers stop at an absolute gap below 1.
+        best.tighten(out.bound, f"the {run.backend.name} MIP")
+        if out.status == "limit":
+            run.hit_limit = True
+        if out.status == "optimal" and final_is_route:
+            break  # optimal for a relaxation and feasible: proved (within the gap)
+        if form.add_cut is None or not new_cuts:
+            break
+        ordered = sorted(new_cuts, key=lambda c: (len(c[0]), sorted(c[0])))
+        run.backend.add_rows([form.add_cut(m, subset, k) for subset, k in ordered])
+        run.stats["cuts"] += len(new_cuts)
+
+
+def _finish(run: _Loop, mip_gap: float, solver: str) -> Result:
+    """The Result: error on a conflict, else optimal, time limit or feasible (step 4)."""
+    best, stats, notes = run.best, run.stats, run.notes
+    elapsed = best.now()
+    stats.update(time_to_first_s=best.first_s, time_to_best_s=best.best_s,
+                 route_source=best.source,
+                 trace=best.trace + [(elapsed, None if best.objective is None
+                                      else float(best.objective), best.bound)])
+    common = dict(method=run.form.name, solver=solver, stats=stats)
+    if best.conflicts:
+        found = ("no route" if best.route is None else
+                 f"best route {' '.join(map(str, run.instance.to_ids(best.route)))} "
+                 f"({best.objective} packets, {best.source})")
+        return Result.without_route(
+            run.instance, run.problem, run.budget, status=Status.ERROR,
+            notes=(*notes, *(f"inconsistent: {c}" for c in best.conflicts), found), **common)
+    if best.route is None:
+        status = Status.TIME_LIMIT_NO_SOLUTION if run.hit_limit else Status.ERROR
+        return Result.without_route(run.instance, run.problem, run.budget, status=status,
+                                    bound=best.bound, notes=tuple(notes), **common)
+    gap_ok = (best.bound is not None and
+              (best.closed or (mip_gap > 0 and best.bound - best.objective
+                               <= mip_gap * max(abs(best.bound), abs(best.objective)))))
+    if gap_ok:
+        status = Status.OPTIMAL
+        if not best.closed:
+            notes.append(f"optimal within the requested mip gap {mip_gap:g}")
+    elif run.hit_limit:
+        status = Status.TIME_LIMIT
+    else:
+        status = Status.FEASIBLE
+        notes.append("stopped without a proof before the time limit (see the notes above)")
+    notes.append(f"route from the {best.source}")
+    return Result.from_route(run.instance, run.problem, run.budget,
+                             run.instance.to_ids(best.route), status=status, bound=best.bound,
+                             notes=tuple(notes), **common)
+
+
+def check_exact_options(time_limit: Any, mip_gap: Any, threads: Any, seed: Any,
+                        root_rounds: Any) -> None:
+    """One-line errors for exact-method options of the wrong type or range."""
+    from dcr_opt.options import check_int, check_time_limit
+
+    check_time_limit(time_limit)
+    if isinstance(mip_gap, bool) or not isinstance(mip_gap, int | float) or not (
+            0 <= mip_gap < 1):
+        raise DcrError(f"mip gap must be a number in [0, 1), got {mip_gap!r}")
+    check_int("threads", threads, low=1)
+    check_int("seed", seed, low=0, high=2**31 - 1)
+    check_int("root_rounds", root_rounds, low=0)
+
+
 def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget: float, *,
                 solver: str = "highs", time_limit: float | None = None, mip_gap: float = 0.0,
-                threads: int = 1, seed: int = 0, verbose: bool = False, warm_start: Any = None,
-                root_rounds: int = 1000) -> Result:
+                threads: int = 1, seed: int = 0, verbose: bool = False,
+                warm_start: Any = DEFAULT_WARM_START, root_rounds: int = 1000) -> Result:
     """Solve one case exactly with ``form`` on ``solver``; see the module docstring."""
-    if time_limit is not None and not (time_limit > 0):
-        raise DcrError(f"time limit must be > 0 seconds, got {time_limit}")
-    if not (0 <= mip_gap < 1):
-        raise DcrError(f"mip gap must be in [0, 1), got {mip_gap}")
+    check_exact_options(time_limit, mip_gap, threads, seed, root_rounds)
     spec = get_solver(solver)
     spec.require()
     t0 = time.perf_counter()
     best = _Best(instance, problem, budget, t0)
-    deadline = None if time_limit is None else t0 + time_limit
     stats: dict[str, Any] = {"formulation": form.name, "cuts": 0, "rounds": 0, "mip_solves": 0,
                              "nodes": 0}
-    notes: list[str] = []
-
-    warm, warm_label = resolve_warm_start(instance, problem, budget, warm_start)
+    warm, warm_label = resolve_warm_start(instance, problem, budget, warm_start, time_limit)
     if warm_label:
         stats["warm_start"] = warm_label
-        if best.offer(warm):
+        if best.offer(warm, f"warm start ({warm_label})"):
             stats["warm_start_objective"] = best.objective
 
     tb = time.perf_counter()
@@ -175,123 +468,11 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
     stats["variables"] = m.nvariables()
     stats["constraints"] = m.nconstraints()
     opts = SolverOptions(time_limit, mip_gap, threads, seed, verbose)
-    backend = spec.factory(m, opts)
-
-    fixed: list[Any] = []
-    fixed_ids: set[int] = set()
-
-    def fix_by_reduced_cost(bound: float | None, vals: ValueOf | None,
-                            reduced: ValueOf | None) -> None:
-        """Fix to 0 every x and y at 0 in an LP relaxation (value ``bound``) whose reduced
-        cost shows that a route using it collects at most the best route's packets."""
-        if bound is None or vals is None or reduced is None or best.objective is None:
-            return
-        slack = bound - best.objective - 1 + 1e-3
-        new = [v for comp in (m.x, m.y) for v in comp.values()
-               if id(v) not in fixed_ids and v.ub is not None and v.ub > 0
-               and vals(v) < 1e-9 and abs(reduced(v)) > slack]
-        backend.fix_to_zero(new)
-        fixed.extend(new)
-        fixed_ids.update(id(v) for v in new)
-        stats["fixed_by_reduced_cost"] = len(fixed)
-
-    lp, values = backend.solve_lp()
-    stats["root_lp_bound"] = lp
-    root = lp
-    last_lp = (lp, values, backend.reduced_costs())
-    if form.separate is not None and values is not None:
-        for _ in range(root_rounds):
-            if deadline is not None and time.perf_counter() > t0 + 0.5 * time_limit:
-                notes.append("root cutting planes stopped at half the time limit")
-                break
-            if stats["rounds"] % 10 == 0:
-                fix_by_reduced_cost(*last_lp)
-            cuts = form.separate(m, values)
-            if not cuts:
-                break
-            backend.add_rows([form.add_cut(m, subset, k) for subset, k in cuts])
-            stats["cuts"] += len(cuts)
-            stats["rounds"] += 1
-            lp, values = backend.solve_lp()
-            if values is None:
-                break
-            root = lp
-            last_lp = (lp, values, backend.reduced_costs())
-    # With fixings the LP only holds routes better than the best one: max() keeps it valid.
-    stats["root_bound"] = root if best.objective is None or root is None else max(
-        root, float(best.objective))
-    best.tighten(root)
-
-    def absorb(val: ValueOf, cuts: set[tuple[frozenset[int], int]]) -> bool:
-        """Offer a MIP solution; True if it has no subtour (then it is a real route)."""
-        route, subtours = form.route_from_values(m, val)
-        if not subtours:
-            best.offer(route)
-            return route is not None
-        for tour in subtours:
-            cuts.add((frozenset(tour), max(tour, key=lambda v: (instance.packets[v], -v))))
-        best.offer(_repair(instance, problem, budget, route))
-        return False
-
-    def has_subtour(val: ValueOf) -> bool:
-        return bool(form.add_cut is not None and form.route_from_values(m, val)[1])
-
-    patience = 0.5
-    while not best.closed:
-        remaining = None if deadline is None else deadline - time.perf_counter()
-        if remaining is not None and remaining <= 0.05:
-            break
-        fix_by_reduced_cost(*last_lp)
-        start = best.route is not None
-        if start:
-            form.set_start(m, best.route)
-            # A start that uses a fixed variable is not feasible for the restricted MIP.
-            start = not any((v.value or 0) > 0.5 for v in fixed)
-        # Interrupt a MIP whose incumbent has a subtour once it ran min_time (doubling).
-        out: MipOutcome = backend.solve_mip(remaining, start, stop_when=has_subtour,
-                                            min_time=patience)
-        patience = min(2 * patience, 30.0)
-        stats["mip_solves"] += 1
-        stats["nodes"] += out.nodes or 0
-        if out.status == "error":
-            notes.append(f"solver ended with {out.message}")
-        if out.status == "infeasible":
-            if fixed and best.objective is not None:
-                best.tighten(best.objective)  # nothing better outside the fixed variables
-            else:
-                notes.append("the MIP is infeasible")
-            break
-        new_cuts: set[tuple[frozenset[int], int]] = set()
-        for inc in out.incumbents:
-            absorb(inc.value, new_cuts)
-        final_is_route = out.value is not None and absorb(out.value, new_cuts)
-        # The dual bound, not the objective: the solvers stop at an absolute gap below 1.
-        best.tighten(out.bound)
-        if out.status == "optimal" and final_is_route:
-            break  # optimal for a relaxation and feasible: proved (within the gap)
-        if form.add_cut is None or not new_cuts:
-            break
-        ordered = sorted(new_cuts, key=lambda c: (len(c[0]), sorted(c[0])))
-        backend.add_rows([form.add_cut(m, subset, k) for subset, k in ordered])
-        stats["cuts"] += len(new_cuts)
-
-    elapsed = time.perf_counter() - t0
-    stats.update(time_to_first_s=best.first_s, time_to_best_s=best.best_s,
-                 trace=best.trace + [(elapsed, None if best.objective is None
-                                      else float(best.objective), best.bound)])
-    if best.route is None:
-        return Result.without_route(instance, problem, budget, method=form.name,
-                                    status=Status.TIME_LIMIT_NO_SOLUTION, bound=best.bound,
-                                    solver=solver, stats=stats, notes=tuple(notes))
-    gap_ok = (best.bound is not None and best.objective is not None and
-              (best.closed or (mip_gap > 0 and best.bound - best.objective
-                               <= mip_gap * max(abs(best.bound), abs(best.objective)))))
-    status = Status.OPTIMAL if gap_ok else Status.TIME_LIMIT
-    if gap_ok and not best.closed:
-        notes.append(f"optimal within the requested mip gap {mip_gap:g}")
-    return Result.from_route(instance, problem, budget, instance.to_ids(best.route),
-                             method=form.name, status=status, bound=best.bound, solver=solver,
-                             stats=stats, notes=tuple(notes))
+    run = _Loop(form, instance, problem, budget, m, spec.factory(m, opts), best,
+                None if time_limit is None else t0 + time_limit, stats)
+    _root_cutting_planes(run, root_rounds, time_limit)
+    _resolve_loop(run)
+    return _finish(run, mip_gap, solver)
 
 
 def register_formulation(form: Formulation, summary: str) -> None:
@@ -300,6 +481,21 @@ def register_formulation(form: Formulation, summary: str) -> None:
     def run(instance: Instance, problem: Problem, budget: float, **options: Any) -> Result:
         return solve_exact(form, instance, problem, budget, **options)
 
+    def prepare(options: dict[str, Any]) -> None:
+        """Compile the warm start's kernels and (cut loop) the repair's, off the clock."""
+        warm = options.get("warm_start", DEFAULT_WARM_START)
+        if isinstance(warm, str) and warm != "none":
+            from dcr_opt.registry import get_method
+
+            spec = get_method(warm)
+            if spec.prepare is not None:
+                spec.prepare({})
+        if form.add_cut is not None:
+            from dcr_opt.heuristics.ils import warm_up
+
+            warm_up()
+
     run.__name__ = f"solve_{form.name}"
     run.__doc__ = f"Exact method {form.name!r}: see :func:`solve_exact`."
-    register_method(form.name, kind="exact", summary=summary, options=EXACT_OPTIONS)(run)
+    register_method(form.name, kind="exact", summary=summary, options=EXACT_OPTIONS,
+                    prepare=prepare)(run)

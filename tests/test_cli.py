@@ -55,7 +55,7 @@ def test_generate_writes_json(tmp_path, capsys):
     (["solve", "@example", "--budget=-5Wh"], "budget"),
     (["solve", "@example", "--budget", "3 parsecs"], "unit"),
     (["solve", "@nope"], "built-in"),
-    (["solve", "@example", "--method", "greedy2", "--seed", "3"], "does not take"),
+    (["solve", "@example", "--method", "greedy2", "--solver", "highs"], "does not take"),
     (["generate", "--n", "5", "--packets", "9:1"], "packet range"),
 ])
 def test_errors_are_one_line_exit_2(capsys, argv, needle):

@@ -42,7 +42,7 @@ def optimum(name, problem):
 def test_exact_reaches_brute_force_optimum(case, problem, method, solver, warm):
     inst, budget = CASES[case]
     opt = optimum(case, problem)
-    kwargs = {"warm_start": warm} if warm else {}
+    kwargs = {"warm_start": warm or "none"}
     r = solve(inst, problem, budget, method, solver=solver, time_limit=120, **kwargs)
     assert r.status is Status.OPTIMAL, r.summary()
     assert r.objective == opt

@@ -71,7 +71,10 @@ def test_solve_empty_tour_note(line):
 
 def test_solve_refuses_unknown_options_and_methods(line):
     with pytest.raises(DcrError, match="does not take"):
-        solve(line, "tsp", 4, "greedy2", seed=1)
+        solve(line, "tsp", 4, "greedy2", iterations=3)
+    # A deterministic method accepts and ignores a seed, so one command line sweeps all.
+    assert solve(line, "tsp", 4, "greedy2", seed=1).route == solve(line, "tsp", 4,
+                                                                    "greedy2").route
     with pytest.raises(DcrError, match="unknown method"):
         solve(line, "tsp", 4, "nope")
     with pytest.raises(DcrError, match="no budget"):

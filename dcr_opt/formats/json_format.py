@@ -23,9 +23,16 @@ def sniff(text: str) -> bool:
     return text.lstrip().startswith("{")
 
 
+class _Constant(str):
+    """``NaN``, ``Infinity`` or ``-Infinity`` in a JSON file (not a number here)."""
+
+    def __repr__(self) -> str:
+        return str(self)
+
+
 def _number(v: Any, where: str) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float):
-        raise FormatError(f"{where} must be a number, got {v!r}")
+        raise FormatError(f"{where} must be a finite number, got {v!r}")
     if not math.isfinite(v):
         raise FormatError(f"{where} must be finite, got {v!r}")
     return float(v)
@@ -39,9 +46,11 @@ def _point(obj: Any, where: str) -> tuple[float, float]:
 
 def parse(text: str, default_name: str = "instance") -> Instance:
     try:
-        data = json.loads(text, parse_constant=lambda c: float("nan"))
+        data = json.loads(text, parse_constant=_Constant)
     except json.JSONDecodeError as exc:
         raise FormatError(f"malformed JSON: {exc.msg} at line {exc.lineno}") from None
+    except RecursionError:
+        raise FormatError("malformed JSON: nested too deeply") from None
     if not isinstance(data, dict):
         raise FormatError("a JSON instance must be an object")
     extra = sorted(set(data) - _TOP)

@@ -123,7 +123,11 @@ def parse(text: str, default_name: str = "instance") -> Instance:
     depot_tokens = [t for t in raw.sections["DEPOT_SECTION"] if t != "-1"]
     if not depot_tokens:
         raise FormatError("DEPOT_SECTION names no depot")
-    depot = int(float(depot_tokens[0]))
+    try:
+        depot = int(depot_tokens[0])
+    except ValueError:
+        raise FormatError(f"DEPOT_SECTION must name a node number, got "
+                          f"{depot_tokens[0]!r}") from None
     if len(depot_tokens) > 1:
         raise FormatError("more than one depot in DEPOT_SECTION")
     explicit = None

@@ -1,0 +1,240 @@
+"""Exact runs never prove what is false: co-located points, solver disagreements, bounds below
+routes, CBC's time stops, and time-limited runs never worse than their warm start."""
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from dcr_opt import Instance, Status, generate, solve
+from dcr_opt.cli import main
+from dcr_opt.formats import read_instance
+from dcr_opt.sources import load_instance
+
+from .brute import brute_force
+
+METHODS = ["mtz", "mtz-dl", "lazy"]
+SOLVERS = ["highs", "cbc"]
+
+#: The trust issue's field where HiGHS reported optimal 211 with a solution worth 92.
+STOPS_EARLY = {"name": "stops-early", "depot": {"x": 0.0, "y": 0.0}, "transmission_range": 400.0,
+               "nodes": [{"id": i, "x": x, "y": y, "packets": p} for i, x, y, p in [
+                   (1, 170.861, 544.341, 96), (2, 588.972, 515.29, 74),
+                   (3, 825.582, 219.99, 45), (4, 634.509, 490.625, 63),
+                   (5, 797.682, 40.862, 0), (6, 741.354, 528.475, 93),
+                   (7, 977.266, 432.669, 61), (8, 154.348, 555.332, 23),
+                   (9, 248.287, 23.172, 92), (10, 400.492, 992.102, 70)]]}
+
+
+def _stops_early(tmp_path):
+    path = tmp_path / "stops-early.json"
+    path.write_text(json.dumps(STOPS_EARLY))
+    return read_instance(path)
+
+
+def _line_field(end=None):
+    """Issue 17's field: sensor 2 sits on the depot (or sensor 6 on the end point)."""
+    sensors = [(1, 300, 0, 10), (2, 0, 0, 7), (3, 600, 0, 5), (4, 900, 0, 3), (5, 0, 600, 11)]
+    if end is not None:
+        sensors.append((6, *end, 50))
+    return Instance.from_points("line", (0, 0), sensors, end=end, transmission_range=300)
+
+
+def _depot_example():
+    """``@example`` with sensor 1 moved onto the depot."""
+    ex = load_instance("@example", None, None)
+    xy = np.array(ex.xy)
+    xy[1] = xy[0]
+    return Instance(name="ex-depot", ids=ex.ids, xy=xy, packets=ex.packets,
+                    transmission_range=ex.transmission_range)
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("method", METHODS)
+def test_sensor_on_the_depot_is_collected(method, solver):
+    inst = _depot_example()
+    opt = brute_force(inst, "tsp", 720.0)
+    assert opt == 107
+    r = solve(inst, "tsp", "20Wh", method, solver=solver, warm_start="none")
+    assert r.status is Status.OPTIMAL and r.objective == opt and r.bound >= opt
+    improved = solve(inst, "tsp", "20Wh", method, solver=solver, improve=True)
+    assert improved.status is Status.OPTIMAL and improved.objective == opt
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("budget,opt", [(600.0, 17), (0.0, 7), (599.9999, 7)])
+def test_zero_distances_are_edges_not_missing(method, budget, opt):
+    inst = _line_field()
+    assert brute_force(inst, "tsp", budget) == opt
+    r = solve(inst, "tsp", budget, method, warm_start="none")
+    assert r.status is Status.OPTIMAL and r.objective == opt and r.bound >= opt
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_sensor_on_the_end_point_is_collected(method):
+    inst = _line_field(end=(900, 300))
+    budget = 1000.0
+    opt = brute_force(inst, "tsp", budget)
+    r = solve(inst, "tsp", budget, method, warm_start="none")
+    assert r.status is Status.OPTIMAL and r.objective == opt
+    assert 6 in r.collected  # 50 packets at the end point's position
+
+
+def test_stops_early_field_is_solved_to_optimality(tmp_path):
+    inst = _stops_early(tmp_path)
+    opt = brute_force(inst, "csp", 1258.667)
+    assert opt == 211
+    for warm in ("none", "greedy2"):
+        r = solve(inst, "csp", "1258.667m", "mtz-dl", solver="highs", time_limit=40,
+                  warm_start=warm)
+        assert r.status is Status.OPTIMAL and r.objective == opt, r.summary()
+
+
+def test_solver_objective_disagreeing_with_its_values_is_an_error(tmp_path, monkeypatch):
+    """Without the cleared-solver retry the HiGHS disagreement must surface as an error."""
+    from dcr_opt.models.backends import HighsBackend
+
+    inst = _stops_early(tmp_path)
+    monkeypatch.setattr(HighsBackend, "reset", lambda self: None)
+    r = solve(inst, "csp", "1258.667m", "mtz-dl", solver="highs", warm_start="none")
+    assert r.status is Status.ERROR and r.route is None
+    assert any("reported objective 211" in n and "give 92" in n for n in r.notes), r.notes
+
+
+def _with_bound_shift(monkeypatch, shift):
+    from dcr_opt.models.backends import HighsBackend
+
+    real = HighsBackend.solve_mip
+
+    def solve_mip(self, *args, **kwargs):
+        out = real(self, *args, **kwargs)
+        if out.bound is not None:
+            out.bound -= shift
+        return out
+
+    monkeypatch.setattr(HighsBackend, "solve_mip", solve_mip)
+
+
+def test_bound_below_a_validated_route_is_reported_not_clamped(monkeypatch):
+    inst = generate(12, 1000, 1000, seed=0, transmission_range=150)
+    opt = brute_force(inst, "tsp", 1800.0)
+    _with_bound_shift(monkeypatch, 5.0)
+    r = solve(inst, "tsp", 1800.0, "mtz", solver="highs")
+    assert r.status is Status.ERROR and r.bound is None and r.route is None
+    text = " ".join(r.notes)
+    assert "inconsistent" in text and f"{opt - 5}" in text and f"{opt} packets" in text
+
+
+def test_tolerance_sized_bound_is_accepted(monkeypatch):
+    inst = generate(12, 1000, 1000, seed=0, transmission_range=150)
+    opt = brute_force(inst, "tsp", 1800.0)
+    _with_bound_shift(monkeypatch, 1e-7)
+    r = solve(inst, "tsp", 1800.0, "mtz", solver="highs")
+    assert r.status is Status.OPTIMAL and r.objective == opt and r.bound == opt
+
+
+def test_improve_beating_a_wrong_bound_is_an_error_not_a_crash():
+    import dataclasses
+
+    from dcr_opt import Problem
+    from dcr_opt.heuristics.ils import improve
+
+    inst = generate(12, 1000, 1000, seed=1, transmission_range=150)
+    weak = solve(inst, "tsp", 1800.0, "greedy1")
+    assert weak.objective < brute_force(inst, "tsp", 1800.0)
+    claimed = dataclasses.replace(weak, status=Status.OPTIMAL, bound=float(weak.objective))
+    r = improve(inst, Problem.TSP, 1800.0, claimed)
+    assert r.status is Status.ERROR and r.route is None
+    assert any("above the bound" in n for n in r.notes)
+
+
+def test_cbc_time_stop_keeps_an_integer_solution():
+    inst = generate(70, 10_000, 10_000, seed=2)
+    budget = 28_000.0
+    greedy = solve(inst, "tsp", budget, "greedy2")
+    r = solve(inst, "tsp", budget, "mtz", solver="cbc", time_limit=2)
+    assert r.status is Status.TIME_LIMIT and r.objective >= greedy.objective
+    assert r.bound is not None and r.bound >= r.objective
+    bare = solve(inst, "tsp", budget, "mtz", solver="cbc", time_limit=2, warm_start="none")
+    assert bare.status in (Status.TIME_LIMIT, Status.TIME_LIMIT_NO_SOLUTION)
+    if bare.route is not None:  # a validated integer route, never LP values read as one
+        assert bare.objective <= (bare.bound or np.inf)
+
+
+def test_cbc_log_incumbent_is_read():
+    from dcr_opt.models.backends import cbc_log_incumbent
+
+    log = ("Cbc0012I Integer solution of -0 found by feasibility pump\n"
+           "Cbc0016I Integer solution of -409 found by strong branching after 12 nodes\n")
+    assert cbc_log_incumbent(log) == 409
+    assert cbc_log_incumbent("Result - Stopped on time limit\n") is None
+
+
+@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("method", ["mtz", "lazy"])
+def test_default_warm_start_means_never_worse_than_greedy2(method, solver):
+    inst = generate(110, 10_000, 10_000, seed=5)
+    greedy = solve(inst, "tsp", 36_000.0, "greedy2")
+    r = solve(inst, "tsp", 36_000.0, method, solver=solver, time_limit=1)
+    assert r.objective is not None and r.objective >= greedy.objective
+    assert r.stats["warm_start"] == "greedy2"
+    assert r.stats["route_source"] is not None
+    assert any(n.startswith("route from the ") for n in r.notes)
+
+
+def test_no_warm_start_is_still_available():
+    inst = generate(12, 1000, 1000, seed=0, transmission_range=150)
+    r = solve(inst, "tsp", 1800.0, "lazy", warm_start="none")
+    assert "warm_start" not in r.stats and r.status is Status.OPTIMAL
+    assert r.stats["route_source"] in ("solver solution", "solver incumbent",
+                                       "repaired solver incumbent", "repaired solver solution")
+
+
+def test_cli_never_reports_optimal_below_another_methods_route(tmp_path, capsys):
+    """Across every method of the test grid, on the co-located cases."""
+    path = tmp_path / "ex-depot.json"
+    from dcr_opt.formats.json_format import dumps
+
+    path.write_text(dumps(_depot_example()))
+    best_heuristic = 0
+    for method in ("greedy1", "greedy2", "ils", "marl", "yang"):
+        assert main(["solve", str(path), "--budget", "20Wh", "--method", method, "--json"]) == 0
+        best_heuristic = max(best_heuristic, json.loads(capsys.readouterr().out)["objective"])
+    for method in METHODS:
+        for solver in SOLVERS:
+            assert main(["solve", str(path), "--budget", "20Wh", "--method", method,
+                         "--solver", solver, "--warm-start", "none", "--json"]) == 0
+            d = json.loads(capsys.readouterr().out)
+            assert d["status"] == "optimal" and d["objective"] >= best_heuristic
+
+
+# --------------------------------------------------------------------------- property suite
+coord = st.sampled_from([0.0, 100.0, 250.0, 400.0])
+
+
+@st.composite
+def colocated_instances(draw):
+    """Up to 7 sensors on a coarse grid, so depot, end and sensors often share a point."""
+    n = draw(st.integers(1, 7))
+    pts = [(i + 1, draw(coord), draw(coord), draw(st.integers(0, 30))) for i in range(n)]
+    end = draw(st.one_of(st.none(), st.tuples(coord, coord)))
+    tr = draw(st.sampled_from([0.0, 150.0, 300.0]))
+    inst = Instance.from_points("prop", (0.0, 0.0), pts, end=end, transmission_range=tr)
+    budget = draw(st.sampled_from([0.0, 300.0, 700.0, 1200.0]))
+    budget = max(budget, float(inst.dist[inst.start, inst.end]))
+    return inst, budget, draw(st.sampled_from(["tsp", "csp"]))
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(case=colocated_instances(), solver=st.sampled_from(SOLVERS))
+def test_exact_equals_brute_force_with_colocated_points(case, solver):
+    inst, budget, problem = case
+    opt = brute_force(inst, problem, budget)
+    for method in METHODS:
+        r = solve(inst, problem, budget, method, solver=solver, warm_start="none")
+        assert r.status is Status.OPTIMAL, (method, r.summary())
+        assert r.objective == opt, (method, r.summary())
+        assert r.bound is not None and r.bound >= opt
+        assert r.stats["root_lp_bound"] is None or r.stats["root_lp_bound"] >= opt - 1e-6
