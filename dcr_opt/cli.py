@@ -151,6 +151,8 @@ def cmd_methods(args: argparse.Namespace) -> int:
         opts = ", ".join(sorted(m.options)) or "none"
         if "seed" not in m.options:
             opts += " (deterministic: --seed is accepted and ignored)"
+        if "time_limit" not in m.options and m.kind == "heuristic":
+            opts += " (one constructive pass: --time-limit is accepted, nothing to cut short)"
         if "warm_start" in m.options:
             opts += "; warm start by default greedy2 (--warm-start none: unaided)"
         rows.append((m.name, m.kind, m.summary, opts))

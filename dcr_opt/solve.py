@@ -70,6 +70,11 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
     improve_seed = int(options.get("seed", 0) or 0)
     if "seed" in options and "seed" not in spec.options:
         options.pop("seed")  # deterministic: the seed changes nothing (or goes to --improve)
+    if options.get("time_limit") is not None and "time_limit" not in spec.options and (
+            spec.kind == "heuristic"):
+        # A constructive heuristic is one pass (milliseconds at the thesis's sizes): nothing
+        # to cut short, so one command line can give every method the same limit.
+        options.pop("time_limit")
     unknown = sorted(set(options) - spec.options)
     if unknown:
         accepted = ", ".join(sorted(spec.options)) or "none"

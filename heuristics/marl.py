@@ -25,12 +25,14 @@ the episode is reinforced. Deviations (``docs/deviations.md``):
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from dcr_opt.compiled import jit
 from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
-from dcr_opt.options import check_int, check_real, check_seed
+from dcr_opt.options import check_int, check_real, check_seed, check_time_limit
 from dcr_opt.registry import register_method
 from dcr_opt.solution import Problem, Result
 
@@ -71,8 +73,9 @@ def _visit(v, gain, covered, cov_ptr, cov_idx, rev_ptr, rev_idx, packets):
 
 
 @jit
-def _learn(dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors_mask, budget,
-           episodes, agents, alpha, gamma, q0, delta, beta, w_reward, thesis_reward, seed):
+def _learn_setup(dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors_mask, beta,
+                 seed):
+    """Seed numba's generator; the initial Q, 1 / w^beta, the start's gains and coverage."""
     np.random.seed(seed)  # noqa: NPY002  (numba supports the legacy generator only)
     n = dist.shape[0]
     total = packets.sum()
@@ -93,7 +96,6 @@ def _learn(dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors_mask
     for i in range(n):
         for j in range(n):
             eta[i, j] = 1.0 / max(dist[i, j], tiny) ** beta
-    reward = np.zeros((n, n))
     gain0 = np.zeros(n)
     covered0 = np.zeros(n, dtype=np.bool_)
     for i in range(n):
@@ -106,9 +108,21 @@ def _learn(dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors_mask
     for v in range(n):
         if not sensors_mask[v]:
             gain0[v] = 0.0
-    best_prize = -1.0
-    best_route = np.empty(n + 2, dtype=np.int64)
-    best_len = 0
+    return q, eta, gain0, covered0, base, q_init, total
+
+
+@jit
+def _learn(q, eta, gain0, covered0, base, q_init, total, reward, best_route, best, dist, packets,
+           cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, budget, episodes, agents, alpha, gamma, q0,
+           delta, w_reward, thesis_reward):
+    """``episodes`` more learning episodes on ``q`` and ``reward`` (updated in place).
+
+    ``best_route`` and ``best = [best_prize, best_len]`` carry the best agent route across
+    calls, so running the episodes in several calls gives the same result as in one.
+    """
+    n = dist.shape[0]
+    best_prize = best[0]
+    best_len = int(best[1])
     routes = np.empty((agents, n + 2), dtype=np.int64)
     lens = np.zeros(agents, dtype=np.int64)
     prize = np.zeros(agents)
@@ -208,7 +222,8 @@ def _learn(dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors_mask
                     if q[v, b] > mq:
                         mq = q[v, b]
                 q[u, v] = (1 - alpha) * q[u, v] + alpha * (reward[u, v] + gamma * mq)
-    return q, best_route[:best_len].copy(), best_prize
+    best[0] = best_prize
+    best[1] = best_len
 
 
 @jit
@@ -254,9 +269,14 @@ def _execute(q, dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors
 def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
                episodes: int = 10_000, agents: int = 10, alpha: float = 0.1,
                gamma: float = 0.3, q0: float = 0.5, delta: float = 1.0, beta: float = 2.0,
-               w: float = 10_000.0, reward: str = "scaled", local_search: bool = True
-               ) -> list[int]:
-    """Route (indices, start to end) learned by MARL; see the module docstring."""
+               w: float = 10_000.0, reward: str = "scaled", local_search: bool = True,
+               time_limit: float | None = None) -> list[int]:
+    """Route (indices, start to end) learned by MARL; see the module docstring.
+
+    With ``time_limit`` the episodes run in chunks of about 0.05 s and learning stops at
+    the limit (the result can then depend on the machine's speed); without it, or when all
+    episodes fit, the route depends on the seed alone.
+    """
     if reward not in ("scaled", "thesis"):
         raise DcrError(f"reward must be 'scaled' or 'thesis', got {reward!r}")
     episodes = check_int("episodes", episodes, low=0)
@@ -266,6 +286,7 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
                         for k, v in (("alpha", alpha), ("gamma", gamma), ("q0", q0)))
     delta, beta = (check_real(k, v, low=0.0) for k, v in (("delta", delta), ("beta", beta)))
     w = check_real("w", w, low=0.0, low_open=True)
+    time_limit = check_time_limit(time_limit)
     if not isinstance(local_search, bool):
         raise DcrError(f"local_search must be True or False, got {local_search!r}")
     cover = collects(instance, problem)
@@ -277,13 +298,31 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
     mask[instance.sensors] = True
     cap = slack_budget(budget)
     s, t = instance.start, instance.end
-    q, learned, learned_prize = _learn(dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t,
-                                       mask, cap, episodes, agents, alpha, gamma, q0, delta,
-                                       beta, w, reward == "thesis", seed)
+    q, eta, gain0, covered0, base, q_init, total = _learn_setup(
+        dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, mask, beta, seed)
+    rewards = np.zeros_like(q)
+    best_route = np.empty(instance.size + 2, dtype=np.int64)
+    best = np.array([-1.0, 0.0])
+    t_end = None if time_limit is None else time.perf_counter() + time_limit
+    chunk = 1 if time_limit is not None else max(1, episodes)  # with a limit: ~0.05 s chunks
+    done = 0
+    while done < episodes:
+        tick = time.perf_counter()
+        if t_end is not None and tick > t_end:
+            break
+        step = min(chunk, episodes - done)
+        _learn(q, eta, gain0, covered0, base, q_init, total, rewards, best_route, best, dist,
+               packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, cap, step, agents, alpha,
+               gamma, q0, delta, w, reward == "thesis")
+        done += step
+        if time_limit is not None:
+            per = (time.perf_counter() - tick) / step
+            chunk = max(1, min(1000, int(0.05 / max(per, 1e-9))))
+    learned = best_route[:int(best[1])]
     executed, exec_prize = _execute(q, dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t,
                                     mask, cap)
     routes = [[int(v) for v in executed]]
-    if episodes > 0:
+    if len(learned) >= 2:
         routes.append([int(v) for v in learned])
     if local_search:
         routes = [local_optimum(instance, problem, budget, r) for r in routes]
@@ -308,12 +347,13 @@ def warm_up(options: dict | None = None) -> None:
 
 @register_method("marl", kind="heuristic", randomized=True, prepare=warm_up,
                  options=("seed", "episodes", "agents", "alpha", "gamma", "q0", "delta", "beta",
-                          "w", "reward", "local_search"),
+                          "w", "reward", "local_search", "time_limit"),
                  summary="Thesis Algorithm 3: multi-agent Q-learning (numba), then local search")
 def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
          episodes: int = 10_000, agents: int = 10, alpha: float = 0.1, gamma: float = 0.3,
          q0: float = 0.5, delta: float = 1.0, beta: float = 2.0, w: float = 10_000.0,
-         reward: str = "scaled", local_search: bool = True) -> Result:
+         reward: str = "scaled", local_search: bool = True,
+         time_limit: float | None = None) -> Result:
     """Multi-agent reinforcement learning for BC-TSP / BC-CSP (thesis Algorithm 3).
 
     Parameters
@@ -331,6 +371,9 @@ def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
         Polish the executed and the best learned route with 2-opt, Or-opt, insertion and
         1-1 exchanges (:func:`dcr_opt.heuristics.ils.local_optimum`) and return the better
         (default ``True``; ``False`` is the thesis's algorithm alone).
+    time_limit
+        Optional wall-clock cap in seconds on the learning episodes (checked every ~0.05 s;
+        the local search afterwards takes milliseconds at the thesis's sizes).
 
     Returns
     -------
@@ -359,7 +402,7 @@ def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     """
     route = marl_route(instance, problem, budget, seed=seed, episodes=episodes, agents=agents,
                        alpha=alpha, gamma=gamma, q0=q0, delta=delta, beta=beta, w=w,
-                       reward=reward, local_search=local_search)
+                       reward=reward, local_search=local_search, time_limit=time_limit)
     stats = dict(seed=seed, episodes=episodes, agents=agents, alpha=alpha, gamma=gamma, q0=q0,
                  delta=delta, beta=beta, w=w, reward=reward, local_search=local_search)
     return Result.from_route(instance, problem, budget, instance.to_ids(route), method="marl",

@@ -101,6 +101,22 @@ def _highs_probe() -> str | None:
     return None
 
 
+#: The thread count HiGHS's process-wide scheduler was started with (None: not yet).
+_highs_threads: int | None = None
+
+
+def _highs_scheduler(threads: int) -> None:
+    """HiGHS starts one global thread scheduler per process, sized by the first solve's
+    ``threads``; a later solve asking for another count fails (status unknown). Restart it
+    when the count changes (runs in one process are sequential)."""
+    global _highs_threads
+    if _highs_threads is not None and _highs_threads != threads:
+        import highspy
+
+        highspy.Highs.resetGlobalScheduler(True)
+    _highs_threads = threads
+
+
 class HighsBackend:
     """Persistent HiGHS through ``pyomo.contrib.appsi.solvers.Highs``."""
 
@@ -109,6 +125,7 @@ class HighsBackend:
     def __init__(self, model: pyo.ConcreteModel, options: SolverOptions) -> None:
         from pyomo.contrib.appsi.solvers import Highs
 
+        _highs_scheduler(int(options.threads))
         self.model = model
         self.options = options
         self.opt = Highs()

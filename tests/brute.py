@@ -41,6 +41,9 @@ def brute_force(inst: Instance, problem: Problem | str, budget: float) -> int:
     best = -1
     for mask in np.flatnonzero(lengths <= budget * (1 + 1e-9) + 1e-6):
         stops = [sens[j] for j in range(len(sens)) if (mask >> j) & 1]
-        val = int(inst.packets[collected_mask(inst, problem, stops)].sum())
+        # The whole route, start and end included: in BC-CSP the empty tour still collects
+        # what the depot covers.
+        route = [inst.start, *stops, inst.end]
+        val = int(inst.packets[collected_mask(inst, problem, route)].sum())
         best = max(best, val)
     return best

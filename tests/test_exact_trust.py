@@ -238,3 +238,12 @@ def test_exact_equals_brute_force_with_colocated_points(case, solver):
         assert r.objective == opt, (method, r.summary())
         assert r.bound is not None and r.bound >= opt
         assert r.stats["root_lp_bound"] is None or r.stats["root_lp_bound"] >= opt - 1e-6
+
+
+def test_highs_threads_can_change_between_runs_in_one_process():
+    """HiGHS sizes one scheduler per process; a later run with other threads failed."""
+    inst = generate(12, 1000, 1000, seed=0, transmission_range=150)
+    opt = brute_force(inst, "tsp", 1800.0)
+    for threads in (1, 2, 1):
+        r = solve(inst, "tsp", 1800.0, "lazy", threads=threads, warm_start="none")
+        assert r.status is Status.OPTIMAL and r.objective == opt, (threads, r.notes)

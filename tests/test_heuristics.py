@@ -2,7 +2,7 @@
 
 import pytest
 
-from dcr_opt import Instance, Status, generate, solve
+from dcr_opt import Instance, Problem, Status, generate, solve
 from dcr_opt.registry import methods
 
 from .brute import brute_force
@@ -76,3 +76,18 @@ def test_improve_keeps_an_exact_result_proved():
     inst = SMALL[0]
     r = solve(inst, "tsp", 1800.0, "lazy", improve=True)
     assert r.status is Status.OPTIMAL and r.objective <= r.bound
+
+
+def test_marl_time_limit_is_wall_clock_and_chunks_change_nothing():
+    import time
+
+    from dcr_opt.heuristics.marl import marl_route, warm_up
+
+    inst = generate(40, 1000, 1000, seed=4)
+    warm_up()
+    one_call = marl_route(inst, Problem.TSP, 2500.0, seed=3, episodes=400)
+    chunked = marl_route(inst, Problem.TSP, 2500.0, seed=3, episodes=400, time_limit=1000.0)
+    assert one_call == chunked  # the same seed gives the same route, chunked or not
+    t0 = time.perf_counter()
+    solve(inst, "tsp", 2500.0, "marl", seed=1, episodes=10**7, time_limit=0.5)
+    assert time.perf_counter() - t0 < 3.0  # 10 million episodes would take hours

@@ -1,5 +1,6 @@
 """Build a wheel and install it into a fresh virtual environment (slow: ~15 s)."""
 
+import os
 import subprocess
 import sys
 import sysconfig
@@ -46,3 +47,72 @@ def test_wheel_ships_namespaced_packages(tmp_path):
                     "--methods", "greedy2,lazy", "--out", str(tmp_path / "gr"), "--quiet",
                     "--no-plots", "--jobs", "1"], check=True, capture_output=True, cwd=tmp_path)
     assert (tmp_path / "gr" / "report.md").exists()
+
+
+def _venv_with_parent_deps(tmp_path: Path) -> Path:
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    py = venv / "bin" / "python"
+    site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()"
+                           "['purelib'])"], check=True, capture_output=True, text=True)
+    parent = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
+    Path(site.stdout.strip(), "_parent_deps.pth").write_text("\n".join(sorted(parent)) + "\n")
+    return venv
+
+
+@pytest.mark.slow
+def test_readme_commands_in_order_then_cli_from_elsewhere(tmp_path):
+    """The README's main-job command, then its test command's install, in one venv.
+
+    The main job here is a smaller gap-report than the built-in one (same code paths: numba
+    kernels compiled and cached, exact runs, the store and the report); then ``pip install
+    -e '.[test]'`` on top, and the CLI from another folder. numba's cache must land in the
+    user cache (``$HOME/.cache/dcr-opt``), never inside the installed package, where it
+    once shadowed the editable install.
+    """
+    venv = _venv_with_parent_deps(tmp_path)
+    home = tmp_path / "home"
+    home.mkdir()
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("DCR_OPT_CACHE_DIR", "NUMBA_CACHE_DIR", "XDG_CACHE_HOME")}
+    env.update(HOME=str(home), PATH=f"{venv / 'bin'}:{env.get('PATH', '')}",
+               VIRTUAL_ENV=str(venv))
+    pip = [str(venv / "bin" / "python"), "-m", "pip", "install", "-q"]
+    subprocess.run([*pip, "."], check=True, cwd=ROOT, env=env)
+    subprocess.run(["dcr-opt", "gap-report", "@example", "--budgets", "30Wh",
+                    "--methods", "greedy2,ils,marl,lazy", "--out", str(tmp_path / "gr"),
+                    "--quiet", "--no-plots", "--jobs", "1"], check=True, cwd=tmp_path, env=env,
+                   capture_output=True)
+    site = Path(subprocess.run([str(venv / "bin" / "python"), "-c", "import sysconfig; "
+                                "print(sysconfig.get_paths()['purelib'])"], check=True,
+                               capture_output=True, text=True).stdout.strip())
+    leftovers = [p for p in (site / "dcr_opt").rglob("*") if p.suffix in (".nbi", ".nbc")]
+    assert not leftovers, leftovers
+    assert list((home / ".cache" / "dcr-opt" / "numba").rglob("*.nbi"))
+    subprocess.run([*pip, "-e", ".[test]"], check=True, cwd=ROOT, env=env)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    out = subprocess.run(["dcr-opt", "--version"], check=True, capture_output=True, text=True,
+                         cwd=elsewhere, env=env)
+    assert out.stdout.startswith("dcr-opt ")
+    run = subprocess.run(["dcr-opt", "solve", "@example", "--budget", "30Wh", "--method", "ils",
+                          "--json"], check=True, capture_output=True, text=True, cwd=elsewhere,
+                         env=env)
+    assert '"validated": true' in run.stdout
+
+
+def test_runtime_excludes_compilation(tmp_path):
+    """A cold numba cache: the process compiles for seconds, ``runtime_s`` stays the
+    algorithm's milliseconds."""
+    import json
+    import time
+
+    env = dict(os.environ, DCR_OPT_CACHE_DIR=str(tmp_path / "cache"))
+    t0 = time.perf_counter()
+    out = subprocess.run([sys.executable, "-m", "dcr_opt.cli", "solve", "@example", "--budget",
+                          "40Wh", "--method", "ils", "--json"], check=True,
+                         capture_output=True, text=True, env=env)
+    wall = time.perf_counter() - t0
+    runtime = json.loads(out.stdout)["runtime_s"]
+    assert list((tmp_path / "cache" / "numba").rglob("*.nbi"))  # it did compile, there
+    assert runtime < 0.25 * wall, (runtime, wall)
