@@ -6,8 +6,9 @@ Usage::
 
 On 10 random fields of 100-120 sensors (10 km x 10 km, budgets 30-40 km, Tr 0 m on the
 even seeds and 500 m on the odd ones), both problems, ``lazy`` and ``mtz`` on HiGHS and CBC
-with a time limit: the default run (greedy2 warm start) next to ``--warm-start none``, and
-greedy2's own objective. The default run must never return less than greedy2. Each run is
+with a time limit: the default run (its default warm start, a short ils) next to
+``--warm-start none``, and greedy2's own objective. The default run must never return less
+than greedy2. Each run is
 its own process (``dcr-opt solve --json``), as a user would run it, so wall clock includes
 start-up; ``runtime_s`` is the algorithm's. ``--jobs 2`` runs two at once on a 2-core
 machine (each single-threaded).
@@ -88,7 +89,7 @@ def main() -> None:
         g = greedy[inst.name, problem]
         row.update(part="time-limited", instance=inst.name, n=inst.n_sensors,
                    tr=inst.transmission_range, budget=budget, problem=problem, method=method,
-                   solver=solver, warm_start="default (greedy2)" if warm is None else warm,
+                   solver=solver, warm_start="default" if warm is None else warm,
                    time_limit=args.time_limit, greedy2=g,
                    at_least_greedy2=None if row.get("objective") is None
                    else row["objective"] >= g)

@@ -154,7 +154,8 @@ def cmd_methods(args: argparse.Namespace) -> int:
         if "time_limit" not in m.options and m.kind == "heuristic":
             opts += " (one constructive pass: --time-limit is accepted, nothing to cut short)"
         if "warm_start" in m.options:
-            opts += "; warm start by default greedy2 (--warm-start none: unaided)"
+            opts += ("; warm start by default a short ils (200 iterations, at most a tenth "
+                     "of the time limit; --warm-start none: unaided)")
         rows.append((m.name, m.kind, m.summary, opts))
     w = max(len(r[0]) for r in rows)
     print("methods:")
@@ -362,7 +363,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, metavar="N", help="random seed (default 0; "
                    "deterministic methods accept and ignore it)")
     p.add_argument("--warm-start", metavar="METHOD", help="exact methods: MIP start from this "
-                   "heuristic's route, or none (default greedy2)")
+                   "heuristic's route, or none (default: a short ils, 200 iterations within "
+                   "a tenth of the time limit)")
     p.add_argument("--improve", action="store_const", const=True,
                    help="improve the method's route with local search")
     p.add_argument("--verbose", action="store_true", help="solver log to stderr")

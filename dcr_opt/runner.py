@@ -26,20 +26,14 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     from .solve import solve
     from .sources import load_instance
 
-    row: dict[str, Any] = {
-        "key": spec.key, "instance": spec.instance_name, "n": spec.n, "problem": spec.problem,
-        "budget": spec.budget, "method": spec.method, "solver": spec.solver,
-        "warm_start": spec.warm_start or "none", "seed": spec.seed,
-        "source": spec.instance, "tr": spec.tr, "options": dict(spec.options),
-        "group": spec.group,
-    }
+    row = _base_row(spec)
     t0 = time.perf_counter()
     try:
         inst = load_instance(spec.instance, spec.fmt, spec.tr)
         if inst.content_hash() != spec.instance_hash:
             raise DcrError(f"instance {spec.instance} changed since the sweep was planned")
         accepted = get_method(spec.method).options
-        # "none" is said explicitly: an exact method's own default is a greedy2 warm start.
+        # "none" is said explicitly: an exact method's own default is a short ils warm start.
         opts = {k: v for k, v in (("solver", spec.solver),
                                   ("warm_start", spec.warm_start or "none"),
                                   ("seed", spec.seed), ("time_limit", spec.time_limit))
@@ -54,7 +48,8 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
             time_to_best_s=st.get("time_to_best_s"), nodes=st.get("nodes"),
             cuts=st.get("cuts"), validated=res.validated, route=list(res.route or []),
             length=res.length, budget_distance=res.budget,
-            trace=[list(p) for p in st.get("trace", [])], notes=list(res.notes), error=None)
+            trace=[list(p) for p in st.get("trace", [])], notes=list(res.notes),
+            error="; ".join(res.notes) if res.status.value == "error" else None)
     except Exception as exc:  # recorded, never stops the sweep
         row.update(status="error", runtime_s=time.perf_counter() - t0, validated=False,
                    error=f"{exc.__class__.__name__}: {exc}",
@@ -70,14 +65,6 @@ class SweepOutcome:
     executed: int = 0
     errors: int = 0
     lost: int = 0
-
-    def __int__(self) -> int:
-        return self.executed
-
-    def __eq__(self, other: object) -> bool:  # ``run_all(...) == 3`` compares executed runs
-        if isinstance(other, int):
-            return self.executed == other
-        return NotImplemented
 
 
 def run_all(runs: Sequence[RunSpec], store: RunStore, jobs: int = 1,
@@ -205,11 +192,17 @@ def run_isolated(spec: dict[str, Any]) -> dict[str, Any]:
         return _error_row(run, f"run process exited with status {proc.returncode}: {tail}")
 
 
-def _error_row(spec: RunSpec, error: str) -> dict[str, Any]:
+def _base_row(spec: RunSpec) -> dict[str, Any]:
+    """What a stored row says of its run, whatever happened in it."""
     return {"key": spec.key, "instance": spec.instance_name, "n": spec.n,
             "problem": spec.problem, "budget": spec.budget, "method": spec.method,
             "solver": spec.solver, "warm_start": spec.warm_start or "none", "seed": spec.seed,
-            "status": "error", "error": error, "validated": False}
+            "source": spec.instance, "tr": spec.tr, "options": dict(spec.options),
+            "group": spec.group}
+
+
+def _error_row(spec: RunSpec, error: str) -> dict[str, Any]:
+    return {**_base_row(spec), "status": "error", "error": error, "validated": False}
 
 
 def progress_bar(k: int, n: int, elapsed: float) -> None:

@@ -3,8 +3,8 @@
 ``mtz`` is one MIP solve. ``lazy`` is a cut loop on a persistent model, because HiGHS's
 lazy-constraint callback does not fire today (``../shared/notes/solver-facts.md``):
 
-1. Warm start: a heuristic's route (default ``greedy2``; ``"none"`` for none), validated;
-   its time counts in the run.
+1. Warm start: a heuristic's route (by default a short ILS run; ``"none"`` for none),
+   validated; its time counts in the run.
 2. LP relaxation without subtour cuts: ``root_lp_bound``.
 3. Root cutting planes: GSECs separated from fractional LP solutions by minimum
    ``s``-``k`` cuts (max-flow), LP re-solved, until none is violated (``root_bound``).
@@ -41,6 +41,7 @@ from pyomo.repn import generate_standard_repn
 
 from dcr_opt.errors import DcrError, InvalidRouteError
 from dcr_opt.instance import Instance
+from dcr_opt.options import check_int, check_seed, check_time_limit
 from dcr_opt.registry import get_solver, register_method
 from dcr_opt.solution import Problem, Result, Solution, Status, evaluate
 
@@ -49,8 +50,11 @@ from .backends import MipOutcome, SolverOptions, ValueOf
 EXACT_OPTIONS = ("solver", "time_limit", "mip_gap", "threads", "seed", "verbose", "warm_start",
                  "root_rounds")
 
-#: The warm start of every exact method unless the caller says otherwise (``"none"``).
-DEFAULT_WARM_START = "greedy2"
+#: The warm start of every exact method unless the caller says otherwise (``"none"``): a
+#: short ILS run, :data:`DEFAULT_WARM_ITERATIONS` iterations from Greedy 2's route, given at
+#: most a tenth of the time limit (about 0.05 s at 100 sensors); its time counts in the run.
+DEFAULT_WARM_START = "default"
+DEFAULT_WARM_ITERATIONS = 200
 
 #: A bound or objective may be off by this much (relative, at least this absolute) and
 #: still be read as agreeing: the solvers' feasibility tolerances, nothing more.
@@ -89,11 +93,21 @@ def resolve_warm_start(instance: Instance, problem: Problem, budget: float, warm
                        time_limit: float | None = None) -> tuple[list[int] | None, str | None]:
     """A warm start given as a Solution, a route of ids, a Result, or a method name.
 
-    ``None`` and ``"none"`` mean no warm start. A heuristic that takes a time limit gets at
-    most half of ``time_limit``.
+    ``None`` and ``"none"`` mean no warm start; ``"default"`` a short ILS run (see
+    :data:`DEFAULT_WARM_START`). A named heuristic that takes a time limit gets at most half
+    of ``time_limit``.
     """
     if warm_start is None or warm_start == "none":
         return None, None
+    if isinstance(warm_start, str) and warm_start == DEFAULT_WARM_START:
+        from dcr_opt.solve import solve
+
+        opts: dict[str, Any] = {"seed": 0, "iterations": DEFAULT_WARM_ITERATIONS}
+        if time_limit is not None:
+            opts["time_limit"] = 0.1 * time_limit
+        res = solve(instance, problem, budget, "ils", **opts)
+        label = f"ils, {DEFAULT_WARM_ITERATIONS} iterations (default)"
+        return (None if res.route is None else instance.to_indices(res.route)), label
     if isinstance(warm_start, str):
         from dcr_opt.registry import get_method
         from dcr_opt.solve import solve
@@ -101,7 +115,7 @@ def resolve_warm_start(instance: Instance, problem: Problem, budget: float, warm
         spec = get_method(warm_start)
         if spec.kind != "heuristic":
             raise DcrError(f"warm start {warm_start!r} must be a heuristic")
-        opts: dict[str, Any] = {"seed": 0} if "seed" in spec.options else {}
+        opts = {"seed": 0} if "seed" in spec.options else {}
         if time_limit is not None and "time_limit" in spec.options:
             opts["time_limit"] = 0.5 * time_limit
         res = solve(instance, problem, budget, warm_start, **opts)
@@ -433,14 +447,12 @@ def _finish(run: _Loop, mip_gap: float, solver: str) -> Result:
 def check_exact_options(time_limit: Any, mip_gap: Any, threads: Any, seed: Any,
                         root_rounds: Any) -> None:
     """One-line errors for exact-method options of the wrong type or range."""
-    from dcr_opt.options import check_int, check_time_limit
-
     check_time_limit(time_limit)
     if isinstance(mip_gap, bool) or not isinstance(mip_gap, int | float) or not (
             0 <= mip_gap < 1):
         raise DcrError(f"mip gap must be a number in [0, 1), got {mip_gap!r}")
     check_int("threads", threads, low=1)
-    check_int("seed", seed, low=0, high=2**31 - 1)
+    check_seed(seed)
     check_int("root_rounds", root_rounds, low=0)
 
 
@@ -484,6 +496,8 @@ def register_formulation(form: Formulation, summary: str) -> None:
     def prepare(options: dict[str, Any]) -> None:
         """Compile the warm start's kernels and (cut loop) the repair's, off the clock."""
         warm = options.get("warm_start", DEFAULT_WARM_START)
+        if warm == DEFAULT_WARM_START:
+            warm = "ils"
         if isinstance(warm, str) and warm != "none":
             from dcr_opt.registry import get_method
 

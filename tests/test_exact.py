@@ -188,3 +188,16 @@ def test_verbose_log_goes_to_stderr_without_hanging(tmp_path):
                               stdout=subprocess.PIPE, stderr=fh, text=True, timeout=120)
     assert proc.returncode == 0 and "status optimal" in proc.stdout
     assert "HiGHS" in err.read_text()
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_no_heuristic_beats_a_proved_optimum_on_the_grid(problem):
+    """Every method of the test grid on every case: a proof is never below a route."""
+    from dcr_opt.registry import methods
+
+    for name, (inst, budget) in CASES.items():
+        opt = optimum(name, problem)
+        for spec in methods().values():
+            if spec.kind == "heuristic":
+                r = solve(inst, problem, budget, spec.name)
+                assert r.objective <= opt, (name, spec.name)

@@ -156,6 +156,7 @@ def test_cbc_time_stop_keeps_an_integer_solution():
     greedy = solve(inst, "tsp", budget, "greedy2")
     r = solve(inst, "tsp", budget, "mtz", solver="cbc", time_limit=2)
     assert r.status is Status.TIME_LIMIT and r.objective >= greedy.objective
+    assert r.runtime_s < 2 + 5  # wall clock (-timeMode elapsed), not CPU seconds
     assert r.bound is not None and r.bound >= r.objective
     bare = solve(inst, "tsp", budget, "mtz", solver="cbc", time_limit=2, warm_start="none")
     assert bare.status in (Status.TIME_LIMIT, Status.TIME_LIMIT_NO_SOLUTION)
@@ -174,12 +175,15 @@ def test_cbc_log_incumbent_is_read():
 
 @pytest.mark.parametrize("solver", SOLVERS)
 @pytest.mark.parametrize("method", ["mtz", "lazy"])
-def test_default_warm_start_means_never_worse_than_greedy2(method, solver):
+def test_default_warm_start_means_never_worse_than_a_heuristic(method, solver):
+    """A limit far too short to prove anything: the answer is still at least the default
+    warm start's (a short ils), hence greedy2's."""
     inst = generate(110, 10_000, 10_000, seed=5)
     greedy = solve(inst, "tsp", 36_000.0, "greedy2")
     r = solve(inst, "tsp", 36_000.0, method, solver=solver, time_limit=1)
-    assert r.objective is not None and r.objective >= greedy.objective
-    assert r.stats["warm_start"] == "greedy2"
+    assert r.status is Status.TIME_LIMIT
+    assert r.objective >= r.stats["warm_start_objective"] >= greedy.objective
+    assert r.stats["warm_start"].startswith("ils, 200 iterations")
     assert r.stats["route_source"] is not None
     assert any(n.startswith("route from the ") for n in r.notes)
 

@@ -50,11 +50,11 @@ def test_store_resumes_after_interruption(tmp_path):
     assert len(store.keys()) == 5
     store.close()
     store = RunStore(tmp_path)  # a new process would open it the same way
-    executed = run_all(runs, store, jobs=2)
+    executed = run_all(runs, store, jobs=2).executed
     assert executed == len(runs) - 5
     rows = store.rows()
     assert len(rows) == len(runs) and len({r["key"] for r in rows}) == len(runs)
-    assert run_all(runs, store, jobs=1) == 0  # nothing left to do
+    assert run_all(runs, store, jobs=1).executed == 0  # nothing left to do
     inst = read_instance(__import__("dcr_opt.data", fromlist=["x"]).example_path())
     optimal: dict = {}
     for r in rows:
@@ -144,7 +144,7 @@ def test_dask_path_matches_local_path(tmp_path):
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
                                   dashboard_address=None, processes=True) as cluster:
         remote = RunStore(tmp_path / "dask")
-        assert run_all(runs, remote, scheduler=cluster.scheduler_address) == len(runs)
+        assert run_all(runs, remote, scheduler=cluster.scheduler_address).executed == len(runs)
 
     def essence(store):
         return sorted((r["key"], r["status"], r["objective"], tuple(r["route"]))
@@ -197,3 +197,14 @@ def test_longevity_section_in_report(tmp_path, capsys):
     report = (out / "report.md").read_text()
     assert "## Network longevity" in report and "csp:greedy2" in report
     capsys.readouterr()
+
+
+def test_progress_is_plain_lines_when_stderr_is_not_a_terminal(capsys):
+    from dcr_opt.runner import progress_bar
+
+    for k in range(1, 41):
+        progress_bar(k, 40, 0.5 * k)
+    err = capsys.readouterr().err
+    lines = err.splitlines()
+    assert "\r" not in err and len(lines) == 20  # every 5% of the runs, one line each
+    assert lines[-1].startswith("40/40 runs") and "ETA 0.0 s" in lines[-1]

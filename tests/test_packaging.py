@@ -23,15 +23,8 @@ def test_wheel_ships_namespaced_packages(tmp_path):
     assert "dcr_opt/models/__init__.py" in names and "dcr_opt/heuristics/greedy.py" in names
     assert "dcr_opt/data/example.json" in names and "dcr_opt/data/networks/N1.txt" in names
 
-    venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    venv = _venv_with_parent_deps(tmp_path)
     py = venv / "bin" / "python"
-    # The running interpreter's site-packages provide the heavy dependencies (a plain path
-    # entry: its .pth files, such as an editable install's finder, are not processed).
-    site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()"
-                           "['purelib'])"], check=True, capture_output=True, text=True)
-    parent = {sysconfig.get_paths()["purelib"], sysconfig.get_paths()["platlib"]}
-    Path(site.stdout.strip(), "_parent_deps.pth").write_text("\n".join(sorted(parent)) + "\n")
     subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--ignore-installed",
                     str(wheel)], check=True)
     code = ("import dcr_opt, dcr_opt.models, dcr_opt.heuristics, importlib.util as u, sys;"
@@ -50,6 +43,9 @@ def test_wheel_ships_namespaced_packages(tmp_path):
 
 
 def _venv_with_parent_deps(tmp_path: Path) -> Path:
+    """A fresh venv whose heavy dependencies come from the running interpreter's
+    site-packages (a plain path entry: its .pth files, such as an editable install's
+    finder, are not processed)."""
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     py = venv / "bin" / "python"
