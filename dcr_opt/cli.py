@@ -18,7 +18,7 @@ from .errors import DcrError
 from .formats import FORMATS
 from .formats.json_format import dumps
 from .generator import PRESETS, generate, generate_preset
-from .registry import methods, solvers
+from .registry import MethodKind, methods, solvers
 from .solution import Problem, Status, evaluate
 from .solve import resolve_budget, solve
 from .sources import INSTANCE_HELP, load_instance
@@ -151,12 +151,12 @@ def cmd_methods(args: argparse.Namespace) -> int:
         opts = ", ".join(sorted(m.options)) or "none"
         if "seed" not in m.options:
             opts += " (deterministic: --seed is accepted and ignored)"
-        if "time_limit" not in m.options and m.kind == "heuristic":
+        if "time_limit" not in m.options and m.kind is MethodKind.HEURISTIC:
             opts += " (one constructive pass: --time-limit is accepted, nothing to cut short)"
         if "warm_start" in m.options:
             opts += ("; warm start by default a short ils (200 iterations, at most a tenth "
                      "of the time limit; --warm-start none: unaided)")
-        rows.append((m.name, m.kind, m.summary, opts))
+        rows.append((m.name, m.kind.value, m.summary, opts))
     w = max(len(r[0]) for r in rows)
     print("methods:")
     for name, kind, summary, opts in rows:
@@ -197,14 +197,7 @@ def cmd_longevity(args: argparse.Namespace) -> int:
     robot = _robot(args)
     histories = lg.simulate(inst, strategies, budget, cfg, robot)
     out = out_dir(args.out)
-    with open(out / "rounds.csv", "w", encoding="utf-8") as fh:
-        fh.write("round,strategy,alive,min_energy_j,mean_energy_j,sensed,delivered,lost,"
-                 "buffered\n")
-        for h in histories:
-            for r in h.rounds:
-                fh.write(f"{r.round},{r.strategy},{r.alive},{r.min_energy_j:.6f},"
-                         f"{r.mean_energy_j:.6f},{r.sensed},{r.delivered},{r.lost},"
-                         f"{r.buffered}\n")
+    lg.write_rounds_csv(histories, out / "rounds.csv")
     summary = {h.strategy: h.summary() for h in histories}
     sweep = None
     ranges = ([_range(x) for x in args.sweep.split(",")] if args.sweep else
@@ -215,7 +208,7 @@ def cmd_longevity(args: argparse.Namespace) -> int:
         {"instance": inst.name, "budget": str(budget), "strategies": summary,
          "lifetime_sweep": sweep}, indent=2) + "\n", encoding="utf-8")
     if not args.no_plots:
-        from .plots import lifetime_plot, longevity_plots
+        from .longevity.plots import lifetime_plot, longevity_plots
 
         longevity_plots(histories, out)
         if sweep:
@@ -246,7 +239,7 @@ def _csv(text: str | None) -> list[str] | None:
 
 def experiment_from_args(args: argparse.Namespace):
     """The experiment of a gap-report command line: TOML first, flags on top."""
-    from .experiment import Experiment, parse_seeds
+    from .gapreport.experiment import Experiment, parse_seeds
 
     if args.config:
         exp = Experiment.from_toml(args.config)
@@ -272,24 +265,24 @@ def experiment_from_args(args: argparse.Namespace):
 
 
 def cmd_gap_report(args: argparse.Namespace) -> int:
-    from .store import RunStore
+    from .gapreport.store import RunStore
 
     if args.from_dir:
         with RunStore(args.from_dir, writer=False) as store:
             rows = store.rows()
         return _write_gap_report(args, Path(args.from_dir), rows, errors=0, lost=0)
     if args.preset == "thesis":
-        from .thesis import thesis_runs
+        from .gapreport.thesis import thesis_runs
 
         runs = thesis_runs()
     else:
-        from .experiment import expand
+        from .gapreport.experiment import expand
 
         runs = expand(experiment_from_args(args))  # every name and number checked first
     if args.jobs is not None and args.jobs < 1:
         raise DcrError(f"--jobs must be >= 1, got {args.jobs}")
     out = out_dir(args.out)
-    from .runner import progress_bar, run_all
+    from .gapreport.runner import progress_bar, run_all
 
     with RunStore(out, fresh=args.fresh) as store:
         done = len({r.key for r in runs} & store.done_keys())
@@ -306,11 +299,11 @@ def cmd_gap_report(args: argparse.Namespace) -> int:
 def _write_gap_report(args: argparse.Namespace, out: Path, rows: list[dict[str, Any]], *,
                       errors: int, lost: int) -> int:
     """Report files and the terminal table; 1 when a run of the sweep ended in error."""
-    from .report import write
+    from .gapreport.report import write
 
     sections = []
     if any(r.get("group") for r in rows):
-        from .thesis import claims_section
+        from .gapreport.thesis import claims_section
 
         sections.append(claims_section(rows))
     if args.longevity:

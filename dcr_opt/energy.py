@@ -14,6 +14,7 @@ protocol for wireless microsensor networks*, HICSS 2000.
 
 from __future__ import annotations
 
+import enum
 import math
 import re
 from dataclasses import dataclass
@@ -29,13 +30,24 @@ LENGTH_UNITS = {"m": 1.0, "km": 1e3}
 _QUANTITY = re.compile(r"^\s*([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*([A-Za-z]*)\s*$")
 
 
+class BudgetKind(str, enum.Enum):
+    """What a budget quantity measures: energy (J), length (m) or bare instance units."""
+
+    ENERGY = "energy"
+    LENGTH = "length"
+    PLAIN = "plain"
+
+
 @dataclass(frozen=True)
 class Budget:
     """A parsed budget: ``value`` in joules (energy), metres (length) or instance units."""
 
     value: float
-    kind: str  # "energy" | "length" | "plain"
+    kind: BudgetKind
     text: str
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kind", BudgetKind(self.kind))
 
     def __str__(self) -> str:
         return self.text
@@ -49,7 +61,7 @@ def parse_budget(text: str | float | int) -> Budget:
     >>> parse_budget("1.5kWh").value
     5400000.0
     >>> parse_budget("12km")
-    Budget(value=12000.0, kind='length', text='12km')
+    Budget(value=12000.0, kind=<BudgetKind.LENGTH: 'length'>, text='12km')
     >>> parse_budget(250).kind
     'plain'
     """
@@ -68,11 +80,11 @@ def parse_budget(text: str | float | int) -> Budget:
     if value < 0:
         raise BudgetError(f"budget must be >= 0, got {text!r}")
     if unit == "":
-        return Budget(value, "plain", shown)
+        return Budget(value, BudgetKind.PLAIN, shown)
     if unit in ENERGY_UNITS:
-        return Budget(value * ENERGY_UNITS[unit], "energy", shown)
+        return Budget(value * ENERGY_UNITS[unit], BudgetKind.ENERGY, shown)
     if unit in LENGTH_UNITS:
-        return Budget(value * LENGTH_UNITS[unit], "length", shown)
+        return Budget(value * LENGTH_UNITS[unit], BudgetKind.LENGTH, shown)
     raise BudgetError(f"unknown budget unit {m.group(2)!r} in {text!r} "
                       f"(energy: J, kJ, MJ, Wh, kWh; length: m, km)")
 
@@ -140,12 +152,12 @@ def budget_distance(budget: Budget | str | float, unit: str | None,
     instances, which accept only bare numbers).
     """
     b = budget if isinstance(budget, Budget) else parse_budget(budget)
-    if b.kind == "plain":
+    if b.kind is BudgetKind.PLAIN:
         return b.value
     if unit is None:
         raise BudgetError(f"budget {b.text!r} has a unit but this instance's distances are "
                           "unitless: give a bare number")
-    metres = b.value if b.kind == "length" else robot.distance_for(b.value)
+    metres = b.value if b.kind is BudgetKind.LENGTH else robot.distance_for(b.value)
     distance = metres / LENGTH_UNITS[unit]
     if not math.isfinite(distance):
         raise BudgetError(f"budget {b.text!r} is not a finite distance with the {robot.name} "

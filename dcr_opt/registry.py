@@ -7,12 +7,13 @@ imported the first time a registry is read. Nothing dispatches with if/elif chai
 Examples
 --------
 >>> from dcr_opt.registry import get_method
->>> get_method("greedy2").kind
+>>> get_method("greedy2").kind.value
 'heuristic'
 """
 
 from __future__ import annotations
 
+import enum
 import importlib
 import threading
 from collections.abc import Callable
@@ -25,6 +26,13 @@ from .errors import SolverUnavailableError, UnknownNameError
 BUILTIN_MODULES = ("dcr_opt.heuristics", "dcr_opt.models")
 
 
+class MethodKind(str, enum.Enum):
+    """A heuristic returns a validated route; an exact method also a bound and a proof."""
+
+    HEURISTIC = "heuristic"
+    EXACT = "exact"
+
+
 @dataclass(frozen=True)
 class MethodSpec:
     """A registered method.
@@ -35,7 +43,7 @@ class MethodSpec:
 
     name: str
     func: Callable[..., Any]
-    kind: str  # "heuristic" | "exact"
+    kind: MethodKind
     summary: str
     options: frozenset[str] = field(default_factory=frozenset)
     randomized: bool = False
@@ -70,13 +78,16 @@ _loaded = False
 _LOCK = threading.RLock()
 
 
-def register_method(name: str, *, kind: str, summary: str, options: tuple[str, ...] = (),
+def register_method(name: str, *, kind: MethodKind | str, summary: str,
+                    options: tuple[str, ...] = (),
                     randomized: bool = False,
                     prepare: Callable[[dict[str, Any]], None] | None = None
                     ) -> Callable[[Callable], Callable]:
     """Decorator registering ``func`` as method ``name``."""
-    if kind not in ("heuristic", "exact"):
-        raise ValueError(f"kind must be 'heuristic' or 'exact', got {kind!r}")
+    try:
+        kind = MethodKind(kind)
+    except ValueError:
+        raise ValueError(f"kind must be 'heuristic' or 'exact', got {kind!r}") from None
 
     def deco(func: Callable) -> Callable:
         with _LOCK:

@@ -11,7 +11,7 @@ from .energy import DEFAULT_ROBOT, Budget, RobotModel, budget_distance
 from .errors import BudgetError, DcrError
 from .instance import Instance
 from .options import check_common
-from .registry import get_method
+from .registry import MethodKind, get_method
 from .solution import Problem, Result, Status, within_budget
 
 
@@ -71,7 +71,7 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
     if "seed" in options and "seed" not in spec.options:
         options.pop("seed")  # deterministic: the seed changes nothing (or goes to --improve)
     if options.get("time_limit") is not None and "time_limit" not in spec.options and (
-            spec.kind == "heuristic"):
+            spec.kind is MethodKind.HEURISTIC):
         # A constructive heuristic is one pass (milliseconds at the thesis's sizes): nothing
         # to cut short, so one command line can give every method the same limit.
         options.pop("time_limit")

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from dcr_opt.instance import Instance
-from dcr_opt.registry import register_method
+from dcr_opt.registry import MethodKind, register_method
 from dcr_opt.solution import Problem, Result
 
 from .common import Collector, feasible_mask, slack_budget
@@ -38,7 +38,7 @@ def greedy1_route(instance: Instance, problem: Problem, budget: float) -> list[i
     return route
 
 
-@register_method("greedy1", kind="heuristic",
+@register_method("greedy1", kind=MethodKind.HEURISTIC,
                  summary="Thesis Algorithm 1: one pass over nodes by descending prize")
 def greedy1(instance: Instance, problem: Problem, budget: float) -> Result:
     """Greedy 1: visit budget-feasible nodes in descending order of their prize.
@@ -101,7 +101,7 @@ def greedy2_route(instance: Instance, problem: Problem, budget: float) -> list[i
     return route
 
 
-@register_method("greedy2", kind="heuristic",
+@register_method("greedy2", kind=MethodKind.HEURISTIC,
                  summary="Thesis Algorithm 2: next node with the largest prize/distance ratio")
 def greedy2(instance: Instance, problem: Problem, budget: float) -> Result:
     """Greedy 2: always move to the budget-feasible node with the largest prize/distance ratio.

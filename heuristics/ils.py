@@ -9,7 +9,7 @@ import numpy as np
 
 from dcr_opt.instance import Instance
 from dcr_opt.options import check_int, check_seed, check_time_limit
-from dcr_opt.registry import register_method
+from dcr_opt.registry import MethodKind, register_method
 from dcr_opt.solution import Problem, Result, Status, evaluate
 
 from . import route_kernels as rk
@@ -132,7 +132,7 @@ def warm_up(options: dict | None = None) -> None:
     _warm = True
 
 
-@register_method("ils", kind="heuristic", randomized=True, prepare=warm_up,
+@register_method("ils", kind=MethodKind.HEURISTIC, randomized=True, prepare=warm_up,
                  options=("seed", "iterations", "time_limit"),
                  summary="Iterated local search: ruin & recreate, 2-opt, Or-opt, insertion")
 def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,

@@ -33,7 +33,7 @@ from dcr_opt.compiled import jit
 from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
 from dcr_opt.options import check_int, check_real, check_seed, check_time_limit
-from dcr_opt.registry import register_method
+from dcr_opt.registry import MethodKind, register_method
 from dcr_opt.solution import Problem, Result
 
 from .common import collects, csr, slack_budget
@@ -345,7 +345,7 @@ def warm_up(options: dict | None = None) -> None:
     _warm = True
 
 
-@register_method("marl", kind="heuristic", randomized=True, prepare=warm_up,
+@register_method("marl", kind=MethodKind.HEURISTIC, randomized=True, prepare=warm_up,
                  options=("seed", "episodes", "agents", "alpha", "gamma", "q0", "delta", "beta",
                           "w", "reward", "local_search", "time_limit"),
                  summary="Thesis Algorithm 3: multi-agent Q-learning (numba), then local search")

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from dcr_opt.instance import Instance
-from dcr_opt.registry import register_method
+from dcr_opt.registry import MethodKind, register_method
 from dcr_opt.solution import Problem, Result
 
 from .common import Collector, collects, slack_budget
@@ -67,7 +67,7 @@ def _yang(instance: Instance, problem: Problem, budget: float, by_packets: bool,
     return Result.from_route(instance, problem, budget, instance.to_ids(route), method=name)
 
 
-@register_method("yang", kind="heuristic",
+@register_method("yang", kind=MethodKind.HEURISTIC,
                  summary="Yang et al. spanning-tree covering, cost / newly covered sensors")
 def yang(instance: Instance, problem: Problem, budget: float) -> Result:
     """Budget-constrained spanning-tree covering (Yang et al. 2013): sensor counts.
@@ -105,7 +105,7 @@ def yang(instance: Instance, problem: Problem, budget: float) -> Result:
     return _yang(instance, problem, budget, False, "yang")
 
 
-@register_method("yang-packets", kind="heuristic",
+@register_method("yang-packets", kind=MethodKind.HEURISTIC,
                  summary="Yang's algorithm with the thesis's criterion: cost / new packets")
 def yang_packets(instance: Instance, problem: Problem, budget: float) -> Result:
     """Yang's spanning-tree covering with the thesis's criterion, newly covered packets.

@@ -42,10 +42,10 @@ from pyomo.repn import generate_standard_repn
 from dcr_opt.errors import DcrError, InvalidRouteError
 from dcr_opt.instance import Instance
 from dcr_opt.options import check_int, check_seed, check_time_limit
-from dcr_opt.registry import get_solver, register_method
+from dcr_opt.registry import MethodKind, get_solver, register_method
 from dcr_opt.solution import Problem, Result, Solution, Status, evaluate
 
-from .backends import MipOutcome, SolverOptions, ValueOf
+from .backend import Backend, MipOutcome, MipStatus, SolverOptions, ValueOf
 
 EXACT_OPTIONS = ("solver", "time_limit", "mip_gap", "threads", "seed", "verbose", "warm_start",
                  "root_rounds")
@@ -113,7 +113,7 @@ def resolve_warm_start(instance: Instance, problem: Problem, budget: float, warm
         from dcr_opt.solve import solve
 
         spec = get_method(warm_start)
-        if spec.kind != "heuristic":
+        if spec.kind is not MethodKind.HEURISTIC:
             raise DcrError(f"warm start {warm_start!r} must be a heuristic")
         opts = {"seed": 0} if "seed" in spec.options else {}
         if time_limit is not None and "time_limit" in spec.options:
@@ -215,7 +215,7 @@ class _Loop:
     problem: Problem
     budget: float
     model: pyo.ConcreteModel
-    backend: Any
+    backend: Backend
     best: _Best
     deadline: float | None
     stats: dict[str, Any]
@@ -353,7 +353,7 @@ def _checked_mip(run: _Loop, start: bool, patience: float) -> MipOutcome:
                 f"solution's values give {check:g}")
         if attempt == 2:
             run.best.conflict(text + " (twice, the second time on a cleared solver)")
-            return MipOutcome("error", None, None, out.nodes, None, [], message=text)
+            return MipOutcome(MipStatus.ERROR, None, None, out.nodes, None, [], message=text)
         run.notes.append(text + "; solved again on a cleared solver")
         run.backend.reset()
     raise AssertionError("unreachable")
@@ -378,10 +378,10 @@ def _resolve_loop(run: _Loop) -> None:
         patience = min(2 * patience, 30.0)
         if out.note:
             run.notes.append(out.note)
-        if out.status == "error":
+        if out.status is MipStatus.ERROR:
             run.notes.append(f"solver ended with {out.message}")
             break
-        if out.status == "infeasible":
+        if out.status is MipStatus.INFEASIBLE:
             if best.restricted and best.objective is not None:
                 best.tighten(best.objective, "an infeasible restricted MIP")
             else:
@@ -395,9 +395,9 @@ def _resolve_loop(run: _Loop) -> None:
                                                            "solver solution")
         # The dual bound, not the objective: the solvers stop at an absolute gap below 1.
         best.tighten(out.bound, f"the {run.backend.name} MIP")
-        if out.status == "limit":
+        if out.status is MipStatus.LIMIT:
             run.hit_limit = True
-        if out.status == "optimal" and final_is_route:
+        if out.status is MipStatus.OPTIMAL and final_is_route:
             break  # optimal for a relaxation and feasible: proved (within the gap)
         if form.add_cut is None or not new_cuts:
             break
@@ -511,5 +511,5 @@ def register_formulation(form: Formulation, summary: str) -> None:
 
     run.__name__ = f"solve_{form.name}"
     run.__doc__ = f"Exact method {form.name!r}: see :func:`solve_exact`."
-    register_method(form.name, kind="exact", summary=summary, options=EXACT_OPTIONS,
+    register_method(form.name, kind=MethodKind.EXACT, summary=summary, options=EXACT_OPTIONS,
                     prepare=prepare)(run)

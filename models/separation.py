@@ -5,7 +5,7 @@ from __future__ import annotations
 import networkx as nx
 import pyomo.environ as pyo
 
-from .backends import ValueOf
+from .backend import ValueOf
 from .lazy import support_graph
 
 

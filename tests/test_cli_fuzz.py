@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from dcr_opt import DcrError, FlatRate, generate, generate_preset, read_instance, solve
 from dcr_opt.cli import build_parser, main
-from dcr_opt.experiment import Experiment
+from dcr_opt.gapreport.experiment import Experiment
 from dcr_opt.solution import evaluate
 from dcr_opt.sources import load_instance
 

@@ -94,7 +94,7 @@ def test_stops_early_field_is_solved_to_optimality(tmp_path):
 
 def test_solver_objective_disagreeing_with_its_values_is_an_error(tmp_path, monkeypatch):
     """Without the cleared-solver retry the HiGHS disagreement must surface as an error."""
-    from dcr_opt.models.backends import HighsBackend
+    from dcr_opt.models.highs_backend import HighsBackend
 
     inst = _stops_early(tmp_path)
     monkeypatch.setattr(HighsBackend, "reset", lambda self: None)
@@ -104,7 +104,7 @@ def test_solver_objective_disagreeing_with_its_values_is_an_error(tmp_path, monk
 
 
 def _with_bound_shift(monkeypatch, shift):
-    from dcr_opt.models.backends import HighsBackend
+    from dcr_opt.models.highs_backend import HighsBackend
 
     real = HighsBackend.solve_mip
 
@@ -165,7 +165,7 @@ def test_cbc_time_stop_keeps_an_integer_solution():
 
 
 def test_cbc_log_incumbent_is_read():
-    from dcr_opt.models.backends import cbc_log_incumbent
+    from dcr_opt.models.cbc_backend import cbc_log_incumbent
 
     log = ("Cbc0012I Integer solution of -0 found by feasibility pump\n"
            "Cbc0016I Integer solution of -409 found by strong branching after 12 nodes\n")

@@ -5,12 +5,12 @@ import json
 import pytest
 
 from dcr_opt.cli import build_parser, experiment_from_args, main
-from dcr_opt.experiment import Experiment, expand, parse_seeds
 from dcr_opt.formats import read_instance
-from dcr_opt.metrics import performance_profile, primal_gap, primal_integral
-from dcr_opt.runner import run_all
+from dcr_opt.gapreport.experiment import Experiment, expand, parse_seeds
+from dcr_opt.gapreport.metrics import performance_profile, primal_gap, primal_integral
+from dcr_opt.gapreport.runner import run_all
+from dcr_opt.gapreport.store import RunStore
 from dcr_opt.solution import evaluate, relative_gap
-from dcr_opt.store import RunStore
 
 SMALL = Experiment(instances=["@example"], budgets=["30Wh", "45Wh"], problems=["tsp", "csp"],
                    methods=["greedy2", "ils", "lazy", "mtz-dl"], solvers=["highs", "cbc"],
@@ -165,7 +165,7 @@ def test_documented_example_experiment_expands():
 def test_thesis_preset_plan_and_claims():
     from collections import Counter
 
-    from dcr_opt.thesis import claims, thesis_runs
+    from dcr_opt.gapreport.thesis import claims, thesis_runs
 
     runs = thesis_runs()
     groups = Counter(r.group for r in runs)
@@ -200,7 +200,7 @@ def test_longevity_section_in_report(tmp_path, capsys):
 
 
 def test_progress_is_plain_lines_when_stderr_is_not_a_terminal(capsys):
-    from dcr_opt.runner import progress_bar
+    from dcr_opt.gapreport.runner import progress_bar
 
     for k in range(1, 41):
         progress_bar(k, 40, 0.5 * k)

@@ -112,3 +112,31 @@ def test_runtime_excludes_compilation(tmp_path):
     runtime = json.loads(out.stdout)["runtime_s"]
     assert list((tmp_path / "cache" / "numba").rglob("*.nbi"))  # it did compile, there
     assert runtime < 0.25 * wall, (runtime, wall)
+
+
+def test_every_package_folder_is_shipped():
+    """pyproject lists packages by hand (two live outside ``dcr_opt/``): a new subpackage that
+    is not listed would silently leave the wheel."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+        import tomli as tomllib
+
+    conf = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    listed = set(conf["packages"])
+    found = set()
+    for top, name in (("dcr_opt", "dcr_opt"), ("models", "dcr_opt.models"),
+                      ("heuristics", "dcr_opt.heuristics")):
+        for init in (ROOT / top).rglob("__init__.py"):
+            rel = init.parent.relative_to(ROOT / top).parts
+            found.add(".".join((name, *rel)))
+    assert found == listed, (found - listed, listed - found)
+
+
+def test_importing_a_folder_under_its_bare_name_is_a_clear_error():
+    for name in ("heuristics", "models"):
+        proc = subprocess.run([sys.executable, "-c", f"import dcr_opt, {name}"], cwd=ROOT,
+                              capture_output=True, text=True)
+        assert proc.returncode != 0
+        last = proc.stderr.strip().splitlines()[-1]
+        assert last.startswith("ImportError") and f"dcr_opt.{name}" in last, last

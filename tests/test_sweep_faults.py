@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
-from dcr_opt.experiment import Experiment, expand
-from dcr_opt.runner import run_all
-from dcr_opt.store import RunStore
+from dcr_opt.gapreport.experiment import Experiment, expand
+from dcr_opt.gapreport.runner import run_all
+from dcr_opt.gapreport.store import RunStore
 
 CLI = [sys.executable, "-m", "dcr_opt.cli"]
 

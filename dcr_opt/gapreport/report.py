@@ -9,9 +9,9 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
-from .data import DATA_DIR
+from ..data import DATA_DIR
+from ..solution import relative_gap
 from .metrics import performance_profile, primal_integral, shifted_geometric_mean
-from .solution import relative_gap
 
 CSV_COLUMNS = ["instance", "n", "problem", "budget", "method", "options", "solver", "warm_start",
                "seed",
@@ -179,7 +179,7 @@ def _markdown(rows, summary, figs, sections=()) -> str:
 
 
 def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
-    from .plots import plt, save
+    from ..figures import plt, save
 
     figs: dict[str, Path] = {}
     # 1. packets against budget per method (the thesis's bar charts), per instance/problem
@@ -249,8 +249,8 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
 
 
 def _route_plots(rows, out, plt) -> dict[str, Path]:
-    from .plots import save
-    from .sources import load_instance
+    from ..figures import save
+    from ..sources import load_instance
 
     figs = {}
     best: dict[tuple, dict] = {}

@@ -16,7 +16,7 @@ import sqlite3
 from pathlib import Path
 from typing import Any
 
-from .errors import DcrError
+from ..errors import DcrError
 
 STORE_NAME = "runs.sqlite"
 LOCK_NAME = STORE_NAME + ".lock"

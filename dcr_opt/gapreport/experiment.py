@@ -16,11 +16,11 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from . import __version__
-from .energy import budget_distance
-from .errors import DcrError
-from .options import check_seed, check_time_limit
-from .registry import get_method
+from .. import __version__
+from ..energy import budget_distance
+from ..errors import DcrError
+from ..options import check_seed, check_time_limit
+from ..registry import MethodKind, get_method
 
 try:  # Python >= 3.11
     import tomllib
@@ -178,8 +178,8 @@ def parse_seeds(value: Any, what: str = "seeds") -> list[int]:
 
 def check_experiment(exp: Experiment) -> None:
     """Every name, number and range of ``exp``, before anything runs (one-line errors)."""
-    from .registry import get_solver
-    from .solution import Problem
+    from ..registry import get_solver
+    from ..solution import Problem
 
     for p in exp.problems:
         Problem.parse(p)
@@ -189,13 +189,13 @@ def check_experiment(exp: Experiment) -> None:
         check_seed(seed)
     if exp.tr is not None and not (math.isfinite(exp.tr) and exp.tr >= 0):
         raise DcrError(f"tr must be a finite number >= 0, got {exp.tr}")
-    if any(s.kind == "exact" for s in specs):
+    if any(s.kind is MethodKind.EXACT for s in specs):
         if not exp.solvers:
             raise DcrError("no solvers given for the exact methods")
         for name in exp.solvers:
             get_solver(name).require()
         for warm in exp.warm_starts:
-            if warm != "none" and get_method(warm).kind != "heuristic":
+            if warm != "none" and get_method(warm).kind is not MethodKind.HEURISTIC:
                 raise DcrError(f"warm start {warm!r} must be a heuristic or none")
     for name, values in (("problems", exp.problems), ("methods", exp.methods)):
         if not values:
@@ -204,7 +204,7 @@ def check_experiment(exp: Experiment) -> None:
 
 def expand(exp: Experiment) -> list[RunSpec]:
     """Every run of the experiment (see the module docstring)."""
-    from .sources import load_instance
+    from ..sources import load_instance
 
     sources = list(exp.instances)
     if exp.generate:
@@ -228,8 +228,9 @@ def expand(exp: Experiment) -> list[RunSpec]:
             for problem in exp.problems:
                 for method in exp.methods:
                     spec = get_method(method)
-                    solvers = exp.solvers if spec.kind == "exact" else [None]
-                    warms = exp.warm_starts if spec.kind == "exact" else ["none"]
+                    exact = spec.kind is MethodKind.EXACT
+                    solvers = exp.solvers if exact else [None]
+                    warms = exp.warm_starts if exact else ["none"]
                     seeds = exp.method_seeds if spec.randomized else [None]
                     for solver in solvers:
                         for warm in warms:

@@ -1,24 +1,12 @@
-"""PNG figures (matplotlib, Agg backend; imported only when a command writes plots)."""
+"""The longevity simulation's PNG figures (imported only when a command writes plots)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from .longevity import StrategyHistory  # noqa: E402
-
-
-def save(fig, path: Path, dpi: int = 110) -> Path:
-    """Lay out, write and close a figure."""
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+from ..figures import plt, save
+from .simulation import StrategyHistory
 
 
 def longevity_plots(histories: Sequence[StrategyHistory], out: Path) -> list[Path]:

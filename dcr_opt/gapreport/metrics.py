@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 
-from .solution import relative_gap
+from ..solution import relative_gap
 
 
 def primal_gap(value: float | None, best: float) -> float:

@@ -21,8 +21,8 @@ from collections import defaultdict
 from statistics import mean
 from typing import Any
 
+from ..sources import load_instance
 from .experiment import RunSpec
-from .sources import load_instance
 
 MARL_SEEDS = (0, 1, 2)
 

@@ -27,15 +27,16 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
-from .energy import DEFAULT_ROBOT, SENSOR_BATTERY_J, RadioModel, RobotModel
-from .errors import DcrError
-from .instance import Instance
-from .registry import get_method
-from .solution import Problem
-from .solve import resolve_budget, solve
+from ..energy import DEFAULT_ROBOT, SENSOR_BATTERY_J, RadioModel, RobotModel
+from ..errors import DcrError
+from ..instance import Instance
+from ..registry import get_method
+from ..solution import Problem
+from ..solve import resolve_budget, solve
 
 #: The thesis simulator's storing energy per packet (J).
 THESIS_STORE_J = 0.108
@@ -304,3 +305,16 @@ def markdown_section(cases: Sequence[tuple[Instance, str]], config: LongevityCon
             lines.append(f"| {inst.name} | {budget} | {h.strategy} | {s['fnd'] or '-'} | "
                          f"{s['hnd'] or '-'} | {s['lnd'] or '-'} | {frac} |")
     return "\n".join(lines) + "\n"
+
+
+def write_rounds_csv(histories: Sequence[StrategyHistory], path: Path) -> Path:
+    """``rounds.csv``: one row per round and strategy."""
+    with open(path, "w", encoding="utf-8") as fh:
+        fh.write("round,strategy,alive,min_energy_j,mean_energy_j,sensed,delivered,lost,"
+                 "buffered\n")
+        for h in histories:
+            for r in h.rounds:
+                fh.write(f"{r.round},{r.strategy},{r.alive},{r.min_energy_j:.6f},"
+                         f"{r.mean_energy_j:.6f},{r.sensed},{r.delivered},{r.lost},"
+                         f"{r.buffered}\n")
+    return path

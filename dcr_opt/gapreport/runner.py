@@ -15,16 +15,16 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any
 
-from .errors import DcrError
+from ..errors import DcrError
+from ..registry import get_method
 from .experiment import RunSpec
-from .registry import get_method
 from .store import RunStore
 
 
 def run_one(spec: RunSpec) -> dict[str, Any]:
     """Execute one run; never raises (a failure is a row with status ``error``)."""
-    from .solve import solve
-    from .sources import load_instance
+    from ..solve import solve
+    from ..sources import load_instance
 
     row = _base_row(spec)
     t0 = time.perf_counter()
@@ -180,7 +180,7 @@ def run_isolated(spec: dict[str, Any]) -> dict[str, Any]:
         src, dst = os.path.join(tmp, "spec.json"), os.path.join(tmp, "row.json")
         with open(src, "w", encoding="utf-8") as fh:
             json.dump(spec, fh)
-        proc = subprocess.run([sys.executable, "-m", "dcr_opt.runner", src, dst],
+        proc = subprocess.run([sys.executable, "-m", "dcr_opt.gapreport.runner", src, dst],
                               stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                               stderr=subprocess.PIPE, text=True,
                               preexec_fn=lambda: _die_with_parent(signal.SIGKILL))
@@ -224,7 +224,7 @@ def progress_bar(k: int, n: int, elapsed: float) -> None:
 
 
 def _main(argv: Sequence[str]) -> int:
-    """``python -m dcr_opt.runner SPEC.json ROW.json``: one run, for :func:`run_isolated`."""
+    """``python -m dcr_opt.gapreport.runner SPEC ROW``: one run, for :func:`run_isolated`."""
     src, dst = argv
     with open(src, encoding="utf-8") as fh:
         spec = RunSpec.from_dict(json.load(fh))
