@@ -62,7 +62,7 @@ def parse_budget(text: str | float | int) -> Budget:
     5400000.0
     >>> parse_budget("12km")
     Budget(value=12000.0, kind=<BudgetKind.LENGTH: 'length'>, text='12km')
-    >>> parse_budget(250).kind
+    >>> parse_budget(250).kind.value
     'plain'
     """
     if isinstance(text, bool):

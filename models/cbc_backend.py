@@ -28,6 +28,10 @@ from dcr_opt.registry import register_solver
 from .backend import MipOutcome, MipStatus, SolverOptions, ValueOf, log_to_stderr, model_value
 
 
+#: What writing the model file and starting a CBC process take, kept out of CBC's limit.
+CBC_START_S = 0.3
+
+
 def cbc_executable() -> str | None:
     """Path of a CBC executable: ``$DCR_OPT_CBC``, the one in the ``pulp`` wheel, or PATH."""
     env = os.environ.get("DCR_OPT_CBC")
@@ -117,7 +121,8 @@ class CbcBackend:
         if time_limit is not None:
             # CBC's own limit on wall clock (its default counts CPU seconds); Pyomo's
             # ``timelimit`` would also kill the process on overrun.
-            opt.options["sec"] = max(1, int(math.ceil(time_limit)))
+            # Fractional seconds; writing the model and starting CBC take part of the limit.
+            opt.options["sec"] = f"{max(0.2, time_limit - CBC_START_S):.2f}"
             opt.options["timeMode"] = "elapsed"
         return opt
 

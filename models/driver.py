@@ -390,6 +390,9 @@ def _resolve_loop(run: _Loop) -> None:
             break
         new_cuts: set[tuple[frozenset[int], int]] = set()
         for inc in out.incumbents:
+            left = run.remaining()
+            if left is not None and left <= 0:
+                break  # out of time: the final solution below is the one that matters
             _absorb(run, inc.value, new_cuts, "solver incumbent")
         final_is_route = out.value is not None and _absorb(run, out.value, new_cuts,
                                                            "solver solution")

@@ -3,7 +3,7 @@ import json
 
 import pytest
 
-import dcr_opt.longevity as lg
+import dcr_opt.longevity.simulation as lg
 from dcr_opt import Instance, generate
 from dcr_opt.cli import main
 from dcr_opt.data import network_path
