@@ -27,7 +27,6 @@ from dcr_opt.registry import register_solver
 
 from .backend import MipOutcome, MipStatus, SolverOptions, ValueOf, log_to_stderr, model_value
 
-
 #: What writing the model file and starting a CBC process take, kept out of CBC's limit.
 CBC_START_S = 0.3
 
