@@ -67,6 +67,11 @@ class SolverOptions:
     verbose: bool = False
 
 
+class SolverFailure(Exception):
+    """The solver itself failed (a crashed process, a non-zero exit): the run keeps the best
+    route it has and says so, instead of losing it to a traceback."""
+
+
 @runtime_checkable
 class Backend(Protocol):
     """What the exact driver needs from a solver; see the module docstring."""
@@ -96,6 +101,8 @@ class Backend(Protocol):
 
     def reset(self) -> None:
         """Drop solver state (basis, solution) but keep the model and its rows."""
+
+    # solve_lp and solve_mip raise SolverFailure when the solver process fails.
 
 
 #: What :func:`dcr_opt.registry.register_solver` registers: ``factory(model, options)``.

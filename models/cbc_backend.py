@@ -21,11 +21,20 @@ from collections.abc import Callable
 from typing import Any
 
 import pyomo.environ as pyo
+from pyomo.common.errors import ApplicationError
 
 from dcr_opt.errors import DcrError
 from dcr_opt.registry import register_solver
 
-from .backend import MipOutcome, MipStatus, SolverOptions, ValueOf, log_to_stderr, model_value
+from .backend import (
+    MipOutcome,
+    MipStatus,
+    SolverFailure,
+    SolverOptions,
+    ValueOf,
+    log_to_stderr,
+    model_value,
+)
 
 #: What writing the model file and starting a CBC process take, kept out of CBC's limit.
 CBC_START_S = 0.3
@@ -75,9 +84,12 @@ class CbcBackend:
     def _run(self, opt: Any, warm_start: bool) -> tuple[Any, str]:
         with tempfile.TemporaryDirectory() as tmp:
             log = os.path.join(tmp, "cbc.log")
-            with log_to_stderr(self.options.verbose):
-                res = opt.solve(self.model, warmstart=warm_start, tee=self.options.verbose,
-                                load_solutions=False, logfile=log)
+            try:
+                with log_to_stderr(self.options.verbose):
+                    res = opt.solve(self.model, warmstart=warm_start, tee=self.options.verbose,
+                                    load_solutions=False, logfile=log)
+            except ApplicationError as exc:
+                raise SolverFailure(f"CBC exited abnormally ({exc})") from None
             with open(log, encoding="utf-8", errors="replace") as fh:
                 return res, fh.read()
 
@@ -120,8 +132,9 @@ class CbcBackend:
         if time_limit is not None:
             # CBC's own limit on wall clock (its default counts CPU seconds); Pyomo's
             # ``timelimit`` would also kill the process on overrun.
-            # Fractional seconds; writing the model and starting CBC take part of the limit.
-            opt.options["sec"] = f"{max(0.2, time_limit - CBC_START_S):.2f}"
+            # Whole seconds: CBC 2.10.3 exited abnormally in 2 of 6 runs given fractional ones
+            # (0 of 6 with whole); writing the model and starting CBC take part of the limit.
+            opt.options["sec"] = max(1, int(time_limit - CBC_START_S))
             opt.options["timeMode"] = "elapsed"
         return opt
 

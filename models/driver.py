@@ -45,7 +45,7 @@ from dcr_opt.options import check_int, check_seed, check_time_limit
 from dcr_opt.registry import MethodKind, get_solver, register_method
 from dcr_opt.solution import Problem, Result, Solution, Status, evaluate
 
-from .backend import Backend, MipOutcome, MipStatus, SolverOptions, ValueOf
+from .backend import Backend, MipOutcome, MipStatus, SolverFailure, SolverOptions, ValueOf
 
 EXACT_OPTIONS = ("solver", "time_limit", "mip_gap", "threads", "seed", "verbose", "warm_start",
                  "root_rounds")
@@ -270,7 +270,11 @@ def _fix_by_reduced_cost(run: _Loop) -> None:
 
 
 def _solve_lp(run: _Loop) -> tuple[float | None, ValueOf | None]:
-    lp, values = run.backend.solve_lp(run.remaining())
+    try:
+        lp, values = run.backend.solve_lp(run.remaining())
+    except SolverFailure as exc:
+        run.notes.append(f"LP relaxation failed: {exc}")
+        return None, None
     if values is not None and lp is not None:
         check = run.objective_at(values)
         if abs(check - lp) > agree_tol(lp):
@@ -340,8 +344,11 @@ def _checked_mip(run: _Loop, start: bool, patience: float) -> MipOutcome:
 
     for attempt in (1, 2):
         # Interrupt a MIP whose incumbent has a subtour once it ran min_time (doubling).
-        out: MipOutcome = run.backend.solve_mip(run.remaining(), start, stop_when=has_subtour,
-                                                min_time=patience)
+        try:
+            out: MipOutcome = run.backend.solve_mip(run.remaining(), start,
+                                                    stop_when=has_subtour, min_time=patience)
+        except SolverFailure as exc:
+            return MipOutcome(MipStatus.ERROR, None, None, None, None, [], message=str(exc))
         run.stats["mip_solves"] += 1
         run.stats["nodes"] += out.nodes or 0
         if out.value is None or out.objective is None:

@@ -251,3 +251,19 @@ def test_highs_threads_can_change_between_runs_in_one_process():
     for threads in (1, 2, 1):
         r = solve(inst, "tsp", 1800.0, "lazy", threads=threads, warm_start="none")
         assert r.status is Status.OPTIMAL and r.objective == opt, (threads, r.notes)
+
+
+@pytest.mark.parametrize("method", ["mtz", "lazy"])
+def test_a_crashing_solver_keeps_the_best_route(tmp_path, monkeypatch, method):
+    """CBC 2.10.3 has exited abnormally after a time stop; the run keeps its route."""
+    exe = tmp_path / "cbc"
+    exe.write_text("#!/bin/sh\necho 'Segmentation fault' >&2\nexit 139\n")
+    exe.chmod(0o755)
+    monkeypatch.setenv("DCR_OPT_CBC", str(exe))
+    inst = generate(12, 1000, 1000, seed=1, transmission_range=150)
+    start = solve(inst, "tsp", 1800.0, "greedy2")
+    r = solve(inst, "tsp", 1800.0, method, solver="cbc", warm_start=start.solution)
+    assert r.status is Status.FEASIBLE and r.objective == start.objective
+    assert any("CBC exited abnormally" in n for n in r.notes), r.notes
+    bare = solve(inst, "tsp", 1800.0, method, solver="cbc", warm_start="none")
+    assert bare.status is Status.ERROR and bare.route is None
