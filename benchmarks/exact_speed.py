@@ -54,15 +54,15 @@ def exact_run(part: str, inst, budget: float, limit: float, known=None) -> dict:
     return {"part": part, "instance": inst.name, "n": inst.n_sensors, "budget": budget,
             "method": "lazy", "status": r.status.value, "objective": r.objective,
             "bound": r.bound, "gap": r.gap, "runtime_s": round(wall, 2),
-            "time_to_best_s": r.stats.get("time_to_best_s"),
-            "warm_start_objective": r.stats.get("warm_start_objective"),
-            "cuts": r.stats["cuts"], "mip_solves": r.stats["mip_solves"],
+            "time_to_best_s": r.stats.time_to_best_s,
+            "warm_start_objective": r.stats.warm_start_objective,
+            "cuts": r.stats.cuts, "mip_solves": r.stats.mip_solves,
             "known": known, "beats_or_matches_known": None if known is None
             else r.objective >= known,
             "root_gap_mtz": relative_gap(mtz_lp, ref),
             "root_gap_mtz_dl": relative_gap(dl_lp, ref),
-            "root_gap_lazy_lp": relative_gap(r.stats["root_lp_bound"], ref),
-            "root_gap_lazy_cuts": relative_gap(r.stats["root_bound"], ref)}
+            "root_gap_lazy_lp": relative_gap(r.stats.root_lp_bound, ref),
+            "root_gap_lazy_cuts": relative_gap(r.stats.root_bound, ref)}
 
 
 def main() -> None:

@@ -39,22 +39,38 @@ def _robot(args: argparse.Namespace) -> RobotModel:
     return DEFAULT_ROBOT
 
 
-def _add_instance_args(p: argparse.ArgumentParser) -> None:
+def _instance_parent() -> argparse.ArgumentParser:
+    """The instance argument, its format and Tr override: shared by solve, validate and
+    longevity."""
+    p = argparse.ArgumentParser(add_help=False)
     p.add_argument("instance", help=INSTANCE_HELP)
     p.add_argument("--format", choices=sorted(FORMATS), help="file format (default: detected)")
     p.add_argument("--tr", type=float, metavar="METRES",
                    help="override the transmission range Tr (BC-CSP)")
-    p.add_argument("--problem", choices=["tsp", "csp"], default="tsp",
-                   help="BC-TSP (collect at visited nodes) or BC-CSP (within Tr); default tsp")
-    p.add_argument("--budget", metavar="Q",
-                   help="budget: 80Wh, 1.5kWh, 36000J, 12km, 5000m or a bare number in "
-                        "instance units (default: the instance's own budget)")
+    return p
+
+
+def _robot_parent() -> argparse.ArgumentParser:
+    """The energy-to-distance model's options: shared by solve, validate and longevity."""
+    p = argparse.ArgumentParser(add_help=False)
     p.add_argument("--robot", choices=["flat", "rolling"], default="flat",
                    help="energy-to-distance model: flat J/m (default 100 J/m, the thesis "
                         "simulator) or rolling resistance d = E/(m g C_rr)")
     p.add_argument("--joules-per-metre", type=float, metavar="J", help="flat model's J/m")
     p.add_argument("--mass", type=float, metavar="KG", help="robot mass (rolling model)")
     p.add_argument("--crr", type=float, metavar="C", help="rolling coefficient (rolling model)")
+    return p
+
+
+def _case_parent() -> argparse.ArgumentParser:
+    """Problem and budget of one case: shared by solve and validate."""
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--problem", choices=["tsp", "csp"], default="tsp",
+                   help="BC-TSP (collect at visited nodes) or BC-CSP (within Tr); default tsp")
+    p.add_argument("--budget", metavar="Q",
+                   help="budget: 80Wh, 1.5kWh, 36000J, 12km, 5000m or a bare number in "
+                        "instance units (default: the instance's own budget)")
+    return p
 
 
 def _method_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -226,25 +242,18 @@ def cmd_longevity(args: argparse.Namespace) -> int:
     return 0
 
 
-#: The built-in example of ``dcr-opt gap-report`` with no arguments (about a minute on 2 cores).
-BUILTIN_EXPERIMENT = dict(
-    instances=["@example", "@thesis-small:1"], budgets=["40Wh", "60Wh"],
-    problems=["tsp", "csp"], methods=["greedy1", "greedy2", "ils", "marl", "mtz", "lazy"],
-    solvers=["highs", "cbc"], warm_starts=["none", "ils"], method_seeds=[0], time_limit=10.0)
-
-
 def _csv(text: str | None) -> list[str] | None:
     return None if text is None else [t.strip() for t in text.split(",") if t.strip()]
 
 
 def experiment_from_args(args: argparse.Namespace):
     """The experiment of a gap-report command line: TOML first, flags on top."""
-    from .gapreport.experiment import Experiment, parse_seeds
+    from .gapreport.experiment import Experiment, builtin_experiment, parse_seeds
 
     if args.config:
         exp = Experiment.from_toml(args.config)
     elif not args.instances and not args.generate:
-        exp = Experiment(**BUILTIN_EXPERIMENT)
+        exp = builtin_experiment()
     else:
         exp = Experiment()
     flags = {
@@ -299,21 +308,10 @@ def cmd_gap_report(args: argparse.Namespace) -> int:
 def _write_gap_report(args: argparse.Namespace, out: Path, rows: list[dict[str, Any]], *,
                       errors: int, lost: int) -> int:
     """Report files and the terminal table; 1 when a run of the sweep ended in error."""
-    from .gapreport.report import write
+    from .gapreport.report import extra_sections, write
 
-    sections = []
-    if any(r.get("group") for r in rows):
-        from .gapreport.thesis import claims_section
-
-        sections.append(claims_section(rows))
-    if args.longevity:
-        from .longevity import LongevityConfig, markdown_section
-
-        cases = list(dict.fromkeys((r["source"], r.get("tr"), r["budget"]) for r in rows
-                                   if r.get("source")))[:3]
-        sections.append(markdown_section(
-            [(load_instance(src, None, tr), b) for src, tr, b in cases],
-            LongevityConfig(rounds=args.longevity_rounds)))
+    sections = extra_sections(rows, longevity_rounds=args.longevity_rounds
+                              if args.longevity else None)
     files, summary = write(rows, out, plots=not args.no_plots, sections=sections)
     cols = ("method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap",
             "mean_gap_to_best")
@@ -342,8 +340,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"dcr-opt {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    p = sub.add_parser("solve", help="solve one instance with one method")
-    _add_instance_args(p)
+    case = [_instance_parent(), _case_parent(), _robot_parent()]
+    p = sub.add_parser("solve", help="solve one instance with one method", parents=case)
     p.add_argument("--method", default="greedy2", help="registered method (see `dcr-opt "
                    "methods`); default greedy2")
     p.add_argument("--solver", help="MIP solver of exact methods (default highs; `dcr-opt "
@@ -365,8 +363,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pretty", action="store_true", help="with --json: indented")
     p.set_defaults(func=cmd_solve)
 
-    p = sub.add_parser("validate", help="check a route and recompute its packets and length")
-    _add_instance_args(p)
+    p = sub.add_parser("validate", help="check a route and recompute its packets and length",
+                       parents=case)
     p.add_argument("route", nargs="+", help="node ids from start to end, e.g. 0 4 2 0")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_validate)
@@ -385,10 +383,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
     p.set_defaults(func=cmd_generate)
 
-    p = sub.add_parser("longevity", help="simulate network lifetime over collection rounds")
-    p.add_argument("instance", help=INSTANCE_HELP)
-    p.add_argument("--format", choices=sorted(FORMATS), help="file format (default: detected)")
-    p.add_argument("--tr", type=float, metavar="METRES", help="override the transmission range")
+    p = sub.add_parser("longevity", help="simulate network lifetime over collection rounds",
+                       parents=[_instance_parent(), _robot_parent()])
     p.add_argument("--budget", metavar="Q", help="robot budget per round (thesis preset: 800Wh)")
     p.add_argument("--rounds", type=int, default=1000, help="rounds at most (default 1000)")
     p.add_argument("--strategy", action="append", metavar="PROBLEM:METHOD",
@@ -412,11 +408,6 @@ def build_parser() -> argparse.ArgumentParser:
                    "6480 J, k 3200 bits, 0.108 J per stored packet, 0:200 packets, overwrite, "
                    "800 Wh, lifetime sweep 0-200 ... 800-1000")
     p.add_argument("--sweep", metavar="A:B,C:D", help="also run first-node-dies per range")
-    p.add_argument("--robot", choices=["flat", "rolling"], default="flat",
-                   help="energy-to-distance model (default flat 100 J/m)")
-    p.add_argument("--joules-per-metre", type=float, metavar="J", help="flat model's J/m")
-    p.add_argument("--mass", type=float, metavar="KG", help="robot mass (rolling model)")
-    p.add_argument("--crr", type=float, metavar="C", help="rolling coefficient (rolling model)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=cmd_longevity)

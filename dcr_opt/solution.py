@@ -12,6 +12,7 @@ import numpy as np
 
 from .errors import DcrError, InvalidRouteError
 from .instance import Instance
+from .stats import ExactStats, HeuristicStats
 
 #: A route may exceed its budget by this relative amount (floating-point noise only) ...
 LENGTH_RTOL = 1e-9
@@ -111,6 +112,17 @@ def within_budget(length: float, budget: float) -> bool:
     return length <= budget * (1.0 + LENGTH_RTOL) + LENGTH_ATOL
 
 
+def budget_cap(budget: float) -> float:
+    """What a method may plan with: the budget plus the validator's tolerance, half its
+    absolute part kept as a margin against round-off in the method's own sums."""
+    return budget * (1.0 + LENGTH_RTOL) + LENGTH_ATOL * 0.5
+
+
+def route_value(instance: Instance, problem: Problem, idx: Sequence[int]) -> int:
+    """Packets a route (indices, start to end) collects: the validator's rule, no checks."""
+    return int(instance.packets[collected_mask(instance, problem, idx)].sum())
+
+
 def evaluate(instance: Instance, problem: Problem | str, budget: float,
              route: Sequence[int] | Solution) -> Evaluation:
     """Validate a route (external ids) and recompute its packets and length.
@@ -171,7 +183,7 @@ class Result:
     bound: float | None = None
     runtime_s: float = 0.0
     solver: str | None = None
-    stats: dict[str, Any] = field(default_factory=dict)
+    stats: ExactStats | HeuristicStats = field(default_factory=HeuristicStats)
     notes: tuple[str, ...] = ()
     validated: bool = False
 
@@ -246,7 +258,7 @@ class Result:
             "collected": list(self.collected),
             "validated": self.validated,
             "notes": list(self.notes),
-            "stats": {k: v for k, v in self.stats.items() if k != "trace"},
+            "stats": self.stats.to_dict(),
         }
 
     def summary(self) -> str:

@@ -1,16 +1,16 @@
-"""Shared building blocks of the heuristics: marginal prizes and budget feasibility."""
+"""Shared building blocks of the heuristics: marginal prizes, budget feasibility, CSR data.
+
+Route lengths, values and the budget cap live with the validator in
+:mod:`dcr_opt.solution` (``route_length``, ``route_value``, ``budget_cap``); the route moves
+(2-opt, Or-opt, insertion) live in :mod:`.route_kernels`.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
 from dcr_opt.instance import Instance
-from dcr_opt.solution import LENGTH_ATOL, LENGTH_RTOL, Problem
-
-
-def slack_budget(budget: float) -> float:
-    """The budget plus the validator's tolerance (what a route may really use)."""
-    return budget * (1.0 + LENGTH_RTOL) + LENGTH_ATOL * 0.5
+from dcr_opt.solution import Problem
 
 
 class Collector:

@@ -6,9 +6,9 @@ import numpy as np
 
 from dcr_opt.instance import Instance
 from dcr_opt.registry import MethodKind, register_method
-from dcr_opt.solution import Problem, Result
+from dcr_opt.solution import Problem, Result, budget_cap
 
-from .common import Collector, feasible_mask, slack_budget
+from .common import Collector, feasible_mask
 
 
 def _finish(instance: Instance, problem: Problem, budget: float, route: list[int],
@@ -23,7 +23,7 @@ def greedy1_route(instance: Instance, problem: Problem, budget: float) -> list[i
     sens = instance.sensors
     # Sort once by prize, descending (stable: ties keep index order), as in line 2.
     order = sens[np.argsort(-col.gain[sens], kind="stable")]
-    here, left = instance.start, slack_budget(budget)
+    here, left = instance.start, budget_cap(budget)
     d = instance.dist
     route = [here]
     end = instance.end
@@ -80,7 +80,7 @@ def greedy2_route(instance: Instance, problem: Problem, budget: float) -> list[i
     d = instance.dist
     unvisited = np.zeros(instance.size, dtype=bool)
     unvisited[instance.sensors] = True
-    here, left = instance.start, slack_budget(budget)
+    here, left = instance.start, budget_cap(budget)
     route = [here]
     while True:
         cand = feasible_mask(instance, here, left, unvisited) & (col.gain > 0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Sequence
 
@@ -10,12 +11,20 @@ import numpy as np
 from dcr_opt.instance import Instance
 from dcr_opt.options import check_int, check_seed, check_time_limit
 from dcr_opt.registry import MethodKind, register_method
-from dcr_opt.solution import Problem, Result, Status, evaluate
+from dcr_opt.solution import (
+    Problem,
+    Result,
+    Status,
+    budget_cap,
+    evaluate,
+    route_length,
+    route_value,
+)
+from dcr_opt.stats import HeuristicStats
 
 from . import route_kernels as rk
-from .common import collects, csr, slack_budget
+from .common import collects, csr
 from .greedy import greedy2_route
-from .local_search import route_cost, route_value
 
 #: Nearest neighbours per location used by the spatial ruin moves.
 NEIGHBOURS = 20
@@ -50,7 +59,7 @@ def local_optimum(instance: Instance, problem: Problem, budget: float,
     dist, cand, cov_ptr, cov_idx, packets = _kernel_data(instance, problem)
     arr = np.zeros(instance.size + 2, dtype=np.int64)
     arr[:len(route)] = route
-    k = rk.polish_route(arr, len(route), slack_budget(budget), dist, cand, cov_ptr, cov_idx,
+    k = rk.polish_route(arr, len(route), budget_cap(budget), dist, cand, cov_ptr, cov_idx,
                         packets)
     return [int(v) for v in arr[:k]]
 
@@ -77,7 +86,7 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     t_end = None if time_limit is None else time.perf_counter() + time_limit
     dist, cand, cov_ptr, cov_idx, packets = _kernel_data(instance, problem)
     near = _nearest(dist)
-    cap = slack_budget(budget)
+    cap = budget_cap(budget)
     if start is None:
         start = greedy2_route(instance, problem, budget) + [instance.end]
     start = [int(v) for v in start]
@@ -88,8 +97,9 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     rk.seed_rng(seed)
     cur = best.copy()
     cur_k = rk.polish_route(cur, best_k, cap, dist, cand, cov_ptr, cov_idx, packets)
-    if (route_value(instance, problem, list(cur[:cur_k])), -route_cost(dist, list(cur[:cur_k]))
-            ) > (route_value(instance, problem, start), -route_cost(dist, start)):
+    polished = list(cur[:cur_k])
+    if (route_value(instance, problem, polished), -route_length(instance, polished)
+            ) > (route_value(instance, problem, start), -route_length(instance, start)):
         best[:] = cur
         best_k = cur_k
     stale, done = 0, 0
@@ -187,7 +197,7 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     route = ils_route(instance, problem, budget, seed=seed, iterations=iterations,
                       time_limit=time_limit)
     return Result.from_route(instance, problem, budget, instance.to_ids(route), method="ils",
-                             stats={"seed": seed, "iterations": iterations})
+                             stats=HeuristicStats(seed, (("iterations", iterations),)))
 
 
 def improve(instance: Instance, problem: Problem, budget: float, result: Result, *,
@@ -197,7 +207,7 @@ def improve(instance: Instance, problem: Problem, budget: float, result: Result,
         return result
     start = instance.to_indices(result.route)
     route = ils_route(instance, problem, budget, seed=seed, iterations=iterations, start=start)
-    stats = dict(result.stats, improved_from=result.objective)
+    stats = dataclasses.replace(result.stats, improved_from=result.objective)
     ids = instance.to_ids(route)
     value = evaluate(instance, problem, budget, ids).objective
     if result.bound is not None and value > result.bound:

@@ -34,11 +34,11 @@ from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
 from dcr_opt.options import check_int, check_real, check_seed, check_time_limit
 from dcr_opt.registry import MethodKind, register_method
-from dcr_opt.solution import Problem, Result
+from dcr_opt.solution import Problem, Result, budget_cap, route_length, route_value
+from dcr_opt.stats import HeuristicStats
 
-from .common import collects, csr, slack_budget
+from .common import collects, csr
 from .ils import local_optimum, warm_up_instance
-from .local_search import route_cost, route_value
 
 #: With the thesis's W = 10,000, a route collecting every packet is reinforced by half
 #: the initial Q value (``W / REWARD_SCALE * Q0``).
@@ -296,7 +296,7 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
     packets = instance.packets.astype(np.float64)
     mask = np.zeros(instance.size, dtype=np.bool_)
     mask[instance.sensors] = True
-    cap = slack_budget(budget)
+    cap = budget_cap(budget)
     s, t = instance.start, instance.end
     q, eta, gain0, covered0, base, q_init, total = _learn_setup(
         dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, mask, beta, seed)
@@ -327,7 +327,8 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
     if local_search:
         routes = [local_optimum(instance, problem, budget, r) for r in routes]
     dist = instance.dist
-    return max(routes, key=lambda r: (route_value(instance, problem, r), -route_cost(dist, r)))
+    return max(routes, key=lambda r: (route_value(instance, problem, r),
+                                      -route_length(instance, r)))
 
 
 _warm = False
@@ -403,7 +404,10 @@ def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     route = marl_route(instance, problem, budget, seed=seed, episodes=episodes, agents=agents,
                        alpha=alpha, gamma=gamma, q0=q0, delta=delta, beta=beta, w=w,
                        reward=reward, local_search=local_search, time_limit=time_limit)
-    stats = dict(seed=seed, episodes=episodes, agents=agents, alpha=alpha, gamma=gamma, q0=q0,
-                 delta=delta, beta=beta, w=w, reward=reward, local_search=local_search)
+    stats = HeuristicStats(seed, (("episodes", episodes), ("agents", agents), ("alpha", alpha),
+                                  ("gamma", gamma), ("q0", q0), ("delta", delta),
+                                  ("beta", beta), ("w", w), ("reward", reward),
+                                  ("local_search", local_search),
+                                  ("time_limit", time_limit)))
     return Result.from_route(instance, problem, budget, instance.to_ids(route), method="marl",
                              stats=stats)

@@ -167,6 +167,16 @@ def cheapest_position(u, route, k, dist):
 
 
 @jit
+def cheapest_positions(cand, route, k, dist):
+    """:func:`cheapest_position` of every candidate: (extra lengths, positions)."""
+    extra = np.empty(cand.shape[0])
+    pos = np.empty(cand.shape[0], dtype=np.int64)
+    for c in range(cand.shape[0]):
+        extra[c], pos[c] = cheapest_position(cand[c], route, k, dist)
+    return extra, pos
+
+
+@jit
 def insert_at(route, k, pos, u):
     """Insert ``u`` after ``route[pos]``; return the new ``k``."""
     for s in range(k, pos + 1, -1):

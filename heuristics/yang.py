@@ -5,7 +5,8 @@ candidate is its distance to the nearest point already chosen (the depot first),
 next point minimises ``cost / |newly covered sensors|`` (``yang``) or
 ``cost / newly covered packets`` (``yang-packets``, the thesis's criterion). Each
 chosen point is inserted into the tour at its cheapest position (2-opt shortens the
-tour after every fifth point and at the end); a candidate whose insertion would break
+tour after every fifth point and at the end; both are the compiled moves of
+:mod:`.route_kernels` that the ILS uses); a candidate whose insertion would break
 the budget is passed over,
 and the algorithm stops when no candidate fits. For BC-TSP a point covers only itself.
 """
@@ -16,21 +17,23 @@ import numpy as np
 
 from dcr_opt.instance import Instance
 from dcr_opt.registry import MethodKind, register_method
-from dcr_opt.solution import Problem, Result
+from dcr_opt.solution import Problem, Result, budget_cap
 
-from .common import Collector, collects, slack_budget
-from .local_search import insertion_costs, route_cost, two_opt
+from . import route_kernels as rk
+from .common import Collector, collects
 
 
 def yang_route(instance: Instance, problem: Problem, budget: float, *,
                by_packets: bool = False) -> list[int]:
     """Route (indices, start to end) of the budget-constrained spanning-tree covering."""
-    dist = instance.dist
+    dist = np.ascontiguousarray(instance.dist, dtype=np.float64)
     col = Collector(instance, problem)
     covers = collects(instance, problem)
-    route = [instance.start, instance.end]
-    length = route_cost(dist, route)
-    cap = slack_budget(budget)
+    route = np.zeros(instance.size + 2, dtype=np.int64)
+    route[:2] = instance.start, instance.end
+    k = 2
+    length = rk.route_len(route, k, dist)
+    cap = budget_cap(budget)
     chosen = np.zeros(instance.size, dtype=bool)
     chosen[[instance.start, instance.end]] = True
     tree_dist = np.minimum(dist[instance.start], dist[instance.end])
@@ -44,21 +47,32 @@ def yang_route(instance: Instance, problem: Problem, budget: float, *,
         else:
             newly = (covers[cand] & ~col.collected[None, :]).sum(axis=1).astype(float)
         alpha = tree_dist[cand] / np.maximum(newly, 1e-12)
-        extra, pos = insertion_costs(dist, route, cand)
+        extra, pos = rk.cheapest_positions(np.ascontiguousarray(cand, dtype=np.int64), route,
+                                           k, dist)
         fits = length + extra <= cap
         if not fits.any():
             break
         idx = np.flatnonzero(fits)
-        k = idx[np.lexsort((cand[idx], alpha[idx]))[0]]
-        v = int(cand[k])
-        route.insert(int(pos[k]) + 1, v)
-        if len(route) % 5 == 0:  # 2-opt every fifth point keeps n = 1000 well under 1 s
-            route = two_opt(dist, route)
-        length = route_cost(dist, route)
+        best = idx[np.lexsort((cand[idx], alpha[idx]))[0]]
+        v = int(cand[best])
+        k = rk.insert_at(route, k, int(pos[best]), v)
+        if k % 5 == 0:  # 2-opt every fifth point keeps n = 1000 well under 1 s
+            rk.two_opt(route, k, dist)
+        length = rk.route_len(route, k, dist)
         chosen[v] = True
         col.visit(v)
         tree_dist = np.minimum(tree_dist, dist[v])
-    return two_opt(dist, route)
+    rk.two_opt(route, k, dist)
+    return [int(u) for u in route[:k]]
+
+
+def warm_up(options: dict | None = None) -> None:
+    """Compile (or load from the cache) the kernels Yang's algorithm calls, off the clock."""
+    from .ils import warm_up_instance
+
+    inst = warm_up_instance()
+    for problem in Problem:
+        yang_route(inst, problem, 3.0)
 
 
 def _yang(instance: Instance, problem: Problem, budget: float, by_packets: bool,
@@ -67,7 +81,7 @@ def _yang(instance: Instance, problem: Problem, budget: float, by_packets: bool,
     return Result.from_route(instance, problem, budget, instance.to_ids(route), method=name)
 
 
-@register_method("yang", kind=MethodKind.HEURISTIC,
+@register_method("yang", kind=MethodKind.HEURISTIC, prepare=warm_up,
                  summary="Yang et al. spanning-tree covering, cost / newly covered sensors")
 def yang(instance: Instance, problem: Problem, budget: float) -> Result:
     """Budget-constrained spanning-tree covering (Yang et al. 2013): sensor counts.
@@ -105,7 +119,7 @@ def yang(instance: Instance, problem: Problem, budget: float) -> Result:
     return _yang(instance, problem, budget, False, "yang")
 
 
-@register_method("yang-packets", kind=MethodKind.HEURISTIC,
+@register_method("yang-packets", kind=MethodKind.HEURISTIC, prepare=warm_up,
                  summary="Yang's algorithm with the thesis's criterion: cost / new packets")
 def yang_packets(instance: Instance, problem: Problem, budget: float) -> Result:
     """Yang's spanning-tree covering with the thesis's criterion, newly covered packets.

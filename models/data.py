@@ -12,12 +12,7 @@ import numpy as np
 from scipy.sparse.csgraph import csgraph_from_dense, floyd_warshall
 
 from dcr_opt.instance import Instance
-from dcr_opt.solution import LENGTH_ATOL, LENGTH_RTOL, Problem
-
-
-def model_budget(budget: float) -> float:
-    """The budget as the models state it: the validator's tolerance, no more."""
-    return budget * (1.0 + LENGTH_RTOL) + LENGTH_ATOL * 0.5
+from dcr_opt.solution import Problem, budget_cap
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,7 +49,7 @@ class FormulationData:
 
     @cached_property
     def cap(self) -> float:
-        return model_budget(self.budget)
+        return budget_cap(self.budget)
 
     @cached_property
     def sp(self) -> np.ndarray:

@@ -44,6 +44,7 @@ from dcr_opt.instance import Instance
 from dcr_opt.options import check_int, check_seed, check_time_limit
 from dcr_opt.registry import MethodKind, get_solver, register_method
 from dcr_opt.solution import Problem, Result, Solution, Status, evaluate
+from dcr_opt.stats import ExactStats
 
 from .backend import Backend, MipOutcome, MipStatus, SolverOptions, ValueOf
 
@@ -218,7 +219,7 @@ class _Loop:
     backend: Backend
     best: _Best
     deadline: float | None
-    stats: dict[str, Any]
+    stats: ExactStats
     notes: list[str] = field(default_factory=list)
     fixed: list[Any] = field(default_factory=list)
     fixed_ids: set[int] = field(default_factory=set)
@@ -266,7 +267,7 @@ def _fix_by_reduced_cost(run: _Loop) -> None:
     run.fixed.extend(new)
     run.fixed_ids.update(id(v) for v in new)
     best.restricted = True
-    run.stats["fixed_by_reduced_cost"] = len(run.fixed)
+    run.stats.fixed_by_reduced_cost = len(run.fixed)
 
 
 def _solve_lp(run: _Loop) -> tuple[float | None, ValueOf | None]:
@@ -285,7 +286,7 @@ def _root_cutting_planes(run: _Loop, root_rounds: int, time_limit: float | None)
     """LP relaxation, then separation rounds until no cut is violated (step 2)."""
     t0 = run.best.t0
     lp, values = _solve_lp(run)
-    run.stats["root_lp_bound"] = lp
+    run.stats.root_lp_bound = lp
     root = lp
     form = run.form
     if form.separate is not None and values is not None:
@@ -293,21 +294,21 @@ def _root_cutting_planes(run: _Loop, root_rounds: int, time_limit: float | None)
             if time_limit is not None and time.perf_counter() > t0 + 0.5 * time_limit:
                 run.notes.append("root cutting planes stopped at half the time limit")
                 break
-            if run.stats["rounds"] % 10 == 0:
+            if run.stats.rounds % 10 == 0:
                 _fix_by_reduced_cost(run)
             cuts = form.separate(run.model, values)
             if not cuts:
                 break
             run.backend.add_rows([form.add_cut(run.model, subset, k) for subset, k in cuts])
-            run.stats["cuts"] += len(cuts)
-            run.stats["rounds"] += 1
+            run.stats.cuts += len(cuts)
+            run.stats.rounds += 1
             lp, values = _solve_lp(run)
             if values is None:
                 break
             root = lp
     best = run.best
     # With fixings the LP only holds routes better than the best one: max() keeps it valid.
-    run.stats["root_bound"] = root if best.objective is None or root is None else (
+    run.stats.root_bound = root if best.objective is None or root is None else (
         max(root, float(best.objective)) if best.restricted else root)
     best.tighten(root, "the root LP relaxation")
 
@@ -342,8 +343,8 @@ def _checked_mip(run: _Loop, start: bool, patience: float) -> MipOutcome:
         # Interrupt a MIP whose incumbent has a subtour once it ran min_time (doubling).
         out: MipOutcome = run.backend.solve_mip(run.remaining(), start, stop_when=has_subtour,
                                                 min_time=patience)
-        run.stats["mip_solves"] += 1
-        run.stats["nodes"] += out.nodes or 0
+        run.stats.mip_solves += 1
+        run.stats.nodes += out.nodes or 0
         if out.value is None or out.objective is None:
             return out
         check = run.objective_at(out.value)
@@ -406,17 +407,17 @@ def _resolve_loop(run: _Loop) -> None:
             break
         ordered = sorted(new_cuts, key=lambda c: (len(c[0]), sorted(c[0])))
         run.backend.add_rows([form.add_cut(m, subset, k) for subset, k in ordered])
-        run.stats["cuts"] += len(new_cuts)
+        run.stats.cuts += len(new_cuts)
 
 
 def _finish(run: _Loop, mip_gap: float, solver: str) -> Result:
     """The Result: error on a conflict, else optimal, time limit or feasible (step 4)."""
     best, stats, notes = run.best, run.stats, run.notes
     elapsed = best.now()
-    stats.update(time_to_first_s=best.first_s, time_to_best_s=best.best_s,
-                 route_source=best.source,
-                 trace=best.trace + [(elapsed, None if best.objective is None
-                                      else float(best.objective), best.bound)])
+    stats.time_to_first_s, stats.time_to_best_s = best.first_s, best.best_s
+    stats.route_source = best.source
+    stats.trace = (*best.trace, (elapsed, None if best.objective is None
+                                 else float(best.objective), best.bound))
     common = dict(method=run.form.name, solver=solver, stats=stats)
     if best.conflicts:
         found = ("no route" if best.route is None else
@@ -469,19 +470,18 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
     spec.require()
     t0 = time.perf_counter()
     best = _Best(instance, problem, budget, t0)
-    stats: dict[str, Any] = {"formulation": form.name, "cuts": 0, "rounds": 0, "mip_solves": 0,
-                             "nodes": 0}
+    stats = ExactStats(form.name)
     warm, warm_label = resolve_warm_start(instance, problem, budget, warm_start, time_limit)
     if warm_label:
-        stats["warm_start"] = warm_label
+        stats.warm_start = warm_label
         if best.offer(warm, f"warm start ({warm_label})"):
-            stats["warm_start_objective"] = best.objective
+            stats.warm_start_objective = best.objective
 
     tb = time.perf_counter()
     m = form.build_model(instance, problem, budget)
-    stats["build_s"] = time.perf_counter() - tb
-    stats["variables"] = m.nvariables()
-    stats["constraints"] = m.nconstraints()
+    stats.build_s = time.perf_counter() - tb
+    stats.variables = m.nvariables()
+    stats.constraints = m.nconstraints()
     opts = SolverOptions(time_limit, mip_gap, threads, seed, verbose)
     run = _Loop(form, instance, problem, budget, m, spec.factory(m, opts), best,
                 None if time_limit is None else t0 + time_limit, stats)

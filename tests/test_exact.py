@@ -56,16 +56,16 @@ def test_root_lp_bound_matches_cvxpy(method):
         inst, budget = CASES[name]
         for problem in ("tsp", "csp"):
             r = solve(inst, problem, budget, method, time_limit=60)
-            assert r.stats["root_lp_bound"] == pytest.approx(
+            assert r.stats.root_lp_bound == pytest.approx(
                 LP_BOUNDS[method](inst, problem, budget), rel=1e-6, abs=1e-6)
-            assert r.stats["root_lp_bound"] >= optimum(name, problem) - 1e-6
+            assert r.stats.root_lp_bound >= optimum(name, problem) - 1e-6
 
 
 def test_lazy_root_cuts_tighten_the_bound():
     inst, budget = CASES["n12-s0"]
     r = solve(inst, "tsp", budget, "lazy", time_limit=60)
-    assert r.stats["root_bound"] <= r.stats["root_lp_bound"] + 1e-9
-    assert r.stats["cuts"] > 0 and r.stats["rounds"] > 0
+    assert r.stats.root_bound <= r.stats.root_lp_bound + 1e-9
+    assert r.stats.cuts > 0 and r.stats.rounds > 0
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
@@ -76,14 +76,14 @@ def test_time_limited_run_returns_incumbent_and_valid_bound(solver):
     assert r.status in (Status.TIME_LIMIT, Status.OPTIMAL)
     assert r.objective >= heuristic.objective  # never worse than its warm start
     assert r.bound is not None and r.bound >= r.objective
-    assert r.stats["trace"] and r.stats["time_to_first_s"] is not None
+    assert r.stats.trace and r.stats.time_to_first_s is not None
 
 
 def test_warm_start_given_as_route_and_never_worse():
     inst, budget = CASES["n12-s1"]
     start = solve(inst, "csp", budget, "greedy1")
     r = solve(inst, "csp", budget, "lazy", warm_start=start.solution, time_limit=30)
-    assert r.objective >= start.objective and r.stats["warm_start_objective"] == start.objective
+    assert r.objective >= start.objective and r.stats.warm_start_objective == start.objective
 
 
 def test_invalid_warm_start_is_refused():
@@ -145,7 +145,7 @@ def test_reduced_cost_fixing_keeps_the_optimum(problem):
         inst, budget = CASES[name]
         r = solve(inst, problem, budget, "lazy", time_limit=120, warm_start="ils")
         assert r.status is Status.OPTIMAL and r.objective == optimum(name, problem)
-        fixed += r.stats.get("fixed_by_reduced_cost", 0)
+        fixed += r.stats.fixed_by_reduced_cost
     assert fixed > 0  # the fixing ran, and the optimum survived it
 
 

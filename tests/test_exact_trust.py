@@ -182,17 +182,17 @@ def test_default_warm_start_means_never_worse_than_a_heuristic(method, solver):
     greedy = solve(inst, "tsp", 36_000.0, "greedy2")
     r = solve(inst, "tsp", 36_000.0, method, solver=solver, time_limit=1)
     assert r.status is Status.TIME_LIMIT
-    assert r.objective >= r.stats["warm_start_objective"] >= greedy.objective
-    assert r.stats["warm_start"].startswith("ils, 200 iterations")
-    assert r.stats["route_source"] is not None
+    assert r.objective >= r.stats.warm_start_objective >= greedy.objective
+    assert r.stats.warm_start.startswith("ils, 200 iterations")
+    assert r.stats.route_source is not None
     assert any(n.startswith("route from the ") for n in r.notes)
 
 
 def test_no_warm_start_is_still_available():
     inst = generate(12, 1000, 1000, seed=0, transmission_range=150)
     r = solve(inst, "tsp", 1800.0, "lazy", warm_start="none")
-    assert "warm_start" not in r.stats and r.status is Status.OPTIMAL
-    assert r.stats["route_source"] in ("solver solution", "solver incumbent",
+    assert r.stats.warm_start is None and r.status is Status.OPTIMAL
+    assert r.stats.route_source in ("solver solution", "solver incumbent",
                                        "repaired solver incumbent", "repaired solver solution")
 
 
@@ -241,7 +241,7 @@ def test_exact_equals_brute_force_with_colocated_points(case, solver):
         assert r.status is Status.OPTIMAL, (method, r.summary())
         assert r.objective == opt, (method, r.summary())
         assert r.bound is not None and r.bound >= opt
-        assert r.stats["root_lp_bound"] is None or r.stats["root_lp_bound"] >= opt - 1e-6
+        assert r.stats.root_lp_bound is None or r.stats.root_lp_bound >= opt - 1e-6
 
 
 def test_highs_threads_can_change_between_runs_in_one_process():

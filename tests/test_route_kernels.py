@@ -5,10 +5,8 @@ import pytest
 
 from dcr_opt import generate, solve
 from dcr_opt.heuristics import route_kernels as rk
-from dcr_opt.heuristics.common import slack_budget
 from dcr_opt.heuristics.ils import _kernel_data, local_optimum
-from dcr_opt.heuristics.local_search import route_cost, route_value
-from dcr_opt.solution import Problem, evaluate
+from dcr_opt.solution import Problem, budget_cap, evaluate, route_length, route_value
 
 
 def _random_route(inst, rng, size):
@@ -27,7 +25,7 @@ def test_two_opt_leaves_no_improving_reversal(seed):
     d = inst.dist
     assert route[0] == before[0] and route[-1] == before[-1]
     assert sorted(route) == sorted(before)
-    assert route_cost(d, list(route)) <= route_cost(d, list(before)) + 1e-9
+    assert route_length(inst, list(route)) <= route_length(inst, list(before)) + 1e-9
     for i in range(k - 3):
         for j in range(i + 2, k - 1):
             delta = (d[route[i], route[j]] + d[route[i + 1], route[j + 1]]
@@ -44,7 +42,7 @@ def test_or_opt_keeps_the_nodes_and_never_lengthens(seed):
     changed = rk.or_opt(route, len(route), inst.dist, 3)
     assert route[0] == before[0] and route[-1] == before[-1]
     assert sorted(route) == sorted(before)
-    after, orig = route_cost(inst.dist, list(route)), route_cost(inst.dist, list(before))
+    after, orig = route_length(inst, list(route)), route_length(inst, list(before))
     assert after <= orig + 1e-9 and (after < orig - 1e-9) == changed
 
 
@@ -52,11 +50,11 @@ def test_or_opt_keeps_the_nodes_and_never_lengthens(seed):
 def test_local_optimum_repairs_an_over_budget_route(problem):
     inst = generate(40, 1000, 1000, seed=3, transmission_range=150)
     everything = [inst.start, *map(int, inst.sensors), inst.end]
-    budget = 0.4 * route_cost(inst.dist, everything)
+    budget = 0.4 * route_length(inst, everything)
     route = local_optimum(inst, problem, budget, everything)
     ev = evaluate(inst, problem, budget, inst.to_ids(route))  # raises if invalid
     assert ev.objective == route_value(inst, problem, route) > 0
-    assert route_cost(inst.dist, route) <= slack_budget(budget)
+    assert route_length(inst, route) <= budget_cap(budget)
 
 
 def test_kernel_value_counts_each_sensor_once():

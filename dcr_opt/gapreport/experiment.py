@@ -152,6 +152,15 @@ _TOML_TYPES = {
 }
 
 
+def builtin_experiment() -> Experiment:
+    """What ``dcr-opt gap-report`` runs without arguments (about 1.5 minutes on 2 cores)."""
+    return Experiment(
+        instances=["@example", "@thesis-small:1"], budgets=["40Wh", "60Wh"],
+        problems=["tsp", "csp"], methods=["greedy1", "greedy2", "ils", "marl", "mtz", "lazy"],
+        solvers=["highs", "cbc"], warm_starts=["none", "ils"], method_seeds=[0],
+        time_limit=10.0)
+
+
 def parse_seeds(value: Any, what: str = "seeds") -> list[int]:
     """``"1-10"``, ``"1,3,5"``, ``7`` or a list of ints, each in ``[0, 2**31 - 1]``."""
     if isinstance(value, bool):

@@ -120,6 +120,27 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def extra_sections(rows: list[dict[str, Any]], longevity_rounds: int | None = None
+                   ) -> list[str]:
+    """Sections before the standard ones: the thesis's claims when the rows carry its
+    groups, and (``longevity_rounds``) a longevity section on the first three cases."""
+    sections = []
+    if any(r.get("group") for r in rows):
+        from .thesis import claims_section
+
+        sections.append(claims_section(rows))
+    if longevity_rounds is not None:
+        from ..longevity import LongevityConfig, markdown_section
+        from ..sources import load_instance
+
+        cases = list(dict.fromkeys((r["source"], r.get("tr"), r["budget"]) for r in rows
+                                   if r.get("source")))[:3]
+        sections.append(markdown_section(
+            [(load_instance(src, None, tr), b) for src, tr, b in cases],
+            LongevityConfig(rounds=longevity_rounds)))
+    return sections
+
+
 def write(rows: list[dict[str, Any]], out: Path, plots: bool = True,
           sections: list[str] = ()) -> tuple[dict[str, Path], list[dict[str, Any]]]:
     """Write results.csv, results.jsonl, report.md (with extra markdown ``sections`` after

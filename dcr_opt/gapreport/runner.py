@@ -17,6 +17,7 @@ from typing import Any
 
 from ..errors import DcrError
 from ..registry import get_method
+from ..stats import ExactStats, HeuristicStats
 from .experiment import RunSpec
 from .store import RunStore
 
@@ -40,16 +41,12 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
                 if v is not None and k in accepted}
         opts.update(spec.options)
         res = solve(inst, spec.problem, spec.budget, spec.method, **opts)  # validated
-        st = res.stats
         row.update(
             status=res.status.value, objective=res.objective, bound=res.bound, gap=res.gap,
-            root_bound=st.get("root_bound"), root_lp_bound=st.get("root_lp_bound"),
-            runtime_s=res.runtime_s, time_to_first_s=st.get("time_to_first_s"),
-            time_to_best_s=st.get("time_to_best_s"), nodes=st.get("nodes"),
-            cuts=st.get("cuts"), validated=res.validated, route=list(res.route or []),
-            length=res.length, budget_distance=res.budget,
-            trace=[list(p) for p in st.get("trace", [])], notes=list(res.notes),
-            error="; ".join(res.notes) if res.status.value == "error" else None)
+            runtime_s=res.runtime_s, validated=res.validated, route=list(res.route or []),
+            length=res.length, budget_distance=res.budget, notes=list(res.notes),
+            error="; ".join(res.notes) if res.status.value == "error" else None,
+            **_exact_columns(res.stats))
     except Exception as exc:  # recorded, never stops the sweep
         row.update(status="error", runtime_s=time.perf_counter() - t0, validated=False,
                    error=f"{exc.__class__.__name__}: {exc}",
@@ -190,6 +187,15 @@ def run_isolated(spec: dict[str, Any]) -> dict[str, Any]:
         run = RunSpec.from_dict(spec)
         tail = " ".join(proc.stderr.split()[-30:])
         return _error_row(run, f"run process exited with status {proc.returncode}: {tail}")
+
+
+def _exact_columns(stats: ExactStats | HeuristicStats) -> dict[str, Any]:
+    """The row's columns that only exact runs fill (None for a heuristic)."""
+    exact = isinstance(stats, ExactStats)
+    cols = {k: getattr(stats, k) if exact else None for k in (
+        "root_bound", "root_lp_bound", "time_to_first_s", "time_to_best_s", "nodes", "cuts")}
+    cols["trace"] = [list(p) for p in stats.trace] if exact else []
+    return cols
 
 
 def _base_row(spec: RunSpec) -> dict[str, Any]:
