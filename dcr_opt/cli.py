@@ -333,13 +333,8 @@ def _cell(v: Any, none: str = "", digits: str = ".4g") -> str:
     return none if v is None else f"{v:{digits}}" if isinstance(v, float) else str(v)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="dcr-opt", description=(
-        "Optimisation models and heuristics for data collection in robotic sensor networks: "
-        "BC-TSP (orienteering) and BC-CSP (budget-constrained covering salesman)."))
-    parser.add_argument("--version", action="version", version=f"dcr-opt {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
+def _add_solve(sub: Any) -> None:
+    """The ``solve`` subcommand."""
     case = [_instance_parent(), _case_parent(), _robot_parent()]
     p = sub.add_parser("solve", help="solve one instance with one method", parents=case)
     p.add_argument("--method", default="greedy2", help="registered method (see `dcr-opt "
@@ -363,12 +358,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pretty", action="store_true", help="with --json: indented")
     p.set_defaults(func=cmd_solve)
 
+
+def _add_validate(sub: Any) -> None:
+    """The ``validate`` subcommand."""
+    case = [_instance_parent(), _case_parent(), _robot_parent()]
     p = sub.add_parser("validate", help="check a route and recompute its packets and length",
                        parents=case)
     p.add_argument("route", nargs="+", help="node ids from start to end, e.g. 0 4 2 0")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_validate)
 
+
+def _add_generate(sub: Any) -> None:
+    """The ``generate`` subcommand."""
     p = sub.add_parser("generate", help="write a seeded random instance as JSON")
     p.add_argument("--preset", choices=sorted(PRESETS),
                    help="; ".join(f"{k}: {v.summary}" for k, v in PRESETS.items()))
@@ -383,6 +385,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
     p.set_defaults(func=cmd_generate)
 
+
+def _add_longevity(sub: Any) -> None:
+    """The ``longevity`` subcommand."""
     p = sub.add_parser("longevity", help="simulate network lifetime over collection rounds",
                        parents=[_instance_parent(), _robot_parent()])
     p.add_argument("--budget", metavar="Q", help="robot budget per round (thesis preset: 800Wh)")
@@ -412,6 +417,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=cmd_longevity)
 
+
+def _add_gap_report(sub: Any) -> None:
+    """The ``gap-report`` subcommand."""
     p = sub.add_parser("gap-report", help="run an experiment and report gaps, bounds, times",
                        description="Without arguments: a built-in example (the example field "
                        "and thesis-small seed 1, 40 and 60 Wh, BC-TSP and BC-CSP, greedy1, "
@@ -455,8 +463,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_gap_report)
 
+
+def _add_methods(sub: Any) -> None:
+    """The ``methods`` subcommand."""
     p = sub.add_parser("methods", help="list registered methods and available solvers")
     p.set_defaults(func=cmd_methods)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="dcr-opt", description=(
+        "Optimisation models and heuristics for data collection in robotic sensor networks: "
+        "BC-TSP (orienteering) and BC-CSP (budget-constrained covering salesman)."))
+    parser.add_argument("--version", action="version", version=f"dcr-opt {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for add in (_add_solve, _add_validate, _add_generate, _add_longevity, _add_gap_report,
+                _add_methods):
+        add(sub)
     return parser
 
 

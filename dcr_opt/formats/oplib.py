@@ -101,6 +101,41 @@ def _explicit(tokens: list[str], n: int, fmt: str) -> np.ndarray:
     return m
 
 
+def _depot(tokens: list[str]) -> int:
+    """The one node number of ``DEPOT_SECTION`` (terminated by -1)."""
+    depot_tokens = [t for t in tokens if t != "-1"]
+    if not depot_tokens:
+        raise FormatError("DEPOT_SECTION names no depot")
+    if len(depot_tokens) > 1:
+        raise FormatError("more than one depot in DEPOT_SECTION")
+    try:
+        return int(depot_tokens[0])
+    except ValueError:
+        raise FormatError(f"DEPOT_SECTION must name a node number, got "
+                          f"{depot_tokens[0]!r}") from None
+
+
+def _geometry(raw: _Raw, rule: str, n: int
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """Coordinates, the file's node order and (EXPLICIT) the distance matrix."""
+    if rule == "EXPLICIT":
+        h = raw.header
+        fmt = h.get("EDGE_WEIGHT_FORMAT", "").split()[0] if h.get("EDGE_WEIGHT_FORMAT") else ""
+        if fmt not in MATRIX_FORMATS:
+            raise FormatError(f"unsupported EDGE_WEIGHT_FORMAT {fmt or 'nothing'!r}")
+        if "EDGE_WEIGHT_SECTION" not in raw.sections:
+            raise FormatError("missing EDGE_WEIGHT_SECTION")
+        explicit = _explicit(raw.sections["EDGE_WEIGHT_SECTION"], n, fmt)
+        coord_sec = raw.sections.get("DISPLAY_DATA_SECTION")
+        xy = (_table(coord_sec, n, 3, "DISPLAY_DATA_SECTION")[:, 1:] if coord_sec
+              else np.zeros((n, 2)))
+        return xy, np.arange(1, n + 1), explicit
+    if "NODE_COORD_SECTION" not in raw.sections:
+        raise FormatError("missing NODE_COORD_SECTION")
+    coords = _table(raw.sections["NODE_COORD_SECTION"], n, 3, "NODE_COORD_SECTION")
+    return coords[:, 1:], coords[:, 0].astype(int), None
+
+
 def parse(text: str, default_name: str = "instance") -> Instance:
     raw = _split(text, SECTIONS - {"NODE_SEQUENCE_SECTION"})
     h = raw.header
@@ -120,34 +155,8 @@ def parse(text: str, default_name: str = "instance") -> Instance:
             raise FormatError(f"missing {sec}")
     scores = _table(raw.sections["NODE_SCORE_SECTION"], n, 2, "NODE_SCORE_SECTION")
     file_ids = scores[:, 0].astype(int)
-    depot_tokens = [t for t in raw.sections["DEPOT_SECTION"] if t != "-1"]
-    if not depot_tokens:
-        raise FormatError("DEPOT_SECTION names no depot")
-    try:
-        depot = int(depot_tokens[0])
-    except ValueError:
-        raise FormatError(f"DEPOT_SECTION must name a node number, got "
-                          f"{depot_tokens[0]!r}") from None
-    if len(depot_tokens) > 1:
-        raise FormatError("more than one depot in DEPOT_SECTION")
-    explicit = None
-    if rule == "EXPLICIT":
-        fmt = h.get("EDGE_WEIGHT_FORMAT", "").split()[0] if h.get("EDGE_WEIGHT_FORMAT") else ""
-        if fmt not in MATRIX_FORMATS:
-            raise FormatError(f"unsupported EDGE_WEIGHT_FORMAT {fmt or 'nothing'!r}")
-        if "EDGE_WEIGHT_SECTION" not in raw.sections:
-            raise FormatError("missing EDGE_WEIGHT_SECTION")
-        explicit = _explicit(raw.sections["EDGE_WEIGHT_SECTION"], n, fmt)
-        coord_sec = raw.sections.get("DISPLAY_DATA_SECTION")
-        xy = (_table(coord_sec, n, 3, "DISPLAY_DATA_SECTION")[:, 1:] if coord_sec
-              else np.zeros((n, 2)))
-        order_ids = np.arange(1, n + 1)
-    else:
-        if "NODE_COORD_SECTION" not in raw.sections:
-            raise FormatError("missing NODE_COORD_SECTION")
-        coords = _table(raw.sections["NODE_COORD_SECTION"], n, 3, "NODE_COORD_SECTION")
-        order_ids = coords[:, 0].astype(int)
-        xy = coords[:, 1:]
+    depot = _depot(raw.sections["DEPOT_SECTION"])
+    xy, order_ids, explicit = _geometry(raw, rule, n)
     if sorted(order_ids.tolist()) != list(range(1, n + 1)):
         raise FormatError("node numbers must be 1..DIMENSION")
     score_of = dict(zip(file_ids.tolist(), scores[:, 1].tolist(), strict=True))

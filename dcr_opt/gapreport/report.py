@@ -200,10 +200,19 @@ def _markdown(rows, summary, figs, sections=()) -> str:
 
 
 def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
-    from ..figures import plt, save
+    from ..figures import plt
 
     figs: dict[str, Path] = {}
-    # 1. packets against budget per method (the thesis's bar charts), per instance/problem
+    for part in (_packet_plots, _bounds_plot, _profile_plot, _route_plots):
+        figs.update(part(rows, out, plt))
+    return figs
+
+
+def _packet_plots(rows: list[dict[str, Any]], out: Path, plt: Any) -> dict[str, Path]:
+    """Packets against budget per method (the thesis's bar charts), per instance/problem."""
+    from ..figures import save
+
+    figs: dict[str, Path] = {}
     by_ip: dict[tuple, list] = defaultdict(list)
     for r in rows:
         if r.get("objective") is not None:
@@ -226,7 +235,14 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
         ax.legend(fontsize=7)
         path = save(fig, out / f"packets_{_safe(inst)}_{prob}.png")
         figs[f"packets {inst} {prob}"] = path
-    # 2. primal and dual bound against time for exact runs
+    return figs
+
+
+def _bounds_plot(rows: list[dict[str, Any]], out: Path, plt: Any) -> dict[str, Path]:
+    """Primal and dual bound against time for the first 12 exact runs."""
+    from ..figures import save
+
+    figs: dict[str, Path] = {}
     exact = [r for r in rows if r.get("trace")]
     if exact:
         fig, ax = plt.subplots(figsize=(7.0, 4.0))
@@ -245,7 +261,14 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
         ax.legend(fontsize=6)
         path = save(fig, out / "bounds_over_time.png")
         figs["bounds over time"] = path
-    # 3. Dolan-More performance profile of the time to proof
+    return figs
+
+
+def _profile_plot(rows: list[dict[str, Any]], out: Path, plt: Any) -> dict[str, Path]:
+    """Dolan-More performance profile of the time to proof."""
+    from ..figures import save
+
+    figs: dict[str, Path] = {}
     times: dict[str, dict[str, float | None]] = defaultdict(dict)
     for r in rows:
         if r.get("trace") is not None and r.get("solver"):
@@ -264,8 +287,6 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
         ax.legend(fontsize=7)
         path = save(fig, out / "performance_profile.png")
         figs["performance profile"] = path
-    # 4. best route per case on the field
-    figs.update(_route_plots(rows, out, plt))
     return figs
 
 

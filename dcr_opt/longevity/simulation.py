@@ -173,79 +173,100 @@ def simulate(instance: Instance, strategies: Sequence[Strategy], budget, config:
     if instance.n_sensors == 0:
         raise DcrError("the instance has no sensors")
     travel = resolve_budget(instance, budget, robot)
+    return [_simulate_one(instance, strat, travel, config, robot) for strat in strategies]
+
+
+def _simulate_one(instance: Instance, strat: Strategy, travel: float, config: LongevityConfig,
+                  robot: RobotModel) -> StrategyHistory:
+    """Every round of one strategy, on its own energy and buffers (same sensing draws)."""
     sensors = instance.sensors
-    radio = config.radio
-    out = []
-    for strat in strategies:
-        rng = np.random.Generator(np.random.PCG64(config.seed))
-        energy = np.zeros(instance.size)
-        energy[sensors] = config.battery_j
-        alive = np.zeros(instance.size, dtype=bool)
-        alive[sensors] = True
-        buffers = np.zeros(instance.size, dtype=np.int64)
-        hist = StrategyHistory(strat.name, len(sensors))
-        lo, hi = config.packets_per_round
-        for rnd in range(1, config.rounds + 1):
-            draws = np.zeros(instance.size, dtype=np.int64)
-            draws[sensors] = rng.integers(lo, hi, size=len(sensors), endpoint=True)
-            draws[~alive] = 0
-            lost = 0
-            before = int(buffers.sum())
-            # 1. sensing and storing
-            if config.store_j > 0:
-                affordable = np.floor(energy / config.store_j + 1e-9).astype(np.int64)
-                stored = np.minimum(draws, affordable)
-            else:
-                stored = draws.copy()
-            sensed = int(draws.sum())
-            lost += int((draws - stored).sum())
-            energy -= stored * config.store_j
-            dying = alive & (stored < draws)
-            if config.overwrite:
-                lost += int(buffers[stored > 0].sum())
-                buffers[stored > 0] = 0
-            buffers += stored
-            if config.buffer is not None:
-                over = np.maximum(buffers - config.buffer, 0)
-                lost += int(over.sum())
-                buffers -= over
-            lost += _kill(dying, alive, buffers, energy)
-            # 2. the tour
-            delivered = 0
-            if alive.any():
-                route = _plan(instance, strat, travel, alive, buffers, config, robot)
-                # 3. uploads
-                for i, dist in _uploads(instance, strat.problem, route, alive).items():
-                    per = radio.tx(dist)
-                    can = int(min(buffers[i], math.floor(energy[i] / per + 1e-9)))
-                    delivered += can
-                    energy[i] -= can * per
-                    buffers[i] -= can
-                    if buffers[i] > 0:  # could not pay for all: dies, the rest is lost
-                        dead = np.zeros_like(alive)
-                        dead[i] = True
-                        lost += _kill(dead, alive, buffers, energy)
-            # 4. recharge
-            energy[alive] = np.minimum(config.battery_j, energy[alive] + config.recharge_j)
-            after = int(buffers.sum())
-            assert before + sensed == delivered + lost + after, "packets vanished"
-            live = energy[alive]
-            rec = RoundRecord(rnd, strat.name, int(alive.sum()),
-                              float(live.min()) if live.size else 0.0,
-                              float(live.mean()) if live.size else 0.0,
-                              sensed, delivered, lost, after)
-            hist.rounds.append(rec)
-            dead_count = len(sensors) - rec.alive
-            if hist.fnd is None and dead_count >= 1:
-                hist.fnd = rnd
-            if hist.hnd is None and dead_count >= math.ceil(len(sensors) / 2):
-                hist.hnd = rnd
-            if hist.lnd is None and rec.alive == 0:
-                hist.lnd = rnd
-            if config.until is not None and getattr(hist, config.until) is not None:
-                break
-        out.append(hist)
-    return out
+    rng = np.random.Generator(np.random.PCG64(config.seed))
+    energy = np.zeros(instance.size)
+    energy[sensors] = config.battery_j
+    alive = np.zeros(instance.size, dtype=bool)
+    alive[sensors] = True
+    buffers = np.zeros(instance.size, dtype=np.int64)
+    hist = StrategyHistory(strat.name, len(sensors))
+    lo, hi = config.packets_per_round
+    for rnd in range(1, config.rounds + 1):
+        draws = np.zeros(instance.size, dtype=np.int64)
+        draws[sensors] = rng.integers(lo, hi, size=len(sensors), endpoint=True)
+        draws[~alive] = 0
+        before = int(buffers.sum())
+        sensed, lost = _sense(draws, energy, alive, buffers, config)  # 1. sensing, storing
+        delivered = 0
+        if alive.any():  # 2. the tour, 3. uploads
+            route = _plan(instance, strat, travel, alive, buffers, config, robot)
+            delivered, upload_lost = _upload(instance, strat.problem, route, alive, buffers,
+                                             energy, config.radio)
+            lost += upload_lost
+        # 4. recharge
+        energy[alive] = np.minimum(config.battery_j, energy[alive] + config.recharge_j)
+        after = int(buffers.sum())
+        assert before + sensed == delivered + lost + after, "packets vanished"
+        _record(hist, rnd, alive, energy, sensed, delivered, lost, after)
+        if config.until is not None and getattr(hist, config.until) is not None:
+            break
+    return hist
+
+
+def _sense(draws: np.ndarray, energy: np.ndarray, alive: np.ndarray, buffers: np.ndarray,
+           config: LongevityConfig) -> tuple[int, int]:
+    """Store what each sensor sensed and can pay for; (sensed, lost) packets."""
+    if config.store_j > 0:
+        affordable = np.floor(energy / config.store_j + 1e-9).astype(np.int64)
+        stored = np.minimum(draws, affordable)
+    else:
+        stored = draws.copy()
+    sensed = int(draws.sum())
+    lost = int((draws - stored).sum())
+    energy -= stored * config.store_j
+    dying = alive & (stored < draws)
+    if config.overwrite:
+        lost += int(buffers[stored > 0].sum())
+        buffers[stored > 0] = 0
+    buffers += stored
+    if config.buffer is not None:
+        over = np.maximum(buffers - config.buffer, 0)
+        lost += int(over.sum())
+        buffers -= over
+    lost += _kill(dying, alive, buffers, energy)
+    return sensed, lost
+
+
+def _upload(instance: Instance, problem: Problem, route: Sequence[int], alive: np.ndarray,
+            buffers: np.ndarray, energy: np.ndarray, radio: RadioModel) -> tuple[int, int]:
+    """Every collected sensor sends its buffer, paying the radio energy; (delivered, lost)."""
+    delivered = lost = 0
+    for i, dist in _uploads(instance, problem, route, alive).items():
+        per = radio.tx(dist)
+        can = int(min(buffers[i], math.floor(energy[i] / per + 1e-9)))
+        delivered += can
+        energy[i] -= can * per
+        buffers[i] -= can
+        if buffers[i] > 0:  # could not pay for all: dies, the rest is lost
+            dead = np.zeros_like(alive)
+            dead[i] = True
+            lost += _kill(dead, alive, buffers, energy)
+    return delivered, lost
+
+
+def _record(hist: StrategyHistory, rnd: int, alive: np.ndarray, energy: np.ndarray,
+            sensed: int, delivered: int, lost: int, after: int) -> None:
+    """Append the round's record; note the first, half and last node deaths."""
+    live = energy[alive]
+    rec = RoundRecord(rnd, hist.strategy, int(alive.sum()),
+                      float(live.min()) if live.size else 0.0,
+                      float(live.mean()) if live.size else 0.0,
+                      sensed, delivered, lost, after)
+    hist.rounds.append(rec)
+    dead_count = hist.n_sensors - rec.alive
+    if hist.fnd is None and dead_count >= 1:
+        hist.fnd = rnd
+    if hist.hnd is None and dead_count >= math.ceil(hist.n_sensors / 2):
+        hist.hnd = rnd
+    if hist.lnd is None and rec.alive == 0:
+        hist.lnd = rnd
 
 
 def _kill(dying: np.ndarray, alive: np.ndarray, buffers: np.ndarray,
