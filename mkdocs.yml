@@ -7,6 +7,7 @@ theme:
   features: [navigation.sections, content.code.copy]
 markdown_extensions:
   - admonition
+  - md_in_html
   - tables
   - toc:
       permalink: true

@@ -230,9 +230,8 @@ def cmd_longevity(args: argparse.Namespace) -> int:
         if sweep:
             lifetime_plot(sweep, out)
     cols = ("strategy", "rounds", "fnd", "hnd", "lnd", "delivered", "lost", "delivered_fraction")
-    print("  ".join(f"{c:>18}" for c in cols))
-    for row in summary.values():
-        print("  ".join(f"{_cell(row[c], '-', '.4f'):>18}" for c in cols))
+    print(terminal_table(cols, [[_cell(row[c], "-", ".4f") for c in cols]
+                                for row in summary.values()]))
     if sweep:
         print("first node dies, by packets per round:")
         for r in sweep:
@@ -315,9 +314,7 @@ def _write_gap_report(args: argparse.Namespace, out: Path, rows: list[dict[str, 
     files, summary = write(rows, out, plots=not args.no_plots, sections=sections)
     cols = ("method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap",
             "mean_gap_to_best")
-    print("  ".join(f"{c:>16}" for c in cols))
-    for s in summary:
-        print("  ".join(f"{_cell(s[c]):>16}" for c in cols))
+    print(terminal_table(cols, [[_cell(s[c]) for c in cols] for s in summary]))
     print(f"wrote {files['md']}, {files['csv']}, {files['jsonl']}")
     if errors:
         print(f"dcr-opt: {errors} of {len(rows)} runs ended in error (column 'error' of "
@@ -326,6 +323,21 @@ def _write_gap_report(args: argparse.Namespace, out: Path, rows: list[dict[str, 
         print(f"dcr-opt: {lost} runs were lost with a failed worker; run the same command "
               "again to run them", file=sys.stderr)
     return 1 if errors or lost else 0
+
+
+def terminal_table(cols: Sequence[str], rows: Sequence[Sequence[str]], width: int = 100) -> str:
+    """Columns as wide as their widest cell; a first column that would push the table past
+    ``width`` characters is cut with an ellipsis (the files keep the full labels)."""
+    widths = [max([len(c), *(len(r[k]) for r in rows)]) for k, c in enumerate(cols)]
+    rest = sum(widths[1:]) + 2 * (len(cols) - 1)
+    first = max(len(cols[0]), min(widths[0], width - rest))
+
+    def line(cells: Sequence[str]) -> str:
+        head = cells[0] if len(cells[0]) <= first else cells[0][:first - 1] + "\u2026"
+        return "  ".join([f"{head:<{first}}", *(f"{c:>{w}}" for c, w in
+                                                  zip(cells[1:], widths[1:], strict=True))])
+
+    return "\n".join([line(list(cols)), *(line(list(r)) for r in rows)])
 
 
 def _cell(v: Any, none: str = "", digits: str = ".4g") -> str:

@@ -87,3 +87,15 @@ def test_argparse_errors_exit_2():
 def test_methods_lists_registered(capsys):
     code, out, _ = run(capsys, "methods")
     assert code == 0 and "greedy2" in out and "solvers:" in out
+
+
+def test_terminal_table_fits_100_columns():
+    from dcr_opt.cli import terminal_table
+
+    cols = ("method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap",
+            "mean_gap_to_best")
+    rows = [["marl[agents=5,episodes=10000,alpha=0.1,gamma=0.3,q0=0.9]", "8", "0", "0", "0.11",
+             "", "0"], ["greedy2", "8", "0", "0", "0.0004", "", "0.141"]]
+    lines = terminal_table(cols, rows).splitlines()
+    assert all(len(line) <= 100 for line in lines) and lines[2].startswith("greedy2 ")
+    assert lines[1].split()[0].endswith("\u2026")  # cut, not wrapped into the next column

@@ -139,7 +139,8 @@ def test_python_api_raises_dcr_error_for_wrong_types():
     for call in bad:
         with pytest.raises(DcrError):
             call()
-    assert solve(inst, "tsp", 100, "greedy2", robot=FlatRate(50)).validated
+    slow = solve(inst, "tsp", "1kJ", "greedy2", robot=FlatRate(50))
+    assert slow.budget == 20.0  # 1000 J at 50 J/m
 
 
 def test_seed_nodes_and_defaults_for_scripting_users(tmp_path):

@@ -2,7 +2,7 @@
 
 import pytest
 
-from dcr_opt import Instance, Status, generate, solve
+from dcr_opt import Instance, Status, evaluate, generate, solve
 from dcr_opt.cli import main
 from dcr_opt.errors import DcrError, SolverUnavailableError
 from dcr_opt.models.lp_bounds import LP_BOUNDS
@@ -47,7 +47,8 @@ def test_exact_reaches_brute_force_optimum(case, problem, method, solver, warm):
     assert r.status is Status.OPTIMAL, r.summary()
     assert r.objective == opt
     assert r.bound is not None and r.bound >= opt and r.gap == 0.0
-    assert r.validated and r.solver == solver
+    assert r.solver == solver
+    assert evaluate(inst, problem, budget, r.route).objective == opt  # the route, rechecked
 
 
 @pytest.mark.parametrize("method", METHODS)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from dcr_opt import Instance, distances, read_instance, write_json
+from dcr_opt.data import DATA_DIR, network_path
 from dcr_opt.errors import FormatError, InstanceError
 from dcr_opt.formats.oplib import parse_solution
 from dcr_opt.solution import evaluate
@@ -95,19 +96,19 @@ def test_ea4op_routes_rescore(bench):
     assert rules == {"EUC_2D", "CEIL_2D", "ATT", "GEO", "EXPLICIT"}
 
 
-def test_oplib_depot_and_ids(bench):
-    inst = read_instance(bench / "oplib/instances/gen2/eil51-gen2-50.oplib")
+def test_oplib_depot_and_ids():
+    inst = read_instance(DATA_DIR / "oplib" / "eil51-gen2-50.oplib")  # shipped with the package
     assert inst.ids[0] == 0 and 1 not in inst.ids and inst.size == 51
     assert inst.packets[0] > 0  # the depot's score counts
     assert inst.unit is None and inst.budget is not None
 
 
-def test_oplib_unsupported_section(tmp_path, bench):
-    text = (bench / "oplib/instances/gen1/eil51-gen1-50.oplib").read_text()
+def test_oplib_unsupported_section(tmp_path):
+    text = (DATA_DIR / "oplib" / "eil51-gen1-50.oplib").read_text()
     text = text.replace("DEPOT_SECTION", "FIXED_EDGES_SECTION\n1 2\n-1\nDEPOT_SECTION")
     with pytest.raises(FormatError, match="FIXED_EDGES_SECTION"):
         read_instance(_write(tmp_path, text, "bad.oplib"))
-    text2 = (bench / "oplib/instances/gen1/eil51-gen1-50.oplib").read_text().replace(
+    text2 = (DATA_DIR / "oplib" / "eil51-gen1-50.oplib").read_text().replace(
         "EUC_2D", "MAN_2D")
     with pytest.raises(FormatError, match="MAN_2D"):
         read_instance(_write(tmp_path, text2, "bad2.oplib"))
@@ -145,10 +146,10 @@ def test_tsiligirides(bench):
     assert inst.dist[0, inst.end] == pytest.approx(np.hypot(11.2 - 10.5, 14.1 - 14.4))
 
 
-def test_thesis_network(bench):
-    inst = read_instance(bench / "thesis-networks/Network1.txt")
+def test_thesis_network():
+    inst = read_instance(network_path("Network1"))  # shipped with the package
     assert inst.n_sensors == 99 and inst.unit == "m" and inst.transmission_range == 500
-    assert read_instance(bench / "thesis-networks/N1.txt", transmission_range=200
+    assert read_instance(network_path("N1"), transmission_range=200
                          ).transmission_range == 200
 
 

@@ -1,10 +1,11 @@
-import itertools
 
 import numpy as np
 import pytest
 
-from dcr_opt import Instance, Problem, generate, solve
+from dcr_opt import Instance, Problem, evaluate, generate, solve
 from dcr_opt.heuristics.greedy import greedy1, greedy2
+
+from .brute import brute_force
 
 
 def test_greedy1_follows_prize_order():
@@ -47,19 +48,6 @@ def test_greedy2_co_located_nodes_and_zero_prizes():
     assert r.route == (0, 1, 3, 0)  # zero-prize node 2 never visited, w = 0 first
 
 
-def brute_force(inst, problem, budget):
-    best = 0
-    sens = [inst.ids[i] for i in inst.sensors]
-    for k in range(len(sens) + 1):
-        for perm in itertools.permutations(sens, k):
-            route = (0, *perm, inst.ids[inst.end])
-            idx = inst.to_indices(route)
-            if sum(inst.dist[a, b] for a, b in itertools.pairwise(idx)) <= budget + 1e-9:
-                from dcr_opt import evaluate
-                best = max(best, evaluate(inst, problem, budget, route).objective)
-    return best
-
-
 @pytest.mark.parametrize("seed", range(4))
 @pytest.mark.parametrize("problem", ["tsp", "csp"])
 def test_greedy_below_brute_force(seed, problem):
@@ -73,4 +61,5 @@ def test_greedy_below_brute_force(seed, problem):
 def test_greedy_scales():
     inst = generate(1000, 10_000, 10_000, seed=1)
     r = solve(inst, "csp", 60_000.0, "greedy2")
-    assert r.validated and r.objective > 0 and np.isfinite(r.length)
+    assert r.objective > 0 and np.isfinite(r.length)
+    assert evaluate(inst, "csp", 60_000.0, r.route).objective == r.objective

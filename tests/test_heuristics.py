@@ -2,7 +2,7 @@
 
 import pytest
 
-from dcr_opt import Instance, Problem, Status, generate, solve
+from dcr_opt import Instance, Problem, Status, evaluate, generate, solve
 from dcr_opt.registry import methods
 
 from .brute import brute_force
@@ -33,7 +33,8 @@ EDGE = {name: (inst, budget) for name, inst, budget in _edge_cases()}
 def test_heuristic_returns_validated_route(method, case, problem):
     inst, budget = EDGE[case]
     r = solve(inst, problem, budget, method)
-    assert r.status is Status.FEASIBLE and r.validated
+    assert r.status is Status.FEASIBLE
+    assert evaluate(inst, problem, budget, r.route).objective == r.objective  # independently
     assert r.route[0] == 0 and r.route[-1] == inst.ids[inst.end]
     assert r.length <= budget + 1e-6
     if case == "all-budget" and problem == "tsp":

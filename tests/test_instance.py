@@ -66,10 +66,13 @@ def test_generator_is_deterministic_and_seed_sensitive():
 
 
 def test_generator_fixed_values_platform_independent():
-    # PCG64 streams are specified exactly; pin a few values so a change is noticed.
+    # PCG64 streams are specified exactly: literal values, so any change to the generator
+    # (draw order, distribution, seeding) is noticed.
     inst = generate(3, 1000, 1000, seed=1)
-    expected = np.random.Generator(np.random.PCG64(1)).uniform(0, 1000, 3)
-    assert np.array_equal(inst.xy[1:, 0], expected)
+    assert inst.xy[1:].tolist() == [[511.82162470025673, 948.6494471372439],
+                                    [950.4636963259353, 311.83145201048546],
+                                    [144.15961271963374, 423.32644897257563]]
+    assert inst.packets.tolist() == [0, 27, 83, 25]
 
 
 def test_presets():

@@ -163,7 +163,15 @@ def write(rows: list[dict[str, Any]], out: Path, plots: bool = True,
     return files, summary
 
 
+def _table(cols: list[str], rows: list[dict[str, Any]]) -> list[str]:
+    return ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols),
+            *("| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows)]
+
+
 def _markdown(rows, summary, figs, sections=()) -> str:
+    """The page a reader opens: what the runs say first (the extra sections, such as the
+    thesis's claims, and the per-method summary), then errors and figures; the per-run
+    table last, collapsed (every figure of every run is also in results.csv)."""
     n_cases = len({(r["instance"], r["problem"], r["budget"]) for r in rows})
     lines = ["# Gap report", "",
              f"{len(rows)} runs over {n_cases}"
@@ -171,23 +179,12 @@ def _markdown(rows, summary, figs, sections=()) -> str:
              " the same against the best known value of the case (best objective of any run, or"
              " the published value of a library instance). Primal integral: Berthold's, in"
              " seconds over the run's own runtime. Runtime mean: shifted geometric mean, shift"
-             " 10 s.", "", "## Per method", ""]
-    cols = ["method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap", "max_gap",
-            "mean_gap_to_best"]
-    lines.append("| " + " | ".join(cols) + " |")
-    lines.append("|" + "---|" * len(cols))
-    for s in summary:
-        lines.append("| " + " | ".join(_fmt(s[c]) for c in cols) + " |")
-    lines += ["", "## Per run", ""]
-    cols = ["instance", "problem", "budget", "method", "seed", "status", "objective", "bound",
-            "gap", "root_gap", "runtime_s", "gap_to_best", "primal_integral", "validated"]
-    lines.append("| " + " | ".join(cols) + " |")
-    lines.append("|" + "---|" * len(cols))
-    for r in rows:
-        vals = dict(r, method=method_label(r))
-        lines.append("| " + " | ".join(_fmt(vals.get(c)) for c in cols) + " |")
+             " 10 s."]
     for section in sections:
         lines += ["", section.rstrip()]
+    lines += ["", "## Per method", "", *_table(
+        ["method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap", "max_gap",
+         "mean_gap_to_best"], summary)]
     errors = [r for r in rows if r.get("status") == "error"]
     if errors:
         lines += ["", "## Errors", ""]
@@ -196,6 +193,12 @@ def _markdown(rows, summary, figs, sections=()) -> str:
     if figs:
         lines += ["", "## Figures", ""]
         lines += [f"![{name}]({path.name})" for name, path in figs.items()]
+    per_run = [dict(r, method=method_label(r)) for r in rows]
+    lines += ["", "## Per run", "", f'<details markdown="1"><summary>{len(rows)} runs (also in '
+              "results.csv)</summary>", "", *_table(
+                  ["instance", "problem", "budget", "method", "seed", "status", "objective",
+                   "bound", "gap", "root_gap", "runtime_s", "gap_to_best", "primal_integral",
+                   "validated"], per_run), "", "</details>"]
     return "\n".join(lines) + "\n"
 
 
