@@ -39,22 +39,38 @@ def _robot(args: argparse.Namespace) -> RobotModel:
     return DEFAULT_ROBOT
 
 
-def _add_instance_args(p: argparse.ArgumentParser) -> None:
+def _instance_parent() -> argparse.ArgumentParser:
+    """The instance argument, its format and Tr override: shared by solve, validate and
+    longevity."""
+    p = argparse.ArgumentParser(add_help=False)
     p.add_argument("instance", help=INSTANCE_HELP)
     p.add_argument("--format", choices=sorted(FORMATS), help="file format (default: detected)")
     p.add_argument("--tr", type=float, metavar="METRES",
                    help="override the transmission range Tr (BC-CSP)")
-    p.add_argument("--problem", choices=["tsp", "csp"], default="tsp",
-                   help="BC-TSP (collect at visited nodes) or BC-CSP (within Tr); default tsp")
-    p.add_argument("--budget", metavar="Q",
-                   help="budget: 80Wh, 1.5kWh, 36000J, 12km, 5000m or a bare number in "
-                        "instance units (default: the instance's own budget)")
+    return p
+
+
+def _robot_parent() -> argparse.ArgumentParser:
+    """The energy-to-distance model's options: shared by solve, validate and longevity."""
+    p = argparse.ArgumentParser(add_help=False)
     p.add_argument("--robot", choices=["flat", "rolling"], default="flat",
                    help="energy-to-distance model: flat J/m (default 100 J/m, the thesis "
                         "simulator) or rolling resistance d = E/(m g C_rr)")
     p.add_argument("--joules-per-metre", type=float, metavar="J", help="flat model's J/m")
     p.add_argument("--mass", type=float, metavar="KG", help="robot mass (rolling model)")
     p.add_argument("--crr", type=float, metavar="C", help="rolling coefficient (rolling model)")
+    return p
+
+
+def _case_parent() -> argparse.ArgumentParser:
+    """Problem and budget of one case: shared by solve and validate."""
+    p = argparse.ArgumentParser(add_help=False)
+    p.add_argument("--problem", choices=["tsp", "csp"], default="tsp",
+                   help="BC-TSP (collect at visited nodes) or BC-CSP (within Tr); default tsp")
+    p.add_argument("--budget", metavar="Q",
+                   help="budget: 80Wh, 1.5kWh, 36000J, 12km, 5000m or a bare number in "
+                        "instance units (default: the instance's own budget)")
+    return p
 
 
 def _method_options(args: argparse.Namespace) -> dict[str, Any]:
@@ -214,9 +230,8 @@ def cmd_longevity(args: argparse.Namespace) -> int:
         if sweep:
             lifetime_plot(sweep, out)
     cols = ("strategy", "rounds", "fnd", "hnd", "lnd", "delivered", "lost", "delivered_fraction")
-    print("  ".join(f"{c:>18}" for c in cols))
-    for row in summary.values():
-        print("  ".join(f"{_cell(row[c], '-', '.4f'):>18}" for c in cols))
+    print(terminal_table(cols, [[_cell(row[c], "-", ".4f") for c in cols]
+                                for row in summary.values()]))
     if sweep:
         print("first node dies, by packets per round:")
         for r in sweep:
@@ -226,25 +241,18 @@ def cmd_longevity(args: argparse.Namespace) -> int:
     return 0
 
 
-#: The built-in example of ``dcr-opt gap-report`` with no arguments (about a minute on 2 cores).
-BUILTIN_EXPERIMENT = dict(
-    instances=["@example", "@thesis-small:1"], budgets=["40Wh", "60Wh"],
-    problems=["tsp", "csp"], methods=["greedy1", "greedy2", "ils", "marl", "mtz", "lazy"],
-    solvers=["highs", "cbc"], warm_starts=["none", "ils"], method_seeds=[0], time_limit=10.0)
-
-
 def _csv(text: str | None) -> list[str] | None:
     return None if text is None else [t.strip() for t in text.split(",") if t.strip()]
 
 
 def experiment_from_args(args: argparse.Namespace):
     """The experiment of a gap-report command line: TOML first, flags on top."""
-    from .gapreport.experiment import Experiment, parse_seeds
+    from .gapreport.experiment import Experiment, builtin_experiment, parse_seeds
 
     if args.config:
         exp = Experiment.from_toml(args.config)
     elif not args.instances and not args.generate:
-        exp = Experiment(**BUILTIN_EXPERIMENT)
+        exp = builtin_experiment()
     else:
         exp = Experiment()
     flags = {
@@ -299,27 +307,14 @@ def cmd_gap_report(args: argparse.Namespace) -> int:
 def _write_gap_report(args: argparse.Namespace, out: Path, rows: list[dict[str, Any]], *,
                       errors: int, lost: int) -> int:
     """Report files and the terminal table; 1 when a run of the sweep ended in error."""
-    from .gapreport.report import write
+    from .gapreport.report import extra_sections, write
 
-    sections = []
-    if any(r.get("group") for r in rows):
-        from .gapreport.thesis import claims_section
-
-        sections.append(claims_section(rows))
-    if args.longevity:
-        from .longevity import LongevityConfig, markdown_section
-
-        cases = list(dict.fromkeys((r["source"], r.get("tr"), r["budget"]) for r in rows
-                                   if r.get("source")))[:3]
-        sections.append(markdown_section(
-            [(load_instance(src, None, tr), b) for src, tr, b in cases],
-            LongevityConfig(rounds=args.longevity_rounds)))
+    sections = extra_sections(rows, longevity_rounds=args.longevity_rounds
+                              if args.longevity else None)
     files, summary = write(rows, out, plots=not args.no_plots, sections=sections)
     cols = ("method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap",
             "mean_gap_to_best")
-    print("  ".join(f"{c:>16}" for c in cols))
-    for s in summary:
-        print("  ".join(f"{_cell(s[c]):>16}" for c in cols))
+    print(terminal_table(cols, [[_cell(s[c]) for c in cols] for s in summary]))
     print(f"wrote {files['md']}, {files['csv']}, {files['jsonl']}")
     if errors:
         print(f"dcr-opt: {errors} of {len(rows)} runs ended in error (column 'error' of "
@@ -330,20 +325,30 @@ def _write_gap_report(args: argparse.Namespace, out: Path, rows: list[dict[str, 
     return 1 if errors or lost else 0
 
 
+def terminal_table(cols: Sequence[str], rows: Sequence[Sequence[str]], width: int = 100) -> str:
+    """Columns as wide as their widest cell; a first column that would push the table past
+    ``width`` characters is cut with an ellipsis (the files keep the full labels)."""
+    widths = [max([len(c), *(len(r[k]) for r in rows)]) for k, c in enumerate(cols)]
+    rest = sum(widths[1:]) + 2 * (len(cols) - 1)
+    first = max(len(cols[0]), min(widths[0], width - rest))
+
+    def line(cells: Sequence[str]) -> str:
+        head = cells[0] if len(cells[0]) <= first else cells[0][:first - 1] + "\u2026"
+        return "  ".join([f"{head:<{first}}", *(f"{c:>{w}}" for c, w in
+                                                  zip(cells[1:], widths[1:], strict=True))])
+
+    return "\n".join([line(list(cols)), *(line(list(r)) for r in rows)])
+
+
 def _cell(v: Any, none: str = "", digits: str = ".4g") -> str:
     """A terminal-table cell."""
     return none if v is None else f"{v:{digits}}" if isinstance(v, float) else str(v)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="dcr-opt", description=(
-        "Optimisation models and heuristics for data collection in robotic sensor networks: "
-        "BC-TSP (orienteering) and BC-CSP (budget-constrained covering salesman)."))
-    parser.add_argument("--version", action="version", version=f"dcr-opt {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
-    p = sub.add_parser("solve", help="solve one instance with one method")
-    _add_instance_args(p)
+def _add_solve(sub: Any) -> None:
+    """The ``solve`` subcommand."""
+    case = [_instance_parent(), _case_parent(), _robot_parent()]
+    p = sub.add_parser("solve", help="solve one instance with one method", parents=case)
     p.add_argument("--method", default="greedy2", help="registered method (see `dcr-opt "
                    "methods`); default greedy2")
     p.add_argument("--solver", help="MIP solver of exact methods (default highs; `dcr-opt "
@@ -365,12 +370,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pretty", action="store_true", help="with --json: indented")
     p.set_defaults(func=cmd_solve)
 
-    p = sub.add_parser("validate", help="check a route and recompute its packets and length")
-    _add_instance_args(p)
+
+def _add_validate(sub: Any) -> None:
+    """The ``validate`` subcommand."""
+    case = [_instance_parent(), _case_parent(), _robot_parent()]
+    p = sub.add_parser("validate", help="check a route and recompute its packets and length",
+                       parents=case)
     p.add_argument("route", nargs="+", help="node ids from start to end, e.g. 0 4 2 0")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=cmd_validate)
 
+
+def _add_generate(sub: Any) -> None:
+    """The ``generate`` subcommand."""
     p = sub.add_parser("generate", help="write a seeded random instance as JSON")
     p.add_argument("--preset", choices=sorted(PRESETS),
                    help="; ".join(f"{k}: {v.summary}" for k, v in PRESETS.items()))
@@ -385,10 +397,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="FILE", help="output file (default: stdout)")
     p.set_defaults(func=cmd_generate)
 
-    p = sub.add_parser("longevity", help="simulate network lifetime over collection rounds")
-    p.add_argument("instance", help=INSTANCE_HELP)
-    p.add_argument("--format", choices=sorted(FORMATS), help="file format (default: detected)")
-    p.add_argument("--tr", type=float, metavar="METRES", help="override the transmission range")
+
+def _add_longevity(sub: Any) -> None:
+    """The ``longevity`` subcommand."""
+    p = sub.add_parser("longevity", help="simulate network lifetime over collection rounds",
+                       parents=[_instance_parent(), _robot_parent()])
     p.add_argument("--budget", metavar="Q", help="robot budget per round (thesis preset: 800Wh)")
     p.add_argument("--rounds", type=int, default=1000, help="rounds at most (default 1000)")
     p.add_argument("--strategy", action="append", metavar="PROBLEM:METHOD",
@@ -412,15 +425,13 @@ def build_parser() -> argparse.ArgumentParser:
                    "6480 J, k 3200 bits, 0.108 J per stored packet, 0:200 packets, overwrite, "
                    "800 Wh, lifetime sweep 0-200 ... 800-1000")
     p.add_argument("--sweep", metavar="A:B,C:D", help="also run first-node-dies per range")
-    p.add_argument("--robot", choices=["flat", "rolling"], default="flat",
-                   help="energy-to-distance model (default flat 100 J/m)")
-    p.add_argument("--joules-per-metre", type=float, metavar="J", help="flat model's J/m")
-    p.add_argument("--mass", type=float, metavar="KG", help="robot mass (rolling model)")
-    p.add_argument("--crr", type=float, metavar="C", help="rolling coefficient (rolling model)")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.set_defaults(func=cmd_longevity)
 
+
+def _add_gap_report(sub: Any) -> None:
+    """The ``gap-report`` subcommand."""
     p = sub.add_parser("gap-report", help="run an experiment and report gaps, bounds, times",
                        description="Without arguments: a built-in example (the example field "
                        "and thesis-small seed 1, 40 and 60 Wh, BC-TSP and BC-CSP, greedy1, "
@@ -464,8 +475,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_gap_report)
 
+
+def _add_methods(sub: Any) -> None:
+    """The ``methods`` subcommand."""
     p = sub.add_parser("methods", help="list registered methods and available solvers")
     p.set_defaults(func=cmd_methods)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="dcr-opt", description=(
+        "Optimisation models and heuristics for data collection in robotic sensor networks: "
+        "BC-TSP (orienteering) and BC-CSP (budget-constrained covering salesman)."))
+    parser.add_argument("--version", action="version", version=f"dcr-opt {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for add in (_add_solve, _add_validate, _add_generate, _add_longevity, _add_gap_report,
+                _add_methods):
+        add(sub)
     return parser
 
 

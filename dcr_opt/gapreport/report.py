@@ -120,6 +120,27 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
+def extra_sections(rows: list[dict[str, Any]], longevity_rounds: int | None = None
+                   ) -> list[str]:
+    """Sections before the standard ones: the thesis's claims when the rows carry its
+    groups, and (``longevity_rounds``) a longevity section on the first three cases."""
+    sections = []
+    if any(r.get("group") for r in rows):
+        from .thesis import claims_section
+
+        sections.append(claims_section(rows))
+    if longevity_rounds is not None:
+        from ..longevity import LongevityConfig, markdown_section
+        from ..sources import load_instance
+
+        cases = list(dict.fromkeys((r["source"], r.get("tr"), r["budget"]) for r in rows
+                                   if r.get("source")))[:3]
+        sections.append(markdown_section(
+            [(load_instance(src, None, tr), b) for src, tr, b in cases],
+            LongevityConfig(rounds=longevity_rounds)))
+    return sections
+
+
 def write(rows: list[dict[str, Any]], out: Path, plots: bool = True,
           sections: list[str] = ()) -> tuple[dict[str, Path], list[dict[str, Any]]]:
     """Write results.csv, results.jsonl, report.md (with extra markdown ``sections`` after
@@ -142,7 +163,15 @@ def write(rows: list[dict[str, Any]], out: Path, plots: bool = True,
     return files, summary
 
 
+def _table(cols: list[str], rows: list[dict[str, Any]]) -> list[str]:
+    return ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols),
+            *("| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows)]
+
+
 def _markdown(rows, summary, figs, sections=()) -> str:
+    """The page a reader opens: what the runs say first (the extra sections, such as the
+    thesis's claims, and the per-method summary), then errors and figures; the per-run
+    table last, collapsed (every figure of every run is also in results.csv)."""
     n_cases = len({(r["instance"], r["problem"], r["budget"]) for r in rows})
     lines = ["# Gap report", "",
              f"{len(rows)} runs over {n_cases}"
@@ -150,23 +179,12 @@ def _markdown(rows, summary, figs, sections=()) -> str:
              " the same against the best known value of the case (best objective of any run, or"
              " the published value of a library instance). Primal integral: Berthold's, in"
              " seconds over the run's own runtime. Runtime mean: shifted geometric mean, shift"
-             " 10 s.", "", "## Per method", ""]
-    cols = ["method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap", "max_gap",
-            "mean_gap_to_best"]
-    lines.append("| " + " | ".join(cols) + " |")
-    lines.append("|" + "---|" * len(cols))
-    for s in summary:
-        lines.append("| " + " | ".join(_fmt(s[c]) for c in cols) + " |")
-    lines += ["", "## Per run", ""]
-    cols = ["instance", "problem", "budget", "method", "seed", "status", "objective", "bound",
-            "gap", "root_gap", "runtime_s", "gap_to_best", "primal_integral", "validated"]
-    lines.append("| " + " | ".join(cols) + " |")
-    lines.append("|" + "---|" * len(cols))
-    for r in rows:
-        vals = dict(r, method=method_label(r))
-        lines.append("| " + " | ".join(_fmt(vals.get(c)) for c in cols) + " |")
+             " 10 s."]
     for section in sections:
         lines += ["", section.rstrip()]
+    lines += ["", "## Per method", "", *_table(
+        ["method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap", "max_gap",
+         "mean_gap_to_best"], summary)]
     errors = [r for r in rows if r.get("status") == "error"]
     if errors:
         lines += ["", "## Errors", ""]
@@ -175,14 +193,29 @@ def _markdown(rows, summary, figs, sections=()) -> str:
     if figs:
         lines += ["", "## Figures", ""]
         lines += [f"![{name}]({path.name})" for name, path in figs.items()]
+    per_run = [dict(r, method=method_label(r)) for r in rows]
+    lines += ["", "## Per run", "", f'<details markdown="1"><summary>{len(rows)} runs (also in '
+              "results.csv)</summary>", "", *_table(
+                  ["instance", "problem", "budget", "method", "seed", "status", "objective",
+                   "bound", "gap", "root_gap", "runtime_s", "gap_to_best", "primal_integral",
+                   "validated"], per_run), "", "</details>"]
     return "\n".join(lines) + "\n"
 
 
 def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
-    from ..figures import plt, save
+    from ..figures import plt
 
     figs: dict[str, Path] = {}
-    # 1. packets against budget per method (the thesis's bar charts), per instance/problem
+    for part in (_packet_plots, _bounds_plot, _profile_plot, _route_plots):
+        figs.update(part(rows, out, plt))
+    return figs
+
+
+def _packet_plots(rows: list[dict[str, Any]], out: Path, plt: Any) -> dict[str, Path]:
+    """Packets against budget per method (the thesis's bar charts), per instance/problem."""
+    from ..figures import save
+
+    figs: dict[str, Path] = {}
     by_ip: dict[tuple, list] = defaultdict(list)
     for r in rows:
         if r.get("objective") is not None:
@@ -205,7 +238,14 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
         ax.legend(fontsize=7)
         path = save(fig, out / f"packets_{_safe(inst)}_{prob}.png")
         figs[f"packets {inst} {prob}"] = path
-    # 2. primal and dual bound against time for exact runs
+    return figs
+
+
+def _bounds_plot(rows: list[dict[str, Any]], out: Path, plt: Any) -> dict[str, Path]:
+    """Primal and dual bound against time for the first 12 exact runs."""
+    from ..figures import save
+
+    figs: dict[str, Path] = {}
     exact = [r for r in rows if r.get("trace")]
     if exact:
         fig, ax = plt.subplots(figsize=(7.0, 4.0))
@@ -224,7 +264,14 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
         ax.legend(fontsize=6)
         path = save(fig, out / "bounds_over_time.png")
         figs["bounds over time"] = path
-    # 3. Dolan-More performance profile of the time to proof
+    return figs
+
+
+def _profile_plot(rows: list[dict[str, Any]], out: Path, plt: Any) -> dict[str, Path]:
+    """Dolan-More performance profile of the time to proof."""
+    from ..figures import save
+
+    figs: dict[str, Path] = {}
     times: dict[str, dict[str, float | None]] = defaultdict(dict)
     for r in rows:
         if r.get("trace") is not None and r.get("solver"):
@@ -243,8 +290,6 @@ def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
         ax.legend(fontsize=7)
         path = save(fig, out / "performance_profile.png")
         figs["performance profile"] = path
-    # 4. best route per case on the field
-    figs.update(_route_plots(rows, out, plt))
     return figs
 
 
