@@ -134,6 +134,7 @@ def test_cli_gap_report_errors(tmp_path, capsys, argv, needle):
     assert code == 2 and needle in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_dask_path_matches_local_path(tmp_path):
     distributed = pytest.importorskip("distributed")
     exp = Experiment(instances=["@example"], budgets=["30Wh"], problems=["tsp", "csp"],

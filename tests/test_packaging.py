@@ -97,6 +97,7 @@ def test_readme_commands_in_order_then_cli_from_elsewhere(tmp_path):
     assert '"validated": true' in run.stdout
 
 
+@pytest.mark.slow
 def test_runtime_excludes_compilation(tmp_path):
     """A cold numba cache: the process compiles for seconds, ``runtime_s`` stays the
     algorithm's milliseconds."""

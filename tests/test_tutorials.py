@@ -24,6 +24,7 @@ def test_tutorial_code_runs(page, tmp_path, monkeypatch, capsys):
     capsys.readouterr()
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("mkdocs") is None and not os.environ.get("CI"),
                     reason="mkdocs not installed (the test extra installs it)")
 def test_strict_docs_build(tmp_path):
