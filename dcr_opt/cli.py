@@ -8,6 +8,7 @@ import json
 import os
 import re
 import sys
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -164,20 +165,24 @@ def _size(text: str) -> tuple[float, float]:
 def cmd_methods(args: argparse.Namespace) -> int:
     rows = []
     for m in methods().values():
-        opts = ", ".join(sorted(m.options)) or "none"
+        notes = ["options: " + (", ".join(sorted(m.options)) or "none")]
         if "seed" not in m.options:
-            opts += " (deterministic: --seed is accepted and ignored)"
+            notes.append("deterministic: --seed is accepted and ignored")
         if "time_limit" not in m.options and m.kind is MethodKind.HEURISTIC:
-            opts += " (one constructive pass: --time-limit is accepted, nothing to cut short)"
+            notes.append("one constructive pass: --time-limit is accepted, nothing to cut")
         if "warm_start" in m.options:
-            opts += ("; warm start by default a short ils (200 iterations, at most a tenth "
-                     "of the time limit; --warm-start none: unaided)")
-        rows.append((m.name, m.kind.value, m.summary, opts))
+            notes.append("warm start: a short ils by default (200 iterations, within a tenth "
+                         "of the limit); --warm-start none: unaided")
+        rows.append((m.name, m.kind.value, m.summary, notes))
     w = max(len(r[0]) for r in rows)
+    indent = " " * (w + 15)
     print("methods:")
-    for name, kind, summary, opts in rows:
-        print(f"  {name:<{w}}  {kind:<9}  {summary}")
-        print(f"  {'':<{w}}  {'':<9}  options: {opts}")
+    for name, kind, summary, notes in rows:
+        print(textwrap.fill(summary, 100, initial_indent=f"  {name:<{w}}  {kind:<9}  ",
+                            subsequent_indent=indent, break_on_hyphens=False))
+        for note in notes:
+            print(textwrap.fill(note, 100, initial_indent=indent,
+                                subsequent_indent=indent + "  ", break_on_hyphens=False))
     print("solvers:")
     table = solvers()
     if not table:
