@@ -53,7 +53,7 @@ EXACT_OPTIONS = ("solver", "time_limit", "mip_gap", "threads", "seed", "verbose"
 
 #: The warm start of every exact method unless the caller says otherwise (``"none"``): a
 #: short ILS run, :data:`DEFAULT_WARM_ITERATIONS` iterations from Greedy 2's route, given at
-#: most a tenth of the time limit (about 0.05 s at 100 sensors); its time counts in the run.
+#: most a tenth of the time limit; its time counts in the run.
 DEFAULT_WARM_START = "default"
 DEFAULT_WARM_ITERATIONS = 200
 
