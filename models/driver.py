@@ -406,8 +406,10 @@ def _resolve_loop(run: _Loop) -> None:
                                                            "solver solution")
         # The dual bound, not the objective: the solvers stop at an absolute gap below 1.
         best.tighten(out.bound, f"the {run.backend.name} MIP")
-        if out.status is MipStatus.LIMIT:
-            run.hit_limit = True
+        left = run.remaining()
+        if out.status is MipStatus.LIMIT or (left is not None and left <= 0.05):
+            run.hit_limit = True  # however the MIP ended, the run is out of time
+            break
         if out.status is MipStatus.OPTIMAL and final_is_route:
             break  # optimal for a relaxation and feasible: proved (within the gap)
         if form.add_cut is None or not new_cuts:

@@ -267,3 +267,21 @@ def test_a_crashing_solver_keeps_the_best_route(tmp_path, monkeypatch, method):
     assert any("CBC exited abnormally" in n for n in r.notes), r.notes
     bare = solve(inst, "tsp", 1800.0, method, solver="cbc", warm_start="none")
     assert bare.status is Status.ERROR and bare.route is None
+
+
+def test_a_run_that_runs_out_of_time_says_time_limit(monkeypatch):
+    """An interrupted MIP that ends at the deadline without values (appsi leaves HiGHS's
+    kInterrupt unmapped) is still a time-limited run, never 'feasible'."""
+    import time
+
+    from dcr_opt.models.backend import MipOutcome, MipStatus
+    from dcr_opt.models.highs_backend import HighsBackend
+
+    def solve_mip(self, time_limit, warm_start, stop_when=None, min_time=0.0):
+        time.sleep(max(0.0, time_limit or 0.0))
+        return MipOutcome(MipStatus.INTERRUPTED, None, None, 0, None, [])
+
+    monkeypatch.setattr(HighsBackend, "solve_mip", solve_mip)
+    inst = generate(12, 1000, 1000, seed=0, transmission_range=150)
+    r = solve(inst, "tsp", 1800.0, "lazy", solver="highs", time_limit=1.0)
+    assert r.status is Status.TIME_LIMIT and r.objective is not None, r.notes
