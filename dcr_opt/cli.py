@@ -218,7 +218,7 @@ def cmd_longevity(args: argparse.Namespace) -> int:
     robot = _robot(args)
     histories = lg.simulate(inst, strategies, budget, cfg, robot)
     out = out_dir(args.out)
-    lg.write_rounds_csv(histories, out / "rounds.csv")
+    written = [lg.write_rounds_csv(histories, out / "rounds.csv"), out / "summary.json"]
     summary = {h.strategy: h.summary() for h in histories}
     sweep = None
     ranges = ([_range(x) for x in args.sweep.split(",")] if args.sweep else
@@ -231,9 +231,9 @@ def cmd_longevity(args: argparse.Namespace) -> int:
     if not args.no_plots:
         from .longevity.plots import lifetime_plot, longevity_plots
 
-        longevity_plots(histories, out)
+        written += longevity_plots(histories, out)
         if sweep:
-            lifetime_plot(sweep, out)
+            written.append(lifetime_plot(sweep, out))
     cols = ("strategy", "rounds", "fnd", "hnd", "lnd", "delivered", "lost", "delivered_fraction")
     print(terminal_table(cols, [[_cell(row[c], "-", ".4f") for c in cols]
                                 for row in summary.values()]))
@@ -242,7 +242,7 @@ def cmd_longevity(args: argparse.Namespace) -> int:
         for r in sweep:
             print(f"  {r['packets_per_round']:>9}  {r['strategy']:<14} "
                   f"{'-' if r['fnd'] is None else r['fnd']}")
-    print(f"wrote {out / 'rounds.csv'} and {out / 'summary.json'}")
+    print("wrote " + ", ".join(str(p) for p in written))
     return 0
 
 

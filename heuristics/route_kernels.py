@@ -16,6 +16,21 @@ from dcr_opt.compiled import jit
 
 EPS = 1e-9
 
+#: Local search rounds at most (2-opt, Or-opt, fill, exchange), while the value grows.
+POLISH_ROUNDS = 50
+#: Or-opt moves segments of up to this many stops.
+OR_OPT_SEGMENT = 3
+#: Ruins of an ILS iteration, by cumulative probability: a random segment (< 0.2), random
+#: stops (< 0.4), the stops nearest a random stop (< 0.6), over-fill with random nodes
+#: (< 0.8), over-fill with a node and its neighbours (the rest).
+RUIN_SEGMENT, RUIN_RANDOM, RUIN_SPATIAL, RUIN_OVERFILL = 0.2, 0.4, 0.6, 0.8
+#: A removal ruin takes ``RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * U(0, 1)`` of the stops.
+RUIN_SHARE_MIN, RUIN_SHARE_SPREAD = 0.1, 0.4
+#: Recreate: every insertion ratio times ``U(1 - RECREATE_NOISE, 1 + RECREATE_NOISE)``.
+RECREATE_NOISE = 0.3
+#: Recreate ranks by ``gain / extra`` with this probability, else by ``gain**2 / extra``.
+LINEAR_RATIO_SHARE = 0.5
+
 
 @jit
 def seed_rng(seed):
@@ -307,9 +322,9 @@ def local_search(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_p
     Nodes marked in ``blocked`` are never inserted (the ILS blocks what it just removed).
     """
     value_added = 0.0
-    for _ in range(50):
+    for _ in range(POLISH_ROUNDS):
         two_opt(route, k, dist)
-        or_opt(route, k, dist, 3)
+        or_opt(route, k, dist, OR_OPT_SEGMENT)
         length = route_len(route, k, dist)
         k, length, a1 = fill(route, k, length, cap, dist, cand, inroute, blocked, cnt,
                              cov_ptr, cov_idx, packets, 0.0, 1.0)
@@ -319,7 +334,7 @@ def local_search(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_p
         if a1 + a2 <= 0.0:
             break
     two_opt(route, k, dist)
-    or_opt(route, k, dist, 3)
+    or_opt(route, k, dist, OR_OPT_SEGMENT)
     length = route_len(route, k, dist)
     return k, length, value_added
 
@@ -364,18 +379,18 @@ def ils_chunk(cur, cur_k, best, best_k, iters, stale, cap, dist, cand, near, cov
         m = k - 2
         kind = np.random.random()
         use_tabu = np.random.random() < tabu
-        size = 1 + np.random.randint(0, max(1, int(np.ceil((0.1 + 0.4 * np.random.random())
-                                                             * max(m, 1)))))
-        if kind < 0.6 and m > 0:
+        share = RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * np.random.random()
+        size = 1 + np.random.randint(0, max(1, int(np.ceil(share * max(m, 1)))))
+        if kind < RUIN_SPATIAL and m > 0:
             size = min(size, m)
-            if kind < 0.2:  # a random segment
+            if kind < RUIN_SEGMENT:  # a random segment
                 first = 1 + np.random.randint(0, m - size + 1)
                 for _r in range(size):
                     k, v, loss = take_out(cand_route, k, first, inroute, cnt, cov_ptr,
                                           cov_idx, packets)
                     blocked[v] = use_tabu
                     value -= loss
-            elif kind < 0.4:  # random stops
+            elif kind < RUIN_RANDOM:  # random stops
                 for _r in range(size):
                     p = 1 + np.random.randint(0, k - 2)
                     k, v, loss = take_out(cand_route, k, p, inroute, cnt, cov_ptr, cov_idx,
@@ -407,7 +422,7 @@ def ils_chunk(cur, cur_k, best, best_k, iters, stale, cap, dist, cand, near, cov
                     nf += 1
             if nf > 0:
                 size = min(nf, 1 + np.random.randint(0, max(1, m // 3 + 2)))
-                if kind < 0.8:
+                if kind < RUIN_OVERFILL:
                     for r in range(size):
                         x = r + np.random.randint(0, nf - r)
                         free[r], free[x] = free[x], free[r]
@@ -437,9 +452,9 @@ def ils_chunk(cur, cur_k, best, best_k, iters, stale, cap, dist, cand, near, cov
                                           cov_ptr, cov_idx, packets)
                 value -= lost
         length = route_len(cand_route, k, dist)
-        power = 1.0 if np.random.random() < 0.5 else 2.0
+        power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
         k, length, a = fill(cand_route, k, length, cap, dist, cand, inroute, blocked, cnt,
-                            cov_ptr, cov_idx, packets, 0.3, power)
+                            cov_ptr, cov_idx, packets, RECREATE_NOISE, power)
         value += a
         k, length, a = local_search(cand_route, k, length, cap, dist, cand, inroute, blocked,
                                     cnt, cov_ptr, cov_idx, packets)

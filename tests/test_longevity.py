@@ -119,3 +119,13 @@ def test_cli_longevity_errors(tmp_path, capsys, argv, needle):
                  "--out", str(tmp_path), *argv])
     err = capsys.readouterr().err
     assert code == 2 and needle in err and len(err.strip().splitlines()) == 1
+
+
+def test_longevity_command_lists_every_file_it_writes(tmp_path, capsys):
+    out = tmp_path / "lg"
+    code = main(["longevity", "@T1", "--tr", "200", "--budget", "800Wh", "--rounds", "3",
+                 "--sweep", "0:200", "--out", str(out)])
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert code == 0 and last.startswith("wrote ")
+    listed = {p.strip() for p in last[len("wrote "):].split(",")}
+    assert listed == {str(p) for p in out.iterdir()}
