@@ -7,41 +7,21 @@ from dcr_opt.cli import main
 from dcr_opt.errors import DcrError, SolverUnavailableError
 from dcr_opt.models.lp_bounds import LP_BOUNDS
 
-from .brute import brute_force
+from .conftest import GRID_CASES
 
 METHODS = ["mtz", "mtz-dl", "lazy"]
 SOLVERS = ["highs", "cbc"]
-
-
-def _cases():
-    yield "n12-s0", generate(12, 1000, 1000, seed=0, transmission_range=150), 1800.0
-    yield "n12-s1", generate(12, 1000, 1000, seed=1, transmission_range=150), 1800.0
-    path = generate(12, 1000, 1000, seed=7, transmission_range=150)
-    ends = Instance.from_points("path", (0, 0), [(int(path.ids[i]), *path.xy[i],
-                                                  int(path.packets[i])) for i in path.sensors],
-                                end=(1000, 1000), transmission_range=150)
-    yield "n12-path", ends, 2100.0
-
-
-CASES = {name: (inst, budget) for name, inst, budget in _cases()}
-OPT = {}
-
-
-def optimum(name, problem):
-    if (name, problem) not in OPT:
-        inst, budget = CASES[name]
-        OPT[name, problem] = brute_force(inst, problem, budget)
-    return OPT[name, problem]
 
 
 @pytest.mark.parametrize("warm", [None, "greedy2"])
 @pytest.mark.parametrize("solver", SOLVERS)
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("problem", ["tsp", "csp"])
-@pytest.mark.parametrize("case", sorted(CASES))
-def test_exact_reaches_brute_force_optimum(case, problem, method, solver, warm):
-    inst, budget = CASES[case]
-    opt = optimum(case, problem)
+@pytest.mark.parametrize("case", GRID_CASES)
+def test_exact_reaches_brute_force_optimum(grid_cases, optimum, case, problem, method, solver,
+                                           warm):
+    inst, budget = grid_cases[case]
+    opt = optimum(inst, problem, budget)
     kwargs = {"warm_start": warm or "none"}
     r = solve(inst, problem, budget, method, solver=solver, time_limit=120, **kwargs)
     assert r.status is Status.OPTIMAL, r.summary()
@@ -52,18 +32,18 @@ def test_exact_reaches_brute_force_optimum(case, problem, method, solver, warm):
 
 
 @pytest.mark.parametrize("method", METHODS)
-def test_root_lp_bound_matches_cvxpy(method):
+def test_root_lp_bound_matches_cvxpy(grid_cases, optimum, method):
     for name in ("n12-s0", "n12-path"):
-        inst, budget = CASES[name]
+        inst, budget = grid_cases[name]
         for problem in ("tsp", "csp"):
             r = solve(inst, problem, budget, method, time_limit=60)
             assert r.stats.root_lp_bound == pytest.approx(
                 LP_BOUNDS[method](inst, problem, budget), rel=1e-6, abs=1e-6)
-            assert r.stats.root_lp_bound >= optimum(name, problem) - 1e-6
+            assert r.stats.root_lp_bound >= optimum(inst, problem, budget) - 1e-6
 
 
-def test_lazy_root_cuts_tighten_the_bound():
-    inst, budget = CASES["n12-s0"]
+def test_lazy_root_cuts_tighten_the_bound(grid_cases):
+    inst, budget = grid_cases["n12-s0"]
     r = solve(inst, "tsp", budget, "lazy", time_limit=60)
     assert r.stats.root_bound <= r.stats.root_lp_bound + 1e-9
     assert r.stats.cuts > 0 and r.stats.rounds > 0
@@ -80,15 +60,15 @@ def test_time_limited_run_returns_incumbent_and_valid_bound(solver):
     assert r.stats.trace and r.stats.time_to_first_s is not None
 
 
-def test_warm_start_given_as_route_and_never_worse():
-    inst, budget = CASES["n12-s1"]
+def test_warm_start_given_as_route_and_never_worse(grid_cases):
+    inst, budget = grid_cases["n12-s1"]
     start = solve(inst, "csp", budget, "greedy1")
     r = solve(inst, "csp", budget, "lazy", warm_start=start.solution, time_limit=30)
     assert r.objective >= start.objective and r.stats.warm_start_objective == start.objective
 
 
-def test_invalid_warm_start_is_refused():
-    inst, budget = CASES["n12-s1"]
+def test_invalid_warm_start_is_refused(grid_cases):
+    inst, budget = grid_cases["n12-s1"]
     with pytest.raises(DcrError, match="repeats"):
         solve(inst, "tsp", budget, "lazy", warm_start=(0, 1, 1, 0))
     with pytest.raises(DcrError, match="heuristic"):
@@ -117,9 +97,9 @@ def test_single_sensor_tour_uses_depot_edge_twice():
         assert r.route == (0, 1, 0) and r.objective == 10 and r.status is Status.OPTIMAL
 
 
-def test_missing_solver_is_a_clear_error(monkeypatch, capsys):
+def test_missing_solver_is_a_clear_error(grid_cases, monkeypatch, capsys):
     monkeypatch.setenv("DCR_OPT_CBC", "/nonexistent/cbc")
-    inst, budget = CASES["n12-s0"]
+    inst, budget = grid_cases["n12-s0"]
     with pytest.raises(SolverUnavailableError, match="cbc"):
         solve(inst, "tsp", budget, "lazy", solver="cbc")
     code = main(["solve", "@example", "--method", "lazy", "--solver", "cbc"])
@@ -140,23 +120,22 @@ def test_cli_csp_lazy_json(capsys):
 
 
 @pytest.mark.parametrize("problem", ["tsp", "csp"])
-def test_reduced_cost_fixing_keeps_the_optimum(problem):
+def test_reduced_cost_fixing_keeps_the_optimum(grid_cases, optimum, problem):
     fixed = 0
-    for name in sorted(CASES):
-        inst, budget = CASES[name]
+    for inst, budget in grid_cases.values():
         r = solve(inst, problem, budget, "lazy", time_limit=120, warm_start="ils")
-        assert r.status is Status.OPTIMAL and r.objective == optimum(name, problem)
+        assert r.status is Status.OPTIMAL and r.objective == optimum(inst, problem, budget)
         fixed += r.stats.fixed_by_reduced_cost
     assert fixed > 0  # the fixing ran, and the optimum survived it
 
 
-def test_gsec_rows_are_sparse_and_cut_off_subtours():
+def test_gsec_rows_are_sparse_and_cut_off_subtours(grid_cases):
     import pyomo.environ as pyo
     from pyomo.core.expr.visitor import identify_variables
 
     from dcr_opt.models import lazy
 
-    inst, budget = CASES["n12-s0"]
+    inst, budget = grid_cases["n12-s0"]
     m = lazy.build_model(inst, "tsp", budget)
     a, b, c = list(m.V)[:3]
     assert {(a, b), (b, c), (a, c)} <= set(m.E)
@@ -192,12 +171,12 @@ def test_verbose_log_goes_to_stderr_without_hanging(tmp_path):
 
 
 @pytest.mark.parametrize("problem", ["tsp", "csp"])
-def test_no_heuristic_beats_a_proved_optimum_on_the_grid(problem):
+def test_no_heuristic_beats_a_proved_optimum_on_the_grid(grid_cases, optimum, problem):
     """Every method of the test grid on every case: a proof is never below a route."""
     from dcr_opt.registry import methods
 
-    for name, (inst, budget) in CASES.items():
-        opt = optimum(name, problem)
+    for name, (inst, budget) in grid_cases.items():
+        opt = optimum(inst, problem, budget)
         for spec in methods().values():
             if spec.kind == "heuristic":
                 r = solve(inst, problem, budget, spec.name)
