@@ -284,6 +284,8 @@ def cmd_gap_report(args: argparse.Namespace) -> int:
         with RunStore(args.from_dir, writer=False) as store:
             rows = store.rows()
         return _write_gap_report(args, Path(args.from_dir), rows, errors=0, lost=0)
+    if args.jobs is not None and args.jobs < 1:
+        raise DcrError(f"--jobs must be >= 1, got {args.jobs}")
     if args.preset == "thesis":
         from .gapreport.thesis import thesis_runs
 
@@ -292,8 +294,6 @@ def cmd_gap_report(args: argparse.Namespace) -> int:
         from .gapreport.experiment import expand
 
         runs = expand(experiment_from_args(args))  # every name and number checked first
-    if args.jobs is not None and args.jobs < 1:
-        raise DcrError(f"--jobs must be >= 1, got {args.jobs}")
     out = out_dir(args.out)
     from .gapreport.runner import progress_bar, run_all
 
