@@ -126,7 +126,7 @@ def _run_local(todo: Sequence[RunSpec], jobs: int, record: Callable[[int, dict],
     pool = ProcessPoolExecutor(max_workers=min(jobs, len(todo)), initializer=_worker_init)
     clean = False
     try:
-        futures = {pool.submit(run_one, spec): spec for spec in todo}
+        futures = [pool.submit(run_one, spec) for spec in todo]
         for k, fut in enumerate(as_completed(futures), 1):
             try:
                 row = fut.result()
