@@ -44,14 +44,8 @@ def check_seed(value: Any) -> int:
 
 def check_time_limit(value: Any) -> float | None:
     """``None`` or a finite number of seconds ``> 0``."""
-    if value is None:
-        return None
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise DcrError(f"time limit must be a number of seconds, got {value!r}")
-    v = float(value)
-    if not (math.isfinite(v) and v > 0):
-        raise DcrError(f"time limit must be a finite number of seconds > 0, got {value!r}")
-    return v
+    return None if value is None else check_real("time limit (seconds)", value, low=0.0,
+                                                 low_open=True)
 
 
 def check_real(name: str, value: Any, *, low: float | None = None, high: float | None = None,

@@ -100,29 +100,23 @@ def resolve_warm_start(instance: Instance, problem: Problem, budget: float, warm
     """
     if warm_start is None or warm_start == "none":
         return None, None
-    if isinstance(warm_start, str) and warm_start == DEFAULT_WARM_START:
-        from dcr_opt.solve import solve
-
-        opts: dict[str, Any] = {"seed": 0, "iterations": DEFAULT_WARM_ITERATIONS}
-        if time_limit is not None:
-            opts["time_limit"] = 0.1 * time_limit
-        res = solve(instance, problem, budget, "ils", **opts)
-        label = f"ils, {DEFAULT_WARM_ITERATIONS} iterations (default)"
-        return (None if res.route is None else instance.to_indices(res.route)), label
     if isinstance(warm_start, str):
         from dcr_opt.registry import get_method
         from dcr_opt.solve import solve
 
-        spec = get_method(warm_start)
-        if spec.kind is not MethodKind.HEURISTIC:
-            raise DcrError(f"warm start {warm_start!r} must be a heuristic")
-        opts = {"seed": 0} if "seed" in spec.options else {}
-        if time_limit is not None and "time_limit" in spec.options:
-            opts["time_limit"] = 0.5 * time_limit
-        res = solve(instance, problem, budget, warm_start, **opts)
-        if res.route is None:
-            return None, warm_start
-        return instance.to_indices(res.route), warm_start
+        # Every heuristic takes a seed and a time limit (solve() drops what it ignores).
+        if warm_start == DEFAULT_WARM_START:
+            name, share = "ils", 0.1
+            opts: dict[str, Any] = {"seed": 0, "iterations": DEFAULT_WARM_ITERATIONS}
+            label = f"ils, {DEFAULT_WARM_ITERATIONS} iterations (default)"
+        else:
+            if get_method(warm_start).kind is not MethodKind.HEURISTIC:
+                raise DcrError(f"warm start {warm_start!r} must be a heuristic")
+            name, share, opts, label = warm_start, 0.5, {"seed": 0}, warm_start
+        if time_limit is not None:
+            opts["time_limit"] = share * time_limit
+        res = solve(instance, problem, budget, name, **opts)
+        return (None if res.route is None else instance.to_indices(res.route)), label
     if isinstance(warm_start, Result):
         route = warm_start.route
         label = warm_start.method
