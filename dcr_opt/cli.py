@@ -191,6 +191,9 @@ def cmd_methods(args: argparse.Namespace) -> int:
         why = s.availability()
         state = "available" if why is None else f"unavailable: {why}"
         print(f"  {s.name:<{w}}  {state}  ({s.summary})")
+        cuts = ("separated in its branch-and-cut tree" if s.separates_in_tree
+                else "re-solve loop (the driver's)")
+        print(f"  {'':<{w}}  lazy's subtour cuts: {cuts}")
     return 0
 
 

@@ -64,6 +64,12 @@ class SolverSpec:
     def availability(self) -> str | None:
         return self.probe()
 
+    @property
+    def separates_in_tree(self) -> bool:
+        """Whether the back end separates cuts inside its own tree (it implements
+        ``set_separation`` of :class:`dcr_opt.models.backend.SeparatingBackend`)."""
+        return callable(getattr(self.factory, "set_separation", None))
+
     def require(self) -> None:
         why = self.probe()
         if why is not None:

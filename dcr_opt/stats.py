@@ -43,6 +43,9 @@ class ExactStats:
         ``(time_s, primal, dual)`` at every new best route and every tighter bound.
     improved_from
         With ``--improve``: the packets before the local search.
+    separation
+        Where subtour cuts were separated: ``in the tree`` (a branch-and-cut back end such
+        as ``scip``) or ``re-solve loop`` (the driver's loop); ``None`` without cuts (MTZ).
     """
 
     formulation: str
@@ -63,6 +66,7 @@ class ExactStats:
     route_source: str | None = None
     trace: tuple[TracePoint, ...] = ()
     improved_from: int | None = None
+    separation: str | None = None
 
     def to_dict(self, trace: bool = False) -> dict[str, Any]:
         d = dataclasses.asdict(self)
@@ -79,6 +83,7 @@ class HeuristicStats:
     seed: int | None = None
     parameters: tuple[tuple[str, Any], ...] = ()
     improved_from: int | None = None
+    separation: str | None = None
 
     def to_dict(self, trace: bool = False) -> dict[str, Any]:
         d: dict[str, Any] = dict(self.parameters)

@@ -2,8 +2,9 @@
 
 - :mod:`.mtz`: the thesis's MTZ model (corrected), method ``mtz``;
 - :mod:`.lazy`: the undirected model with generalized subtour cuts, method ``lazy``;
-- :mod:`.backend`: the back-end protocol; :mod:`.highs_backend` and :mod:`.cbc_backend`
-  implement it as the ``highs`` and ``cbc`` solvers;
+- :mod:`.backend`: the back-end protocol; :mod:`.highs_backend`, :mod:`.cbc_backend` and
+  :mod:`.scip_backend` implement it as the ``highs``, ``cbc`` and ``scip`` solvers (``scip``
+  separates cuts in its own branch-and-cut tree);
 - :mod:`.driver`: warm starts, the cut loop and the Result.
 """
 
@@ -11,4 +12,9 @@ if __name__ != "dcr_opt.models":  # e.g. ``import models`` from the repository r
     raise ImportError(f"this folder is the package dcr_opt.models: import it under that name, "
                       f"not as {__name__!r} (pip install -e . installs it)")
 
-from . import cbc_backend, formulations, highs_backend  # noqa: E402, F401  (registration)
+from . import (  # noqa: E402, F401  (registration)
+    cbc_backend,
+    formulations,
+    highs_backend,
+    scip_backend,
+)

@@ -56,6 +56,7 @@ class MipOutcome:
     incumbents: list[Incumbent] = field(default_factory=list)
     message: str = ""
     note: str = ""  # something the run's notes should say (a solution the solver lost)
+    root_bound: float | None = None  # in-tree separation: the bound after the root's cuts
 
 
 @dataclass(frozen=True)
@@ -103,6 +104,45 @@ class Backend(Protocol):
         """Drop solver state (basis, solution) but keep the model and its rows."""
 
     # solve_lp and solve_mip raise SolverFailure when the solver process fails.
+
+
+@dataclass(frozen=True)
+class Separation:
+    """What an in-tree back end calls to separate a formulation's cuts inside its search.
+
+    Both functions take the values of a solution and return Pyomo rows just added to the
+    model (the formulation's own cuts, so the model stays the one statement of the
+    formulation); an empty list means nothing is violated.
+
+    fractional
+        Violated cuts of a fractional LP solution (may miss some: a heuristic separation).
+    integral
+        Cuts that an integral solution violates; empty exactly when the solution is
+        feasible for the full formulation (no subtour).
+    violated
+        Whether an integral solution violates a cut, adding no row (a solver checks
+        candidate solutions where it cannot take rows).
+    primal
+        A primal heuristic: from a fractional LP solution, a validated route better than
+        the best one so far, set as the model's variable values (True), or nothing (False).
+    """
+
+    fractional: Callable[[ValueOf], list[Any]]
+    integral: Callable[[ValueOf], list[Any]]
+    violated: Callable[[ValueOf], bool]
+    primal: Callable[[ValueOf], bool] = lambda val: False
+
+
+@runtime_checkable
+class SeparatingBackend(Backend, Protocol):
+    """A back end that separates cuts at every node of its own branch-and-cut tree.
+
+    The driver hands it the formulation's :class:`Separation` before the first MIP and
+    then skips its own root cutting planes and re-solve loop: one MIP proves the result.
+    """
+
+    def set_separation(self, separation: Separation) -> None:
+        """Use ``separation`` in every later ``solve_mip``."""
 
 
 #: What :func:`dcr_opt.registry.register_solver` registers: ``factory(model, options)``.

@@ -46,7 +46,16 @@ from dcr_opt.registry import MethodKind, get_solver, register_method
 from dcr_opt.solution import Problem, Result, Solution, Status, evaluate
 from dcr_opt.stats import ExactStats
 
-from .backend import Backend, MipOutcome, MipStatus, SolverFailure, SolverOptions, ValueOf
+from .backend import (
+    Backend,
+    MipOutcome,
+    MipStatus,
+    SeparatingBackend,
+    Separation,
+    SolverFailure,
+    SolverOptions,
+    ValueOf,
+)
 
 EXACT_OPTIONS = ("solver", "time_limit", "mip_gap", "threads", "seed", "verbose", "warm_start",
                  "root_rounds")
@@ -311,6 +320,53 @@ def _root_cutting_planes(run: _Loop, root_rounds: int, time_limit: float | None)
     best.tighten(root, "the root LP relaxation")
 
 
+def _subtour_cut(run: _Loop, tour: list[int]) -> tuple[frozenset[int], int]:
+    """The GSEC of a subtour: its node set and, as ``k``, its node with the most packets."""
+    packets = run.instance.packets
+    return frozenset(tour), max(tour, key=lambda v: (packets[v], -v))
+
+
+def _separation(run: _Loop) -> Separation:
+    """The formulation's cuts as an in-tree back end calls them (see :class:`.Separation`)."""
+    form, m = run.form, run.model
+    assert form.add_cut is not None and form.separate is not None
+
+    def subtours(val: ValueOf) -> list[list[int]]:
+        return form.route_from_values(m, val)[1]
+
+    def rows(cuts: list[tuple[frozenset[int], int]]) -> list[Any]:
+        run.stats.cuts += len(cuts)
+        return [form.add_cut(m, subset, k) for subset, k in cuts]
+
+    def primal(val: ValueOf) -> bool:
+        route = _repair(run.instance, run.problem, run.budget, _lp_route(run, val))
+        if not run.best.offer(route, "LP rounding, repaired"):
+            return False
+        form.set_start(m, route)
+        return True
+
+    return Separation(fractional=lambda val: rows(form.separate(m, val)),
+                      integral=lambda val: rows([_subtour_cut(run, t) for t in subtours(val)]),
+                      violated=lambda val: bool(subtours(val)), primal=primal)
+
+
+def _lp_route(run: _Loop, val: ValueOf) -> list[int] | None:
+    """The stops with ``y >= 1/2`` in an LP solution, in nearest-neighbour order from the
+    start (the repair then drops stops to the budget and reorders by 2-opt and Or-opt)."""
+    m = run.model
+    left = {v for v in m.V if val(m.y[v]) >= 0.5}
+    if not left:
+        return None
+    d = run.instance.dist
+    s, t = m.dcr.s, m.dcr.t
+    route, here = [s], s
+    while left:
+        here = min(left, key=lambda v: (d[here, v], v))
+        left.discard(here)
+        route.append(here)
+    return [*route, t]
+
+
 def _absorb(run: _Loop, val: ValueOf, cuts: set[tuple[frozenset[int], int]],
             source: str) -> bool:
     """Offer a MIP solution; True if it has no subtour (then it is a real route)."""
@@ -318,9 +374,8 @@ def _absorb(run: _Loop, val: ValueOf, cuts: set[tuple[frozenset[int], int]],
     if not subtours:
         run.best.offer(route, source)
         return route is not None
-    packets = run.instance.packets
     for tour in subtours:
-        cuts.add((frozenset(tour), max(tour, key=lambda v: (packets[v], -v))))
+        cuts.add(_subtour_cut(run, tour))
     run.best.offer(_repair(run.instance, run.problem, run.budget, route),
                    f"repaired {source}")
     return False
@@ -378,6 +433,8 @@ def _resolve_loop(run: _Loop) -> None:
             start = not any((v.value or 0) > 0.5 for v in run.fixed)
         out = _checked_mip(run, start, patience)
         patience = min(2 * patience, 30.0)
+        if out.root_bound is not None and run.stats.mip_solves == 1:
+            run.stats.root_bound = out.root_bound  # in-tree: after the solver's root cuts
         if out.note:
             run.notes.append(out.note)
         if out.status is MipStatus.ERROR:
@@ -488,6 +545,13 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
     opts = SolverOptions(time_limit, mip_gap, threads, seed, verbose)
     run = _Loop(form, instance, problem, budget, m, spec.factory(m, opts), best,
                 None if time_limit is None else t0 + time_limit, stats)
+    if form.separate is not None:
+        if isinstance(run.backend, SeparatingBackend):
+            run.backend.set_separation(_separation(run))
+            root_rounds = 0  # the solver separates at the root and in the tree
+            stats.separation = "in the tree"
+        else:
+            stats.separation = "re-solve loop"
     _root_cutting_planes(run, root_rounds, time_limit)
     _resolve_loop(run)
     return _finish(run, mip_gap, solver)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from dcr_opt import Status, generate, registry, solve
-from dcr_opt.models.backend import Backend, SolverOptions
+from dcr_opt.models.backend import Backend, SeparatingBackend, SolverOptions
 
 from .brute import brute_force
 
@@ -77,11 +77,14 @@ def test_the_shipped_backends_satisfy_the_protocol():
     from dcr_opt.models import lazy
     from dcr_opt.models.cbc_backend import CbcBackend
     from dcr_opt.models.highs_backend import HighsBackend
+    from dcr_opt.models.scip_backend import ScipBackend
 
     inst = generate(6, 1000, 1000, seed=1)
     m = lazy.build_model(inst, "tsp", 1500.0)
     for cls in (HighsBackend, CbcBackend):
         assert isinstance(cls(m, SolverOptions()), Backend)
+        assert not isinstance(cls(m, SolverOptions()), SeparatingBackend)
+    assert isinstance(ScipBackend(m, SolverOptions()), SeparatingBackend)
 
 
 def test_a_solver_name_is_registered_once():

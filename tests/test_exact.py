@@ -10,7 +10,7 @@ from dcr_opt.models.lp_bounds import LP_BOUNDS
 from .conftest import GRID_CASES
 
 METHODS = ["mtz", "mtz-dl", "lazy"]
-SOLVERS = ["highs", "cbc"]
+SOLVERS = ["highs", "cbc", "scip"]
 
 
 @pytest.mark.parametrize("warm", [None, "greedy2"])

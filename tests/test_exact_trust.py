@@ -16,7 +16,7 @@ from dcr_opt.sources import load_instance
 from .brute import brute_force
 
 METHODS = ["mtz", "mtz-dl", "lazy"]
-SOLVERS = ["highs", "cbc"]
+SOLVERS = ["highs", "cbc", "scip"]
 
 #: The trust issue's field where HiGHS reported optimal 211 with a solution worth 92.
 STOPS_EARLY = {"name": "stops-early", "depot": {"x": 0.0, "y": 0.0}, "transmission_range": 400.0,

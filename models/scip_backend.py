@@ -1,0 +1,381 @@
+"""The ``scip`` back end: branch-and-cut in SCIP through PySCIPOpt, cuts separated in the tree.
+
+The built Pyomo model is translated once (its variables, linear rows and objective; the
+formulation is never written a second time) into a PySCIPOpt model. For a formulation with
+separation (``lazy``), a constraint handler calls the driver's :class:`.Separation`:
+
+- on every fractional LP solution (``conssepalp``, at every node of the tree, with a
+  tailing-off rule), GSECs found by max-flow become globally valid rows;
+- on every integral LP solution (``consenfolp``) and pseudo solution (``consenfops``), a
+  subtour becomes a GSEC;
+- every candidate solution (``conscheck``: heuristics, the MIP start) with a subtour is
+  rejected.
+
+The handler has no constraints of its own, so SCIP's dual reductions are switched off (they
+could otherwise remove routes the handler alone forbids). Cuts are Pyomo rows of the model
+(the formulation's ``add_cut``); after a solve they are kept as rows of the SCIP problem, so
+a later solve starts from them. The LP relaxation (the driver's ``root_lp_bound``) is a
+separate LP-only SCIP model. Time limits are wall clock (``timing/clocktype`` 2); SCIP runs
+on one thread whatever ``threads`` says.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from typing import Any
+
+import pyomo.environ as pyo
+from pyomo.repn import generate_standard_repn
+
+from dcr_opt.registry import register_solver
+
+from .backend import (
+    Incumbent,
+    MipOutcome,
+    MipStatus,
+    Separation,
+    SolverFailure,
+    SolverOptions,
+    ValueOf,
+    log_to_stderr,
+    model_value,
+)
+
+#: Separation rounds at a node below the root after which a round that raised the node's
+#: LP bound by less than :data:`TAILING_OFF` (relative) ends the separation there.
+NODE_ROUNDS = 5
+TAILING_OFF = 1e-3
+
+
+def _scip_probe() -> str | None:
+    try:
+        import pyscipopt  # noqa: F401
+    except Exception as exc:  # pragma: no cover - depends on the machine
+        return f"cannot import pyscipopt ({exc.__class__.__name__}: {exc})"
+    return None
+
+
+def _linear(expr: Any) -> tuple[float, list[tuple[float, Any]]]:
+    """(constant, [(coefficient, Pyomo variable)]) of a linear expression."""
+    repn = generate_standard_repn(expr, compute_values=True)
+    if not repn.is_linear():
+        raise ValueError("the scip back end takes linear models only")
+    return float(repn.constant or 0.0), [(float(c), v) for c, v in
+                                         zip(repn.linear_coefs, repn.linear_vars, strict=True)]
+
+
+def _violation(c: Any, val: ValueOf) -> float:
+    """How far the values ``val`` are outside the Pyomo row ``c`` (0 inside)."""
+    const, terms = _linear(c.body)
+    act = const + sum(coef * val(v) for coef, v in terms)
+    lo = -math.inf if c.lower is None else pyo.value(c.lower)
+    up = math.inf if c.upper is None else pyo.value(c.upper)
+    return max(0.0, lo - act, act - up)
+
+
+class _Translation:
+    """One PySCIPOpt model of the Pyomo model: its variables, rows and objective."""
+
+    def __init__(self, model: pyo.ConcreteModel, relaxed: bool, quiet: bool) -> None:
+        from pyscipopt import Model
+
+        self.scip = Model()
+        if quiet:
+            self.scip.hideOutput()
+        self.vars: dict[int, Any] = {}
+        self.pyomo_vars: list[Any] = []
+        for v in model.component_data_objects(pyo.Var, active=True, descend_into=True):
+            vtype = "C" if relaxed or not v.is_integer() else (
+                "B" if v.is_binary() else "I")
+            lb, ub = (v.value, v.value) if v.fixed else (v.lb, v.ub)
+            self.vars[id(v)] = self.scip.addVar(name=v.name, vtype=vtype, lb=lb, ub=ub)
+            self.pyomo_vars.append(v)
+        const, terms = _linear(next(model.component_data_objects(pyo.Objective,
+                                                                 active=True)).expr)
+        self.scip.setObjective(self.expression(terms) + const, "maximize")
+        late = {id(comp) for name in getattr(model, "late_rows", ())
+                for comp in [model.component(name)] if comp is not None}
+        for comp in model.component_objects(pyo.Constraint, active=True, descend_into=True):
+            flags = {"initial": False} if id(comp) in late else {}
+            for c in comp.values():
+                self.add_row(c, **flags)
+
+    def expression(self, terms: list[tuple[float, Any]]) -> Any:
+        from pyscipopt import quicksum
+
+        return quicksum(c * self.vars[id(v)] for c, v in terms)
+
+    def row(self, c: Any) -> Any:
+        """The SCIP expression constraint of a Pyomo row."""
+        const, terms = _linear(c.body)
+        lo = None if c.lower is None else pyo.value(c.lower) - const
+        up = None if c.upper is None else pyo.value(c.upper) - const
+        expr = self.expression(terms)
+        if lo is not None and up is not None:
+            return (expr == lo) if lo == up else (lo <= (expr <= up))
+        return expr >= lo if lo is not None else expr <= up
+
+    def add_row(self, c: Any, **flags: Any) -> None:
+        self.scip.addCons(self.row(c), name=c.name, **flags)
+
+    def values(self, sol: Any = None) -> ValueOf:
+        """A ValueOf of a SCIP solution (``None``: the current LP or pseudo solution)."""
+        get = self.scip.getSolVal
+        vals = {id(v): get(sol, self.vars[id(v)]) for v in self.pyomo_vars}
+        return lambda v: float(vals[id(v)])
+
+
+def _conshdlr_class() -> type:
+    """The constraint handler class (defined on first use: PySCIPOpt loads late)."""
+    from pyscipopt import SCIP_RESULT, Conshdlr
+
+    class GsecHandler(Conshdlr):
+        """Calls a Separation; see the module docstring."""
+
+        def __init__(self, backend: ScipBackend) -> None:
+            self.backend = backend
+            self.node: tuple[int, int, float] | None = None  # (node, rounds, last bound)
+
+        def _add(self, rows: list[Any], val: ValueOf) -> bool:
+            """Add ``rows``; True if one of them cuts off the current LP solution (a
+            result that says rows were added must change the LP, or SCIP would loop)."""
+            for c in rows:
+                self.backend.tree_rows.append(c)
+                self.backend.translation.add_row(c, removable=True)
+            return any(_violation(c, val) > 1e-6 for c in rows)
+
+        def _tailing_off(self) -> bool:
+            m = self.model
+            node = m.getCurrentNode().getNumber()
+            lp = m.getLPObjVal()
+            if m.getDepth() == 0:
+                return False
+            if self.node is None or self.node[0] != node:
+                self.node = (node, 0, lp)
+                return False
+            _, rounds, last = self.node
+            self.node = (node, rounds + 1, lp)
+            return rounds + 1 >= NODE_ROUNDS and last - lp < TAILING_OFF * max(1.0, abs(lp))
+
+        def conssepalp(self, constraints, nusefulconss):
+            if self._tailing_off():
+                return {"result": SCIP_RESULT.DIDNOTRUN}
+            val = self.backend.translation.values()
+            self._primal(val)
+            rows = self.backend.separation.fractional(val)
+            return {"result": SCIP_RESULT.CONSADDED if self._add(rows, val)
+                    else SCIP_RESULT.DIDNOTFIND}
+
+        def _primal(self, val: ValueOf) -> None:
+            """Offer SCIP the route the Separation's primal heuristic builds from ``val``."""
+            if not self.backend.separation.primal(val):
+                return
+            m, tr = self.model, self.backend.translation
+            sol = m.createSol(None)
+            for v in tr.pyomo_vars:
+                m.setSolVal(sol, tr.vars[id(v)], model_value(v))
+            m.trySol(sol)
+
+        def consenfolp(self, constraints, nusefulconss, solinfeasible):
+            val = self.backend.translation.values()
+            rows = self.backend.separation.integral(val)
+            if not rows:
+                return {"result": SCIP_RESULT.FEASIBLE}
+            # A subtour whose cut the LP already satisfies (numerics): let SCIP branch.
+            return {"result": SCIP_RESULT.CONSADDED if self._add(rows, val)
+                    else SCIP_RESULT.INFEASIBLE}
+
+        def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):
+            # A pseudo solution does not change when rows are added: report, SCIP branches.
+            violated = self.backend.separation.violated(self.backend.translation.values())
+            return {"result": SCIP_RESULT.INFEASIBLE if violated else SCIP_RESULT.FEASIBLE}
+
+        def conscheck(self, constraints, solution, checkintegrality, checklprows, printreason,
+                      completely):
+            val = self.backend.translation.values(solution)
+            feasible = not self.backend.separation.violated(val)
+            return {"result": SCIP_RESULT.FEASIBLE if feasible else SCIP_RESULT.INFEASIBLE}
+
+        def conslock(self, constraint, locktype, nlockspos, nlocksneg):
+            pass
+
+    return GsecHandler
+
+
+def _eventhdlr_class() -> type:
+    from pyscipopt import SCIP_EVENTTYPE, Eventhdlr
+
+    class IncumbentRecorder(Eventhdlr):
+        def __init__(self, backend: ScipBackend) -> None:
+            self.backend = backend
+
+        def eventinit(self):
+            self.model.catchEvent(SCIP_EVENTTYPE.BESTSOLFOUND, self)
+
+        def eventexit(self):
+            self.model.dropEvent(SCIP_EVENTTYPE.BESTSOLFOUND, self)
+
+        def eventexec(self, event):
+            m, b = self.model, self.backend
+            sol = m.getBestSol()
+            dual = m.getDualbound()
+            b.incumbents.append(Incumbent(time.perf_counter() - b.t0, m.getSolObjVal(sol),
+                                          dual if math.isfinite(dual) else None,
+                                          b.translation.values(sol)))
+
+    return IncumbentRecorder
+
+
+class ScipBackend:
+    """SCIP through PySCIPOpt, with in-tree separation (see the module docstring)."""
+
+    name = "scip"
+
+    def __init__(self, model: pyo.ConcreteModel, options: SolverOptions) -> None:
+        self.model = model
+        self.options = options
+        self.translation = _Translation(model, relaxed=False, quiet=not options.verbose)
+        self.separation: Separation | None = None
+        self.tree_rows: list[Any] = []  # rows added by the handler in the last solve
+        self.incumbents: list[Incumbent] = []
+        self.t0 = 0.0
+        self._set_parameters()
+
+    def _set_parameters(self) -> None:
+        s, o = self.translation.scip, self.options
+        s.setParam("timing/clocktype", 2)  # wall clock
+        s.setParam("randomization/randomseedshift", int(o.seed))
+        s.setParam("limits/absgap", 1.0 - 1e-4)  # integer objectives: a gap below 1 proves
+        s.setParam("limits/gap", float(o.mip_gap))
+        s.setParam("misc/catchctrlc", True)
+
+    def set_separation(self, separation: Separation) -> None:
+        """Separate ``separation``'s cuts in the tree (see :class:`.SeparatingBackend`)."""
+        self.separation = separation
+        s = self.translation.scip
+        s.setParam("misc/allowstrongdualreds", False)
+        s.setParam("misc/allowweakdualreds", False)
+        s.includeConshdlr(_conshdlr_class()(self), "dcr_gsec",
+                          "separates the formulation's cuts", sepapriority=1000,
+                          enfopriority=-1000, chckpriority=-1000, sepafreq=1,
+                          needscons=False)
+
+    def _to_problem_stage(self) -> None:
+        """Back to SCIP's problem stage (changes need it), keeping the tree's cuts as rows."""
+        s = self.translation.scip
+        if s.getStage() != 1:  # SCIP_STAGE_PROBLEM
+            s.freeTransform()
+        for c in self.tree_rows:
+            self.translation.add_row(c)
+        self.tree_rows = []
+
+    def add_rows(self, rows: list[Any]) -> None:
+        """Rows just added to the Pyomo model become rows of the SCIP problem."""
+        if rows:
+            self._to_problem_stage()
+            for c in rows:
+                self.translation.add_row(c)
+
+    def fix_to_zero(self, variables: list[Any]) -> None:
+        """Upper bound 0 on ``variables``, in the model and in SCIP."""
+        if not variables:
+            return
+        self._to_problem_stage()
+        for v in variables:
+            v.setub(0)
+            self.translation.scip.chgVarUb(self.translation.vars[id(v)], 0.0)
+
+    def reset(self) -> None:
+        """Drop SCIP's solving state; the problem and its rows stay."""
+        self._to_problem_stage()
+
+    def reduced_costs(self) -> ValueOf | None:
+        """Not available: SCIP fixes by reduced cost itself, inside the tree."""
+        return None
+
+    def solve_lp(self, time_limit: float | None = None
+                 ) -> tuple[float | None, ValueOf | None]:
+        """The LP relaxation of the model's current rows, on an LP-only SCIP model."""
+        lp = _Translation(self.model, relaxed=True, quiet=not self.options.verbose)
+        s = lp.scip
+        s.setParam("timing/clocktype", 2)
+        s.setPresolve(_setting("OFF"))
+        s.setHeuristics(_setting("OFF"))
+        s.setSeparating(_setting("OFF"))
+        if time_limit is not None:
+            s.setParam("limits/time", max(0.01, time_limit))
+        with log_to_stderr(self.options.verbose):
+            s.optimize()
+        if s.getStatus() != "optimal":
+            _raise_on_user_interrupt(s)
+            return None, None
+        return float(s.getObjVal()), lp.values(s.getBestSol())
+
+    def _set_start(self) -> None:
+        s, tr = self.translation.scip, self.translation
+        sol = s.createSol()
+        for v in tr.pyomo_vars:
+            s.setSolVal(sol, tr.vars[id(v)], model_value(v))
+        s.addSol(sol)
+
+    def solve_mip(self, time_limit: float | None, warm_start: bool,
+                  stop_when: Callable[[ValueOf], bool] | None = None,
+                  min_time: float = 0.0) -> MipOutcome:
+        """Branch-and-cut; ``stop_when`` is not needed (cuts are separated in the tree)."""
+        del stop_when, min_time
+        self._to_problem_stage()
+        s = self.translation.scip
+        s.setParam("limits/time", 1e20 if time_limit is None else max(0.01, time_limit))
+        if warm_start:
+            self._set_start()
+        if not getattr(self, "_recorder", False):
+            s.includeEventhdlr(_eventhdlr_class()(self), "dcr_incumbents",
+                               "records improving solutions")
+            self._recorder = True
+        self.incumbents = []
+        self.t0 = time.perf_counter()
+        try:
+            with log_to_stderr(self.options.verbose):
+                s.optimize()
+        except Exception as exc:  # a callback's error surfaces here
+            raise SolverFailure(f"SCIP failed ({exc.__class__.__name__}: {exc})") from None
+        return self._outcome()
+
+    def _outcome(self) -> MipOutcome:
+        s = self.translation.scip
+        st = s.getStatus()
+        _raise_on_user_interrupt(s)
+        status = {"optimal": MipStatus.OPTIMAL, "gaplimit": MipStatus.OPTIMAL,
+                  "timelimit": MipStatus.LIMIT, "nodelimit": MipStatus.LIMIT,
+                  "memlimit": MipStatus.LIMIT, "infeasible": MipStatus.INFEASIBLE,
+                  }.get(st, MipStatus.ERROR)
+        best = s.getBestSol() if s.getNSols() > 0 else None
+        obj = None if best is None else float(s.getSolObjVal(best))
+        value = None if best is None else self.translation.values(best)
+        bound = float(s.getDualbound())
+        bound = bound if math.isfinite(bound) and abs(bound) < 1e19 else None
+        nodes = int(s.getNNodes())
+        # Solved at the root, SCIP's root bound is the LP's before the last cuts.
+        root = bound if nodes <= 1 else float(s.getDualboundRoot())
+        root = root if root is not None and math.isfinite(root) and abs(root) < 1e19 else None
+        return MipOutcome(status, obj, bound, nodes, value, list(self.incumbents),
+                          message=st, root_bound=root)
+
+
+def _setting(name: str) -> Any:
+    from pyscipopt import SCIP_PARAMSETTING
+
+    return getattr(SCIP_PARAMSETTING, name)
+
+
+def _raise_on_user_interrupt(s: Any) -> None:
+    """SCIP catches Ctrl-C and stops with ``userinterrupt``: raise it as Python would."""
+    if s.getStatus() == "userinterrupt":
+        raise KeyboardInterrupt
+
+
+register_solver("scip", probe=_scip_probe,
+                summary="SCIP via PySCIPOpt: branch-and-cut, cuts separated in the tree"
+                )(ScipBackend)
