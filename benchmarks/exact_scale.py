@@ -5,7 +5,7 @@ Usage (``exact_speed.py --scale`` runs this with its defaults)::
     python benchmarks/exact_scale.py [--parts gen3,kroA150,csp] [--solvers scip,highs]
         [--time-limit 180] [--jobs 2] [--out benchmarks/results]
 
-Parts (instances from ``../shared/benchmarks``, known values from its ``known_values.csv``):
+Parts (instances from ``../shared/benchmarks`` or ``$DCR_OPT_SHARED/benchmarks``, known values from its ``known_values.csv``):
 
 - ``gen3``: the 12 OPLib Gen3 instances with 99-144 nodes (BC-TSP, closed tours);
 - ``kroA150``: kroA150-gen3 (certified optimum 5039), at twice the time limit;
@@ -37,7 +37,7 @@ from pathlib import Path
 from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared" / "benchmarks"
+SHARED = Path(os.environ.get("DCR_OPT_SHARED", ROOT.parent / "shared")) / "benchmarks"
 GEN3 = ("rat99", "kroA100", "rd100", "eil101", "lin105", "pr107", "gr120", "pr124", "bier127",
         "pr136", "gr137", "pr144")
 CSP = [(f"@T{i}", "200", b) for i in range(1, 6) for b in ("200Wh", "600Wh")] + [
