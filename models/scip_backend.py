@@ -21,6 +21,7 @@ on one thread whatever ``threads`` says.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from collections.abc import Callable
@@ -84,6 +85,8 @@ class _Translation:
         self.scip = Model()
         if quiet:
             self.scip.hideOutput()
+        else:  # through Python's sys.stdout, which log_to_stderr points at standard error
+            self.scip.redirectOutput()
         self.vars: dict[int, Any] = {}
         self.pyomo_vars: list[Any] = []
         for v in model.component_data_objects(pyo.Var, active=True, descend_into=True):
@@ -127,6 +130,34 @@ class _Translation:
         return lambda v: float(vals[id(v)])
 
 
+def _guarded(fallback: str) -> Callable:
+    """A callback that fails stops the solve and answers ``fallback``, never a guess.
+
+    PySCIPOpt's callbacks cannot raise into SCIP (an exception there is printed and the
+    callback's result left as it was, which could accept a solution with a subtour). The
+    exception is kept on the back end and raised after the solve instead.
+    """
+
+    def deco(method: Callable) -> Callable:
+        @functools.wraps(method)
+        def wrapper(self: Any, *args: Any) -> dict[str, Any]:
+            from pyscipopt import SCIP_RESULT
+
+            result = {"result": getattr(SCIP_RESULT, fallback)}
+            if self.backend.failure is not None:
+                return result
+            try:
+                return method(self, *args)
+            except BaseException as exc:  # noqa: BLE001 - KeyboardInterrupt included
+                self.backend.failure = exc
+                self.model.interruptSolve()
+                return result
+
+        return wrapper
+
+    return deco
+
+
 def _conshdlr_class() -> type:
     """The constraint handler class (defined on first use: PySCIPOpt loads late)."""
     from pyscipopt import SCIP_RESULT, Conshdlr
@@ -159,6 +190,7 @@ def _conshdlr_class() -> type:
             self.node = (node, rounds + 1, lp)
             return rounds + 1 >= NODE_ROUNDS and last - lp < TAILING_OFF * max(1.0, abs(lp))
 
+        @_guarded("DIDNOTRUN")
         def conssepalp(self, constraints, nusefulconss):
             if self._tailing_off():
                 return {"result": SCIP_RESULT.DIDNOTRUN}
@@ -178,6 +210,7 @@ def _conshdlr_class() -> type:
                 m.setSolVal(sol, tr.vars[id(v)], model_value(v))
             m.trySol(sol)
 
+        @_guarded("INFEASIBLE")
         def consenfolp(self, constraints, nusefulconss, solinfeasible):
             val = self.backend.translation.values()
             rows = self.backend.separation.integral(val)
@@ -187,11 +220,13 @@ def _conshdlr_class() -> type:
             return {"result": SCIP_RESULT.CONSADDED if self._add(rows, val)
                     else SCIP_RESULT.INFEASIBLE}
 
+        @_guarded("INFEASIBLE")
         def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):
             # A pseudo solution does not change when rows are added: report, SCIP branches.
             violated = self.backend.separation.violated(self.backend.translation.values())
             return {"result": SCIP_RESULT.INFEASIBLE if violated else SCIP_RESULT.FEASIBLE}
 
+        @_guarded("INFEASIBLE")
         def conscheck(self, constraints, solution, checkintegrality, checklprows, printreason,
                       completely):
             val = self.backend.translation.values(solution)
@@ -217,6 +252,7 @@ def _eventhdlr_class() -> type:
         def eventexit(self):
             self.model.dropEvent(SCIP_EVENTTYPE.BESTSOLFOUND, self)
 
+        @_guarded("DIDNOTRUN")
         def eventexec(self, event):
             m, b = self.model, self.backend
             sol = m.getBestSol()
@@ -241,6 +277,7 @@ class ScipBackend:
         self.tree_rows: list[Any] = []  # rows added by the handler in the last solve
         self.incumbents: list[Incumbent] = []
         self.t0 = 0.0
+        self.failure: BaseException | None = None  # a callback's exception (see _guarded)
         self._set_parameters()
 
     def _set_parameters(self) -> None:
@@ -335,12 +372,18 @@ class ScipBackend:
                                "records improving solutions")
             self._recorder = True
         self.incumbents = []
+        self.failure = None
         self.t0 = time.perf_counter()
         try:
             with log_to_stderr(self.options.verbose):
                 s.optimize()
-        except Exception as exc:  # a callback's error surfaces here
+        except Exception as exc:
             raise SolverFailure(f"SCIP failed ({exc.__class__.__name__}: {exc})") from None
+        if isinstance(self.failure, KeyboardInterrupt):
+            raise KeyboardInterrupt
+        if self.failure is not None:
+            exc = self.failure
+            raise SolverFailure(f"a SCIP callback failed ({exc.__class__.__name__}: {exc})")
         return self._outcome()
 
     def _outcome(self) -> MipOutcome:

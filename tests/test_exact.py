@@ -157,17 +157,22 @@ def test_gsec_rows_are_sparse_and_cut_off_subtours(grid_cases):
                                                               and body > pyo.value(up))
 
 
-def test_verbose_log_goes_to_stderr_without_hanging(tmp_path):
+@pytest.mark.parametrize("solver,banner", [("highs", "HiGHS"), ("cbc", "CBC"),
+                                           ("scip", "SCIP Status")])
+def test_verbose_log_goes_to_stderr_without_hanging(tmp_path, solver, banner):
+    """The solver's log never reaches standard output (where --json writes)."""
+    import json
     import subprocess
     import sys
 
     err = tmp_path / "log.txt"
     with open(err, "w") as fh:
         proc = subprocess.run([sys.executable, "-m", "dcr_opt.cli", "solve", "@example",
-                               "--budget", "60Wh", "--method", "lazy", "--verbose"],
+                               "--budget", "60Wh", "--method", "lazy", "--solver", solver,
+                               "--verbose", "--json"],
                               stdout=subprocess.PIPE, stderr=fh, text=True, timeout=120)
-    assert proc.returncode == 0 and "status optimal" in proc.stdout
-    assert "HiGHS" in err.read_text()
+    assert proc.returncode == 0 and json.loads(proc.stdout)["status"] == "optimal"
+    assert banner in err.read_text()
 
 
 @pytest.mark.parametrize("problem", ["tsp", "csp"])

@@ -1,0 +1,95 @@
+"""The ``scip`` back end: cuts separated in its own tree, failures and Ctrl-C reported.
+
+Its exactness against brute force (closed and open tours, co-located points, both problems,
+warm start on and off) is in ``test_exact.py`` and ``test_exact_trust.py``, which run every
+solver.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from dcr_opt import Status, generate, solve
+from dcr_opt.cli import main
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_lazy_on_scip_separates_in_the_tree(grid_cases, optimum, problem):
+    inst, budget = grid_cases["n12-s0"]
+    r = solve(inst, problem, budget, "lazy", solver="scip", warm_start="none")
+    assert r.status is Status.OPTIMAL and r.objective == optimum(inst, problem, budget)
+    assert r.stats.separation == "in the tree"
+    assert r.stats.mip_solves == 1 and r.stats.rounds == 0  # no driver loop
+    assert r.stats.cuts > 0  # the handler separated cuts
+    loop = solve(inst, problem, budget, "lazy", solver="highs", warm_start="none")
+    assert loop.stats.separation == "re-solve loop" and loop.objective == r.objective
+    assert solve(inst, problem, budget, "mtz", solver="scip").stats.separation is None
+
+
+def test_a_failing_callback_is_an_error_not_a_proof(monkeypatch, grid_cases):
+    import dcr_opt.models.driver as driver
+
+    real = driver._separation
+
+    def broken(run):
+        def violated(val):
+            raise RuntimeError("separation exploded")
+
+        return dataclasses.replace(real(run), violated=violated)
+
+    monkeypatch.setattr(driver, "_separation", broken)
+    inst, budget = grid_cases["n12-s1"]
+    r = solve(inst, "tsp", budget, "lazy", solver="scip", warm_start="none")
+    assert r.status is not Status.OPTIMAL
+    assert any("separation exploded" in n for n in r.notes)
+
+
+def test_the_primal_heuristic_offers_only_validated_better_routes(grid_cases, optimum):
+    inst, budget = grid_cases["n12-path"]
+    start = solve(inst, "tsp", budget, "greedy1")
+    r = solve(inst, "tsp", budget, "lazy", solver="scip", warm_start=start.solution)
+    assert r.status is Status.OPTIMAL and r.objective == optimum(inst, "tsp", budget)
+    assert r.objective >= start.objective
+
+
+def test_methods_lists_where_each_solver_separates(capsys):
+    assert main(["methods"]) == 0
+    out = capsys.readouterr().out
+    scip = out[out.index("  scip"):]
+    assert "separated in its branch-and-cut tree" in scip.splitlines()[1]
+    highs = out[out.index("  highs"):]
+    assert "re-solve loop" in highs.splitlines()[1]
+
+
+@pytest.mark.slow
+def test_ctrl_c_during_a_scip_solve_stops_the_process(tmp_path):
+    """A real process: SIGINT while SCIP branches ends it with exit code 130."""
+    cmd = [sys.executable, "-m", "dcr_opt.cli", "solve", "@thesis-large:1", "--budget", "40km",
+           "--method", "lazy", "--solver", "scip", "--time-limit", "300", "--verbose"]
+    err = open(tmp_path / "err.txt", "w+")  # noqa: SIM115
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True,
+                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:  # the MIP's node log (the first is the LP's)
+            time.sleep(0.5)
+            err.seek(0)
+            if err.read().count("time | node") >= 2 or proc.poll() is not None:
+                break
+        assert proc.poll() is None, "the solve ended before it could be interrupted"
+        time.sleep(1.0)
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    err.seek(0)
+    assert proc.returncode == 130, err.read()[-2000:]
+    assert "interrupted" in err.read()
