@@ -5,7 +5,8 @@ Usage (``exact_speed.py --scale`` runs this with its defaults)::
     python benchmarks/exact_scale.py [--parts gen3,kroA150,csp] [--solvers scip,highs]
         [--time-limit 180] [--jobs 2] [--out benchmarks/results]
 
-Parts (instances from ``../shared/benchmarks`` or ``$DCR_OPT_SHARED/benchmarks``, known values from its ``known_values.csv``):
+Parts (instances from ``../shared/benchmarks`` or ``$DCR_OPT_SHARED/benchmarks``, known
+values from its ``known_values.csv``):
 
 - ``gen3``: the 12 OPLib Gen3 instances with 99-144 nodes (BC-TSP, closed tours);
 - ``kroA150``: kroA150-gen3 (certified optimum 5039), at twice the time limit;

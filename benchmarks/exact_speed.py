@@ -3,6 +3,7 @@
 Usage::
 
     python benchmarks/exact_speed.py [--quick] [--time-limit 60] [--out benchmarks/results]
+    python benchmarks/exact_speed.py --scale [exact_scale.py options]
 
 Parts:
 1. model build time of ``mtz`` and ``lazy`` at n = 100 and 200;
@@ -12,6 +13,9 @@ Parts:
    against the EA4OP values (an "optimum" below one would be a bug);
 4. root gaps: MTZ's and MTZ-DL's LP bound next to lazy's LP bound before and after the
    root subtour cuts, on the same instances (relative to the best objective found).
+
+``--scale`` runs :mod:`exact_scale` instead (``lazy`` on every solver at 99-150 nodes and on
+the thesis's BC-CSP networks, one process per run).
 """
 
 from __future__ import annotations
@@ -66,6 +70,13 @@ def exact_run(part: str, inst, budget: float, limit: float, known=None) -> dict:
 
 
 def main() -> None:
+    import sys
+
+    if "--scale" in sys.argv[1:]:
+        import exact_scale
+
+        exact_scale.main([a for a in sys.argv[1:] if a != "--scale"])
+        return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="3 random seeds, 4 OPLib instances")
     ap.add_argument("--time-limit", type=float, default=60.0)

@@ -61,8 +61,8 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
     each stop ``k`` with ``y[k] > eps`` (largest first) a maximum flow from the start (merged
     with the end when they differ) to ``k`` on the support graph gives a minimum cut; if its
     value, recomputed from the exact values, is below ``2 y[k] - eps``, ``S``, the component
-    of ``k`` in the support graph on the sink side, is a violated cut. Stops inside a set
-    already found this round are skipped.
+    of ``k`` in the support graph on the sink side, is a violated cut. A set found for
+    several stops is returned once (for the first, largest ``y[k]``).
 
     Notes
     -----
@@ -88,13 +88,12 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
     if not data.closed:  # merge the end into the start
         caps = caps + csr_matrix((np.array([2 ** 30, 2 ** 30], dtype=np.int32),
                                   ([s, t], [t, s])), shape=caps.shape)
-    covered: set[int] = set()
     seen: set[frozenset[int]] = set()
     for yk, k in ys:
         if len(found) >= max_cuts:
             break
         kp = g.pos[k]
-        if k in covered or not (np.any(g.a == kp) or np.any(g.b == kp)):
+        if not (np.any(g.a == kp) or np.any(g.b == kp)):
             continue
         side = _sink_side(g, caps, s, kp) & inner
         side &= label == label[kp]  # k's component of the sink side: a sparser row

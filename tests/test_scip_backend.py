@@ -16,7 +16,7 @@ import time
 
 import pytest
 
-from dcr_opt import Status, generate, solve
+from dcr_opt import Status, solve
 from dcr_opt.cli import main
 
 
