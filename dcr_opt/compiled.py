@@ -14,8 +14,11 @@ It is never inside the installed package.
 
 from __future__ import annotations
 
+import functools
 import os
+import sys
 import tempfile
+import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -62,9 +65,60 @@ def configure_numba() -> str:
     return _configured
 
 
-def jit(func: Callable[..., Any]) -> Callable[..., Any]:
-    """``numba.njit(cache=True)`` with the cache in :func:`cache_dir`."""
+class LazyKernel:
+    """A kernel that imports numba and becomes a ``numba.njit(cache=True)`` dispatcher on its
+    first call, so that importing a heuristic costs nothing until one runs.
+
+    On the first call of any kernel, every kernel declared so far becomes a dispatcher, and
+    the module globals that named a ``LazyKernel`` are rebound to it: a compiled kernel that
+    calls another must see a dispatcher in its globals, not this wrapper.
+    """
+
+    def __init__(self, func: Callable[..., Any]) -> None:
+        self.py_func = func
+        self.dispatcher: Any = None
+        functools.update_wrapper(self, func)
+
+    def __call__(self, *args: Any) -> Any:
+        if self.dispatcher is None:
+            _materialize()
+        return self.dispatcher(*args)
+
+
+_PENDING: list[LazyKernel] = []
+_LOCK = threading.Lock()
+
+
+def _materialize() -> None:
+    """Turn every pending kernel into a dispatcher and rebind the names that held one."""
+    with _LOCK:
+        _materialize_locked()
+
+
+def _materialize_locked() -> None:
     configure_numba()
     import numba
 
-    return numba.njit(cache=True)(func)
+    kernels = list(_PENDING)
+    _PENDING.clear()
+    for k in kernels:
+        k.dispatcher = numba.njit(cache=True)(k.py_func)
+    real = {id(k): k.dispatcher for k in kernels}
+    for name, module in list(sys.modules.items()):
+        if not name.startswith("dcr_opt") or module is None:
+            continue
+        for attr, value in list(vars(module).items()):
+            if isinstance(value, LazyKernel) and id(value) in real:
+                setattr(module, attr, real[id(value)])
+
+
+def jit(func: Callable[..., Any]) -> Callable[..., Any]:
+    """``numba.njit(cache=True)`` with the cache in :func:`cache_dir`, compiled on first use
+    (:class:`LazyKernel`); once numba is loaded, a new kernel is a dispatcher at once."""
+    if "numba" in sys.modules and _configured is not None and not _PENDING:
+        import numba
+
+        return numba.njit(cache=True)(func)
+    kernel = LazyKernel(func)
+    _PENDING.append(kernel)
+    return kernel

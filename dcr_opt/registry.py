@@ -54,12 +54,25 @@ class MethodSpec:
 
 @dataclass(frozen=True)
 class SolverSpec:
-    """A registered MIP solver back end; ``probe()`` returns ``None`` or why it is missing."""
+    """A registered MIP solver back end; ``probe()`` returns ``None`` or why it is missing.
+
+    ``entry`` (``"module:attribute"``) names a factory that is imported on first use, so
+    listing solvers imports no solver; ``in_tree`` then says what the factory would tell.
+    """
 
     name: str
-    factory: Callable[..., Any]
+    _factory: Callable[..., Any] | None
     probe: Callable[[], str | None]
     summary: str
+    entry: str | None = None
+    in_tree: bool | None = None
+
+    @property
+    def factory(self) -> Callable[..., Any]:
+        if self._factory is None:
+            module, _, attr = str(self.entry).partition(":")
+            object.__setattr__(self, "_factory", getattr(importlib.import_module(module), attr))
+        return self._factory
 
     def availability(self) -> str | None:
         return self.probe()
@@ -68,6 +81,8 @@ class SolverSpec:
     def separates_in_tree(self) -> bool:
         """Whether the back end separates cuts inside its own tree (it implements
         ``set_separation`` of :class:`dcr_opt.models.backend.SeparatingBackend`)."""
+        if self.in_tree is not None:
+            return self.in_tree
         return callable(getattr(self.factory, "set_separation", None))
 
     def require(self) -> None:
@@ -112,12 +127,22 @@ def register_solver(name: str, *, probe: Callable[[], str | None], summary: str
 
     def deco(factory: Callable) -> Callable:
         with _LOCK:
-            if name in _SOLVERS and _SOLVERS[name].factory is not factory:
+            if name in _SOLVERS and _SOLVERS[name]._factory is not factory:
                 raise ValueError(f"solver {name!r} is already registered")
             _SOLVERS[name] = SolverSpec(name, factory, probe, summary)
         return factory
 
     return deco
+
+
+def register_solver_entry(name: str, entry: str, *, probe: Callable[[], str | None],
+                          summary: str, in_tree: bool) -> None:
+    """Register a solver whose factory ``entry`` (``"module:attribute"``) is imported only
+    when a run needs it (the built-in back ends: listing them costs no Pyomo import)."""
+    with _LOCK:
+        if name in _SOLVERS and _SOLVERS[name].entry != entry:
+            raise ValueError(f"solver {name!r} is already registered")
+        _SOLVERS[name] = SolverSpec(name, None, probe, summary, entry, in_tree)
 
 
 def _load_builtins() -> None:

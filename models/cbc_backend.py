@@ -23,8 +23,7 @@ from typing import Any
 import pyomo.environ as pyo
 from pyomo.common.errors import ApplicationError
 
-from dcr_opt.errors import DcrError
-from dcr_opt.registry import register_solver
+from dcr_opt.errors import SolverUnavailableError
 
 from .backend import (
     MipOutcome,
@@ -35,6 +34,7 @@ from .backend import (
     log_to_stderr,
     model_value,
 )
+from .solvers import cbc_probe
 
 #: What writing the model file and starting a CBC process take, kept out of CBC's limit.
 CBC_START_S = 0.3
@@ -58,13 +58,6 @@ def cbc_executable() -> str | None:
     return shutil.which("cbc")
 
 
-def _cbc_probe() -> str | None:
-    if cbc_executable() is None:
-        return ("no CBC executable found (install the pulp package, put cbc on PATH, "
-                "or set DCR_OPT_CBC)")
-    return None
-
-
 class CbcBackend:
     """CBC through Pyomo's ``SolverFactory('cbc')`` (a new CBC process per solve)."""
 
@@ -73,7 +66,7 @@ class CbcBackend:
     def __init__(self, model: pyo.ConcreteModel, options: SolverOptions) -> None:
         exe = cbc_executable()
         if exe is None:
-            raise DcrError(_cbc_probe())
+            raise SolverUnavailableError(f"solver 'cbc' is not available: {cbc_probe()}")
         self.model = model
         self.options = options
         self.exe = exe
@@ -220,7 +213,3 @@ def cbc_log_bound(log: str, objective: float | None) -> float | None:
         if math.isfinite(v) and v < 1e40 and (objective is None or v >= objective - 1e-6):
             return v
     return None
-
-
-register_solver("cbc", probe=_cbc_probe,
-                summary="CBC via Pyomo, executable from the pulp wheel")(CbcBackend)

@@ -42,7 +42,7 @@ from pyomo.repn import generate_standard_repn
 from dcr_opt.errors import DcrError, InvalidRouteError
 from dcr_opt.instance import Instance
 from dcr_opt.options import check_int, check_seed, check_time_limit
-from dcr_opt.registry import MethodKind, get_solver, register_method
+from dcr_opt.registry import MethodKind, get_solver
 from dcr_opt.solution import Problem, Result, Solution, Status, evaluate
 from dcr_opt.stats import ExactStats
 
@@ -56,9 +56,6 @@ from .backend import (
     SolverOptions,
     ValueOf,
 )
-
-EXACT_OPTIONS = ("solver", "time_limit", "mip_gap", "threads", "seed", "verbose", "warm_start",
-                 "root_rounds")
 
 #: The warm start of every exact method unless the caller says otherwise (``"none"``): a
 #: short ILS run, :data:`DEFAULT_WARM_ITERATIONS` iterations from Greedy 2's route, given at
@@ -559,27 +556,6 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
 
 def register_formulation(form: Formulation, summary: str) -> None:
     """Register ``form`` as an exact method under its name."""
+    from .formulations import register_exact
 
-    def run(instance: Instance, problem: Problem, budget: float, **options: Any) -> Result:
-        return solve_exact(form, instance, problem, budget, **options)
-
-    def prepare(options: dict[str, Any]) -> None:
-        """Compile the warm start's kernels and (cut loop) the repair's, off the clock."""
-        warm = options.get("warm_start", DEFAULT_WARM_START)
-        if warm == DEFAULT_WARM_START:
-            warm = "ils"
-        if isinstance(warm, str) and warm != "none":
-            from dcr_opt.registry import get_method
-
-            spec = get_method(warm)
-            if spec.prepare is not None:
-                spec.prepare({})
-        if form.add_cut is not None:
-            from dcr_opt.heuristics.ils import warm_up
-
-            warm_up()
-
-    run.__name__ = f"solve_{form.name}"
-    run.__doc__ = f"Exact method {form.name!r}: see :func:`solve_exact`."
-    register_method(form.name, kind=MethodKind.EXACT, summary=summary, options=EXACT_OPTIONS,
-                    prepare=prepare)(run)
+    register_exact(form.name, lambda: form, summary)

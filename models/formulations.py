@@ -1,20 +1,82 @@
-"""Registers the exact methods ``mtz`` and ``lazy``."""
+"""Registers the exact methods ``mtz``, ``mtz-dl`` and ``lazy``; Pyomo loads when one runs.
+
+The formulations themselves live in :mod:`.mtz` and :mod:`.lazy`, the driver in
+:mod:`.driver`; this module only names them, so listing methods imports neither.
+"""
 
 from __future__ import annotations
 
-from functools import partial
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
-from . import lazy, mtz
-from .driver import Formulation, register_formulation
-from .separation import fractional_gsecs
+from dcr_opt.registry import MethodKind, register_method
 
-MTZ = Formulation("mtz", mtz.build_model, mtz.set_start, mtz.route_from_values)
-MTZ_DL = Formulation("mtz-dl", partial(mtz.build_model, lifted=True), mtz.set_start,
-                     mtz.route_from_values)
-LAZY = Formulation("lazy", lazy.build_model, lazy.set_start, lazy.route_from_values,
-                   add_cut=lazy.add_gsec, separate=fractional_gsecs)
+if TYPE_CHECKING:
+    from dcr_opt.instance import Instance
+    from dcr_opt.solution import Problem, Result
 
-register_formulation(MTZ, "MTZ formulation (thesis ILP, corrected), one MIP solve")
-register_formulation(MTZ_DL, "MTZ with Desrochers-Laporte lifting, one MIP solve")
-register_formulation(LAZY, "Undirected formulation with GSECs: root cuts, reduced-cost fixing,"
-                           " re-solve loop")
+    from .driver import Formulation
+
+#: Options every exact method takes (see :func:`.driver.solve_exact`).
+EXACT_OPTIONS = ("solver", "time_limit", "mip_gap", "threads", "seed", "verbose", "warm_start",
+                 "root_rounds")
+
+SUMMARIES = {
+    "mtz": "MTZ formulation (thesis ILP, corrected), one MIP solve",
+    "mtz-dl": "MTZ with Desrochers-Laporte lifting, one MIP solve",
+    "lazy": "Undirected formulation with GSECs: branch-and-cut on scip; root cuts, "
+            "reduced-cost fixing and a re-solve loop on highs and cbc",
+}
+
+
+def builtin(name: str) -> Formulation:
+    """The built-in formulation ``name`` (imports Pyomo and the formulation modules)."""
+    from functools import partial
+
+    from . import lazy, mtz
+    from .driver import Formulation
+    from .separation import fractional_gsecs
+
+    if name == "lazy":
+        return Formulation("lazy", lazy.build_model, lazy.set_start, lazy.route_from_values,
+                           add_cut=lazy.add_gsec, separate=fractional_gsecs)
+    build = partial(mtz.build_model, lifted=True) if name == "mtz-dl" else mtz.build_model
+    return Formulation(name, build, mtz.set_start, mtz.route_from_values)
+
+
+def register_exact(name: str, formulation: Callable[[], Formulation], summary: str) -> None:
+    """Register the exact method ``name``; ``formulation()`` is called when it runs."""
+
+    def run(instance: Instance, problem: Problem, budget: float, **options: Any) -> Result:
+        from .driver import solve_exact
+
+        return solve_exact(formulation(), instance, problem, budget, **options)
+
+    def prepare(options: dict[str, Any]) -> None:
+        """Off the clock: import Pyomo and the driver, compile the warm start's kernels
+        and (cut loop) the repair's."""
+        from dcr_opt.registry import get_method
+
+        from .driver import DEFAULT_WARM_START
+
+        form = formulation()
+        warm = options.get("warm_start", DEFAULT_WARM_START)
+        if warm == DEFAULT_WARM_START:
+            warm = "ils"
+        if isinstance(warm, str) and warm != "none":
+            spec = get_method(warm)
+            if spec.prepare is not None:
+                spec.prepare({})
+        if form.add_cut is not None:
+            from dcr_opt.heuristics.ils import warm_up
+
+            warm_up()
+
+    run.__name__ = f"solve_{name.replace('-', '_')}"
+    run.__doc__ = f"Exact method {name!r}: see :func:`dcr_opt.models.driver.solve_exact`."
+    register_method(name, kind=MethodKind.EXACT, summary=summary, options=EXACT_OPTIONS,
+                    prepare=prepare)(run)
+
+
+for _name, _summary in SUMMARIES.items():
+    register_exact(_name, lambda name=_name: builtin(name), _summary)

@@ -16,21 +16,9 @@ from typing import Any
 
 import pyomo.environ as pyo
 
-from dcr_opt.registry import register_solver
+from dcr_opt.errors import SolverUnavailableError
 
 from .backend import Incumbent, MipOutcome, MipStatus, SolverOptions, ValueOf, log_to_stderr
-
-
-def _highs_probe() -> str | None:
-    try:
-        from pyomo.contrib.appsi.solvers import Highs
-
-        if not Highs().available():
-            return "highspy is installed but appsi_highs reports it unavailable"
-    except Exception as exc:  # pragma: no cover - depends on the machine
-        return f"cannot load appsi_highs ({exc.__class__.__name__}: {exc})"
-    return None
-
 
 #: The thread count HiGHS's process-wide scheduler was started with (None: not yet).
 _highs_threads: int | None = None
@@ -56,6 +44,9 @@ class HighsBackend:
     def __init__(self, model: pyo.ConcreteModel, options: SolverOptions) -> None:
         from pyomo.contrib.appsi.solvers import Highs
 
+        if not Highs().available():
+            raise SolverUnavailableError("solver 'highs' is not available: highspy is "
+                                         "installed but appsi_highs reports it unavailable")
         _highs_scheduler(int(options.threads))
         self.model = model
         self.options = options
@@ -219,7 +210,3 @@ class HighsBackend:
         nodes = int(info.mip_node_count) if info.mip_node_count >= 0 else None
         return MipOutcome(status, obj, bound, nodes, value, list(self._incumbents),
                           message=str(tc))
-
-
-register_solver("highs", probe=_highs_probe,
-                summary="HiGHS via Pyomo appsi (persistent)")(HighsBackend)

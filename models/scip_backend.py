@@ -30,8 +30,6 @@ from typing import Any
 import pyomo.environ as pyo
 from pyomo.repn import generate_standard_repn
 
-from dcr_opt.registry import register_solver
-
 from .backend import (
     Incumbent,
     MipOutcome,
@@ -48,14 +46,6 @@ from .backend import (
 #: LP bound by less than :data:`TAILING_OFF` (relative) ends the separation there.
 NODE_ROUNDS = 5
 TAILING_OFF = 1e-3
-
-
-def _scip_probe() -> str | None:
-    try:
-        import pyscipopt  # noqa: F401
-    except Exception as exc:  # pragma: no cover - depends on the machine
-        return f"cannot import pyscipopt ({exc.__class__.__name__}: {exc})"
-    return None
 
 
 def _linear(expr: Any) -> tuple[float, list[tuple[float, Any]]]:
@@ -417,8 +407,3 @@ def _raise_on_user_interrupt(s: Any) -> None:
     """SCIP catches Ctrl-C and stops with ``userinterrupt``: raise it as Python would."""
     if s.getStatus() == "userinterrupt":
         raise KeyboardInterrupt
-
-
-register_solver("scip", probe=_scip_probe,
-                summary="SCIP via PySCIPOpt: branch-and-cut, cuts separated in the tree"
-                )(ScipBackend)

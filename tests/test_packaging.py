@@ -141,3 +141,34 @@ def test_importing_a_folder_under_its_bare_name_is_a_clear_error():
         assert proc.returncode != 0
         last = proc.stderr.strip().splitlines()[-1]
         assert last.startswith("ImportError") and f"dcr_opt.{name}" in last, last
+
+
+#: What a CLI call must not import unless a method that needs it runs.
+HEAVY = ("pyomo", "numba", "pyscipopt", "highspy", "pulp", "cvxpy", "matplotlib")
+
+
+def _imported_after(code: str) -> list[str]:
+    probe = (f"import sys\n{code}\n"
+             f"print('HEAVY:' + ' '.join(m for m in {HEAVY!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", probe], check=True, capture_output=True,
+                         text=True)
+    line = next(x for x in out.stdout.splitlines() if x.startswith("HEAVY:"))
+    return line[len("HEAVY:"):].split()
+
+
+def test_listing_methods_and_a_greedy_solve_import_nothing_heavy():
+    """Methods and solvers are registered by name; Pyomo, numba and the solver libraries
+    load only when a method that needs them runs (start-up of every CLI call)."""
+    assert _imported_after(
+        "from dcr_opt.cli import main\nmain(['methods'])\n"
+        "main(['solve', '@example', '--budget', '40Wh', '--method', 'greedy2', '--json'])\n"
+        "main(['solve', '@example', '--budget', '40Wh', '--method', 'greedy1', '--problem', "
+        "'csp'])") == []
+    assert "numba" in _imported_after(
+        "from dcr_opt.cli import main\n"
+        "main(['solve', '@example', '--budget', '40Wh', '--method', 'ils'])")
+    exact = _imported_after(
+        "from dcr_opt.cli import main\n"
+        "main(['solve', '@example', '--budget', '40Wh', '--method', 'mtz', '--warm-start', "
+        "'none'])")
+    assert "pyomo" in exact and "highspy" in exact and "pyscipopt" not in exact
