@@ -11,7 +11,7 @@ from typing import Any
 
 from ..data import DATA_DIR
 from ..solution import relative_gap
-from .metrics import performance_profile, primal_integral, shifted_geometric_mean
+from .metrics import primal_integral, shifted_geometric_mean
 
 CSV_COLUMNS = ["instance", "n", "problem", "budget", "method", "options", "solver", "warm_start",
                "seed",
@@ -158,7 +158,12 @@ def write(rows: list[dict[str, Any]], out: Path, plots: bool = True,
         for r in rows:
             fh.write(json.dumps(r) + "\n")
     summary = summarise(rows)
-    figs = _plots(rows, out) if plots else {}
+    if plots:
+        from .plots import plots as draw
+
+        figs = draw(rows, out)
+    else:
+        figs = {}
     files["md"].write_text(_markdown(rows, summary, figs, sections), encoding="utf-8")
     return files, summary
 
@@ -200,131 +205,3 @@ def _markdown(rows, summary, figs, sections=()) -> str:
                    "bound", "gap", "root_gap", "runtime_s", "gap_to_best", "primal_integral",
                    "validated"], per_run), "", "</details>"]
     return "\n".join(lines) + "\n"
-
-
-def _plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
-    from ..figures import plt
-
-    figs: dict[str, Path] = {}
-    for part in (_packet_plots, _bounds_plot, _profile_plot, _route_plots):
-        figs.update(part(rows, out, plt))
-    return figs
-
-
-def _packet_plots(rows: list[dict[str, Any]], out: Path, plt: Any) -> dict[str, Path]:
-    """Packets against budget per method (the thesis's bar charts), per instance/problem."""
-    from ..figures import save
-
-    figs: dict[str, Path] = {}
-    by_ip: dict[tuple, list] = defaultdict(list)
-    for r in rows:
-        if r.get("objective") is not None:
-            by_ip[(r["instance"], r["problem"])].append(r)
-    for (inst, prob), rs in sorted(by_ip.items()):
-        budgets = list(dict.fromkeys(r["budget"] for r in rs))
-        labels = sorted({method_label(r) for r in rs})
-        fig, ax = plt.subplots(figsize=(7.0, 4.0))
-        width = 0.8 / max(1, len(labels))
-        for k, lab in enumerate(labels):
-            vals = []
-            for b in budgets:
-                objs = [r["objective"] for r in rs if r["budget"] == b and method_label(r) == lab]
-                vals.append(sum(objs) / len(objs) if objs else 0)
-            ax.bar([i + k * width for i in range(len(budgets))], vals, width, label=lab)
-        ax.set_xticks([i + 0.4 - width / 2 for i in range(len(budgets))], budgets)
-        ax.set_xlabel("budget")
-        ax.set_ylabel("packets collected (mean over seeds)")
-        ax.set_title(f"{inst} ({prob.upper()})")
-        ax.legend(fontsize=7)
-        path = save(fig, out / f"packets_{_safe(inst)}_{prob}.png")
-        figs[f"packets {inst} {prob}"] = path
-    return figs
-
-
-def _bounds_plot(rows: list[dict[str, Any]], out: Path, plt: Any) -> dict[str, Path]:
-    """Primal and dual bound against time for the first 12 exact runs."""
-    from ..figures import save
-
-    figs: dict[str, Path] = {}
-    exact = [r for r in rows if r.get("trace")]
-    if exact:
-        fig, ax = plt.subplots(figsize=(7.0, 4.0))
-        for r in exact[:12]:
-            tr = r["trace"]
-            lab = f"{r['instance']} {r['problem']} {r['budget']} {method_label(r)}"
-            p = [(t, v) for t, v, _ in tr if v is not None]
-            d = [(t, b) for t, _, b in tr if b is not None]
-            if p:
-                line, = ax.step([x for x, _ in p], [y for _, y in p], where="post", label=lab)
-                if d:
-                    ax.step([x for x, _ in d], [y for _, y in d], where="post", ls="--",
-                            color=line.get_color())
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel("packets: primal (solid), bound (dashed)")
-        ax.legend(fontsize=6)
-        path = save(fig, out / "bounds_over_time.png")
-        figs["bounds over time"] = path
-    return figs
-
-
-def _profile_plot(rows: list[dict[str, Any]], out: Path, plt: Any) -> dict[str, Path]:
-    """Dolan-More performance profile of the time to proof."""
-    from ..figures import save
-
-    figs: dict[str, Path] = {}
-    times: dict[str, dict[str, float | None]] = defaultdict(dict)
-    for r in rows:
-        if r.get("trace") is not None and r.get("solver"):
-            case = f"{r['instance']}|{r['problem']}|{r['budget']}|{r.get('seed')}"
-            times[method_label(r)][case] = (r["runtime_s"] if r.get("status") == "optimal"
-                                            else None)
-    if times:
-        taus = [1 + 0.25 * k for k in range(0, 41)]
-        prof = performance_profile(times, taus)
-        fig, ax = plt.subplots(figsize=(6.0, 4.0))
-        for lab, ys in sorted(prof.items()):
-            ax.step(taus, ys, where="post", label=lab)
-        ax.set_xlabel("tau (runtime / fastest)")
-        ax.set_ylabel("share of cases proved optimal")
-        ax.set_ylim(0, 1.02)
-        ax.legend(fontsize=7)
-        path = save(fig, out / "performance_profile.png")
-        figs["performance profile"] = path
-    return figs
-
-
-def _route_plots(rows, out, plt) -> dict[str, Path]:
-    from ..figures import save
-    from ..sources import load_instance
-
-    figs = {}
-    best: dict[tuple, dict] = {}
-    for r in rows:
-        c = (r["instance"], r["problem"], r["budget"])
-        if r.get("route") and (c not in best or r["objective"] > best[c]["objective"]):
-            best[c] = r
-    for (inst_name, prob, budget), r in sorted(best.items())[:24]:
-        source = r.get("source")
-        if not source:
-            continue
-        inst = load_instance(source, None, r.get("tr"))
-        fig, ax = plt.subplots(figsize=(5.0, 5.0))
-        xy = inst.xy
-        ax.scatter(xy[inst.sensors, 0], xy[inst.sensors, 1], s=12, c="0.5", zorder=2)
-        idx = inst.to_indices(r["route"])
-        if prob == "csp":
-            for i in idx:
-                ax.add_patch(plt.Circle(xy[i], inst.transmission_range, alpha=0.12,
-                                        color="tab:orange", zorder=1))
-        ax.plot(xy[idx, 0], xy[idx, 1], "-o", ms=4, color="tab:blue", zorder=3)
-        ax.plot(*xy[0], "ks", ms=8, zorder=4)
-        ax.set_aspect("equal")
-        ax.set_title(f"{inst_name} {prob.upper()} {budget}: {r['objective']} packets "
-                     f"({method_label(r)})", fontsize=8)
-        path = save(fig, out / f"route_{_safe(inst_name)}_{prob}_{_safe(str(budget))}.png")
-        figs[f"route {inst_name} {prob} {budget}"] = path
-    return figs
-
-
-def _safe(text: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in text)

@@ -5,6 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
+from matplotlib.ticker import MaxNLocator
+
 from ..figures import plt, save
 from .simulation import StrategyHistory
 
@@ -20,8 +22,10 @@ def longevity_plots(histories: Sequence[StrategyHistory], out: Path) -> list[Pat
         fig, ax = plt.subplots(figsize=(6.4, 4.0))
         for h in histories:
             ax.plot([r.round for r in h.rounds], series(h), label=h.strategy)
-        ax.set_xlabel("round")
+        ax.set_xlabel("collection round")
         ax.set_ylabel(ylabel)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))  # sensors, packets: counts
         ax.legend()
         ax.grid(alpha=0.3)
         paths.append(save(fig, out / fname))
@@ -39,8 +43,9 @@ def lifetime_plot(rows: Sequence[dict], out: Path) -> Path:
                      if r["strategy"] == s and r["packets_per_round"] == p) for p in ranges]
         ax.bar([i + k * width for i in range(len(ranges))], vals, width, label=s)
     ax.set_xticks([i + 0.4 - width / 2 for i in range(len(ranges))], ranges)
-    ax.set_xlabel("packets per round")
+    ax.set_xlabel("packets generated per sensor and round")
     ax.set_ylabel("rounds until the first sensor dies")
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax.legend()
     return save(fig, out / "lifetime.png")
 

@@ -1,0 +1,46 @@
+"""Figure styles (``dcr_opt/figures.py``) and the gap report's figures (``gapreport/plots.py``)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from dcr_opt.figures import hatch, parse_label, style
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("label,parsed", [
+    ("lazy/scip+ils", ("lazy", "scip", "ils")),
+    ("mtz-dl/highs", ("mtz-dl", "highs", None)),
+    ("ils[iterations=200,seed=1]", ("ils", None, None)),
+    ("marl[episodes=10]/x+greedy2", ("marl", "x", "greedy2")),
+    ("greedy2", ("greedy2", None, None)),
+])
+def test_labels_parse_into_method_solver_and_warm_start(label, parsed):
+    assert parse_label(label) == parsed
+
+
+def test_twelve_and_more_labels_keep_distinct_styles():
+    labels = [f"{m}/{s}{w}" for m in ("mtz", "mtz-dl", "lazy") for s in ("highs", "cbc", "scip")
+              for w in ("", "+ils")] + ["greedy1", "greedy2", "ils", "marl", "yang"]
+    keys = {(style(x)["color"], style(x)["linestyle"], style(x)["marker"]) for x in labels}
+    assert len(labels) >= 12 and len(keys) == len(labels)
+    # one colour per family, one line style / hatch per solver
+    assert style("lazy/highs")["color"] == style("lazy/cbc+ils")["color"]
+    assert style("lazy/cbc")["linestyle"] == style("mtz/cbc")["linestyle"]
+    assert hatch("lazy/cbc") != hatch("lazy/highs") != hatch("lazy/scip")
+
+
+def test_example_report_rows_draw_every_figure(tmp_path):
+    from dcr_opt.gapreport.plots import plots
+
+    rows = [json.loads(line) for line in
+            (ROOT / "docs" / "example-report" / "results.jsonl").read_text().splitlines()]
+    figs = plots(rows, tmp_path)
+    assert {"bounds over time", "performance profile"} <= set(figs)
+    cases = {(r["instance"], r["problem"], r["budget"]) for r in rows if r.get("route")}
+    assert sum(k.startswith("route ") for k in figs) == len(cases)
+    assert all(p.stat().st_size > 5000 for p in figs.values())
