@@ -29,6 +29,15 @@ from typing import Any
 
 import pyomo.environ as pyo
 from pyomo.repn import generate_standard_repn
+from pyscipopt import (
+    SCIP_EVENTTYPE,
+    SCIP_PARAMSETTING,
+    SCIP_RESULT,
+    Conshdlr,
+    Eventhdlr,
+    Model,
+    quicksum,
+)
 
 from .backend import (
     Incumbent,
@@ -70,8 +79,6 @@ class _Translation:
     """One PySCIPOpt model of the Pyomo model: its variables, rows and objective."""
 
     def __init__(self, model: pyo.ConcreteModel, relaxed: bool, quiet: bool) -> None:
-        from pyscipopt import Model
-
         self.scip = Model()
         if quiet:
             self.scip.hideOutput()
@@ -96,8 +103,6 @@ class _Translation:
                 self.add_row(c, **flags)
 
     def expression(self, terms: list[tuple[float, Any]]) -> Any:
-        from pyscipopt import quicksum
-
         return quicksum(c * self.vars[id(v)] for c, v in terms)
 
     def row(self, c: Any) -> Any:
@@ -123,16 +128,14 @@ class _Translation:
 def _guarded(fallback: str) -> Callable:
     """A callback that fails stops the solve and answers ``fallback``, never a guess.
 
-    PySCIPOpt's callbacks cannot raise into SCIP (an exception there is printed and the
-    callback's result left as it was, which could accept a solution with a subtour). The
-    exception is kept on the back end and raised after the solve instead.
+    An exception raised into SCIP ends the solve as SCIP's "unspecified error" (the
+    exception, and a Ctrl-C that arrived in Python code, are lost). It is kept on the back
+    end instead and raised after the solve (``KeyboardInterrupt`` as itself).
     """
 
     def deco(method: Callable) -> Callable:
         @functools.wraps(method)
         def wrapper(self: Any, *args: Any) -> dict[str, Any]:
-            from pyscipopt import SCIP_RESULT
-
             result = {"result": getattr(SCIP_RESULT, fallback)}
             if self.backend.failure is not None:
                 return result
@@ -148,110 +151,101 @@ def _guarded(fallback: str) -> Callable:
     return deco
 
 
-def _conshdlr_class() -> type:
-    """The constraint handler class (defined on first use: PySCIPOpt loads late)."""
-    from pyscipopt import SCIP_RESULT, Conshdlr
+class GsecHandler(Conshdlr):
+    """Calls the driver's Separation at every node; see the module docstring."""
 
-    class GsecHandler(Conshdlr):
-        """Calls a Separation; see the module docstring."""
+    def __init__(self, backend: ScipBackend) -> None:
+        self.backend = backend
+        self.node: tuple[int, int, float] | None = None  # (node, rounds, last bound)
 
-        def __init__(self, backend: ScipBackend) -> None:
-            self.backend = backend
-            self.node: tuple[int, int, float] | None = None  # (node, rounds, last bound)
+    def _add(self, rows: list[Any], val: ValueOf) -> bool:
+        """Add ``rows``; True if one of them cuts off the current LP solution (a
+        result that says rows were added must change the LP, or SCIP would loop)."""
+        for c in rows:
+            self.backend.tree_rows.append(c)
+            self.backend.translation.add_row(c, removable=True)
+        return any(_violation(c, val) > 1e-6 for c in rows)
 
-        def _add(self, rows: list[Any], val: ValueOf) -> bool:
-            """Add ``rows``; True if one of them cuts off the current LP solution (a
-            result that says rows were added must change the LP, or SCIP would loop)."""
-            for c in rows:
-                self.backend.tree_rows.append(c)
-                self.backend.translation.add_row(c, removable=True)
-            return any(_violation(c, val) > 1e-6 for c in rows)
+    def _tailing_off(self) -> bool:
+        m = self.model
+        node = m.getCurrentNode().getNumber()
+        lp = m.getLPObjVal()
+        if m.getDepth() == 0:
+            return False
+        if self.node is None or self.node[0] != node:
+            self.node = (node, 0, lp)
+            return False
+        _, rounds, last = self.node
+        self.node = (node, rounds + 1, lp)
+        return rounds + 1 >= NODE_ROUNDS and last - lp < TAILING_OFF * max(1.0, abs(lp))
 
-        def _tailing_off(self) -> bool:
-            m = self.model
-            node = m.getCurrentNode().getNumber()
-            lp = m.getLPObjVal()
-            if m.getDepth() == 0:
-                return False
-            if self.node is None or self.node[0] != node:
-                self.node = (node, 0, lp)
-                return False
-            _, rounds, last = self.node
-            self.node = (node, rounds + 1, lp)
-            return rounds + 1 >= NODE_ROUNDS and last - lp < TAILING_OFF * max(1.0, abs(lp))
+    @_guarded("DIDNOTRUN")
+    def conssepalp(self, constraints, nusefulconss):
+        if self._tailing_off():
+            return {"result": SCIP_RESULT.DIDNOTRUN}
+        val = self.backend.translation.values()
+        self._primal(val)
+        rows = self.backend.separation.fractional(val)
+        return {"result": SCIP_RESULT.CONSADDED if self._add(rows, val)
+                else SCIP_RESULT.DIDNOTFIND}
 
-        @_guarded("DIDNOTRUN")
-        def conssepalp(self, constraints, nusefulconss):
-            if self._tailing_off():
-                return {"result": SCIP_RESULT.DIDNOTRUN}
-            val = self.backend.translation.values()
-            self._primal(val)
-            rows = self.backend.separation.fractional(val)
-            return {"result": SCIP_RESULT.CONSADDED if self._add(rows, val)
-                    else SCIP_RESULT.DIDNOTFIND}
+    def _primal(self, val: ValueOf) -> None:
+        """Offer SCIP the route the Separation's primal heuristic builds from ``val``."""
+        if not self.backend.separation.primal(val):
+            return
+        m, tr = self.model, self.backend.translation
+        sol = m.createSol(None)
+        for v in tr.pyomo_vars:
+            m.setSolVal(sol, tr.vars[id(v)], model_value(v))
+        m.trySol(sol)
 
-        def _primal(self, val: ValueOf) -> None:
-            """Offer SCIP the route the Separation's primal heuristic builds from ``val``."""
-            if not self.backend.separation.primal(val):
-                return
-            m, tr = self.model, self.backend.translation
-            sol = m.createSol(None)
-            for v in tr.pyomo_vars:
-                m.setSolVal(sol, tr.vars[id(v)], model_value(v))
-            m.trySol(sol)
+    @_guarded("INFEASIBLE")
+    def consenfolp(self, constraints, nusefulconss, solinfeasible):
+        val = self.backend.translation.values()
+        rows = self.backend.separation.integral(val)
+        if not rows:
+            return {"result": SCIP_RESULT.FEASIBLE}
+        # A subtour whose cut the LP already satisfies (numerics): let SCIP branch.
+        return {"result": SCIP_RESULT.CONSADDED if self._add(rows, val)
+                else SCIP_RESULT.INFEASIBLE}
 
-        @_guarded("INFEASIBLE")
-        def consenfolp(self, constraints, nusefulconss, solinfeasible):
-            val = self.backend.translation.values()
-            rows = self.backend.separation.integral(val)
-            if not rows:
-                return {"result": SCIP_RESULT.FEASIBLE}
-            # A subtour whose cut the LP already satisfies (numerics): let SCIP branch.
-            return {"result": SCIP_RESULT.CONSADDED if self._add(rows, val)
-                    else SCIP_RESULT.INFEASIBLE}
+    @_guarded("INFEASIBLE")
+    def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):
+        # A pseudo solution does not change when rows are added: report, SCIP branches.
+        violated = self.backend.separation.violated(self.backend.translation.values())
+        return {"result": SCIP_RESULT.INFEASIBLE if violated else SCIP_RESULT.FEASIBLE}
 
-        @_guarded("INFEASIBLE")
-        def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):
-            # A pseudo solution does not change when rows are added: report, SCIP branches.
-            violated = self.backend.separation.violated(self.backend.translation.values())
-            return {"result": SCIP_RESULT.INFEASIBLE if violated else SCIP_RESULT.FEASIBLE}
+    @_guarded("INFEASIBLE")
+    def conscheck(self, constraints, solution, checkintegrality, checklprows, printreason,
+                  completely):
+        val = self.backend.translation.values(solution)
+        feasible = not self.backend.separation.violated(val)
+        return {"result": SCIP_RESULT.FEASIBLE if feasible else SCIP_RESULT.INFEASIBLE}
 
-        @_guarded("INFEASIBLE")
-        def conscheck(self, constraints, solution, checkintegrality, checklprows, printreason,
-                      completely):
-            val = self.backend.translation.values(solution)
-            feasible = not self.backend.separation.violated(val)
-            return {"result": SCIP_RESULT.FEASIBLE if feasible else SCIP_RESULT.INFEASIBLE}
-
-        def conslock(self, constraint, locktype, nlockspos, nlocksneg):
-            pass
-
-    return GsecHandler
+    def conslock(self, constraint, locktype, nlockspos, nlocksneg):
+        pass
 
 
-def _eventhdlr_class() -> type:
-    from pyscipopt import SCIP_EVENTTYPE, Eventhdlr
+class IncumbentRecorder(Eventhdlr):
+    """Records every new best solution as an Incumbent (the run's primal trace)."""
 
-    class IncumbentRecorder(Eventhdlr):
-        def __init__(self, backend: ScipBackend) -> None:
-            self.backend = backend
+    def __init__(self, backend: ScipBackend) -> None:
+        self.backend = backend
 
-        def eventinit(self):
-            self.model.catchEvent(SCIP_EVENTTYPE.BESTSOLFOUND, self)
+    def eventinit(self):
+        self.model.catchEvent(SCIP_EVENTTYPE.BESTSOLFOUND, self)
 
-        def eventexit(self):
-            self.model.dropEvent(SCIP_EVENTTYPE.BESTSOLFOUND, self)
+    def eventexit(self):
+        self.model.dropEvent(SCIP_EVENTTYPE.BESTSOLFOUND, self)
 
-        @_guarded("DIDNOTRUN")
-        def eventexec(self, event):
-            m, b = self.model, self.backend
-            sol = m.getBestSol()
-            dual = m.getDualbound()
-            b.incumbents.append(Incumbent(time.perf_counter() - b.t0, m.getSolObjVal(sol),
-                                          dual if math.isfinite(dual) else None,
-                                          b.translation.values(sol)))
-
-    return IncumbentRecorder
+    @_guarded("DIDNOTRUN")
+    def eventexec(self, event):
+        m, b = self.model, self.backend
+        sol = m.getBestSol()
+        dual = m.getDualbound()
+        b.incumbents.append(Incumbent(time.perf_counter() - b.t0, m.getSolObjVal(sol),
+                                      dual if math.isfinite(dual) else None,
+                                      b.translation.values(sol)))
 
 
 class ScipBackend:
@@ -284,7 +278,7 @@ class ScipBackend:
         s = self.translation.scip
         s.setParam("misc/allowstrongdualreds", False)
         s.setParam("misc/allowweakdualreds", False)
-        s.includeConshdlr(_conshdlr_class()(self), "dcr_gsec",
+        s.includeConshdlr(GsecHandler(self), "dcr_gsec",
                           "separates the formulation's cuts", sepapriority=1000,
                           enfopriority=-1000, chckpriority=-1000, sepafreq=1,
                           needscons=False)
@@ -328,9 +322,9 @@ class ScipBackend:
         lp = _Translation(self.model, relaxed=True, quiet=not self.options.verbose)
         s = lp.scip
         s.setParam("timing/clocktype", 2)
-        s.setPresolve(_setting("OFF"))
-        s.setHeuristics(_setting("OFF"))
-        s.setSeparating(_setting("OFF"))
+        s.setPresolve(SCIP_PARAMSETTING.OFF)
+        s.setHeuristics(SCIP_PARAMSETTING.OFF)
+        s.setSeparating(SCIP_PARAMSETTING.OFF)
         if time_limit is not None:
             s.setParam("limits/time", max(0.01, time_limit))
         with log_to_stderr(self.options.verbose):
@@ -358,7 +352,7 @@ class ScipBackend:
         if warm_start:
             self._set_start()
         if not getattr(self, "_recorder", False):
-            s.includeEventhdlr(_eventhdlr_class()(self), "dcr_incumbents",
+            s.includeEventhdlr(IncumbentRecorder(self), "dcr_incumbents",
                                "records improving solutions")
             self._recorder = True
         self.incumbents = []
@@ -395,12 +389,6 @@ class ScipBackend:
         root = root if root is not None and math.isfinite(root) and abs(root) < 1e19 else None
         return MipOutcome(status, obj, bound, nodes, value, list(self.incumbents),
                           message=st, root_bound=root)
-
-
-def _setting(name: str) -> Any:
-    from pyscipopt import SCIP_PARAMSETTING
-
-    return getattr(SCIP_PARAMSETTING, name)
 
 
 def _raise_on_user_interrupt(s: Any) -> None:
