@@ -26,6 +26,9 @@ SUMMARIES = {
     "mtz-dl": "MTZ with Desrochers-Laporte lifting, one MIP solve",
     "lazy": "Undirected formulation with GSECs: branch-and-cut on scip; root cuts, "
             "reduced-cost fixing and a re-solve loop on highs and cbc",
+    "scf": "Single-commodity flow (Gavish-Graves), directed, one MIP solve",
+    "mcf": "Multi-commodity flow, one commodity per stop (LP = directed subtour "
+           "relaxation; O(n^3) size), one MIP solve",
 }
 
 
@@ -33,13 +36,17 @@ def builtin(name: str) -> Formulation:
     """The built-in formulation ``name`` (imports Pyomo and the formulation modules)."""
     from functools import partial
 
-    from . import lazy, mtz
+    from . import flow, lazy, mtz
     from .driver import Formulation
     from .separation import fractional_gsecs
 
     if name == "lazy":
         return Formulation("lazy", lazy.build_model, lazy.set_start, lazy.route_from_values,
                            add_cut=lazy.add_gsec, separate=fractional_gsecs)
+    if name == "scf":
+        return Formulation("scf", flow.build_scf, flow.set_scf_start, flow.route_from_values)
+    if name == "mcf":
+        return Formulation("mcf", flow.build_mcf, flow.set_mcf_start, flow.route_from_values)
     build = partial(mtz.build_model, lifted=True) if name == "mtz-dl" else mtz.build_model
     return Formulation(name, build, mtz.set_start, mtz.route_from_values)
 

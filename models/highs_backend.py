@@ -20,20 +20,15 @@ from dcr_opt.errors import SolverUnavailableError
 
 from .backend import Incumbent, MipOutcome, MipStatus, SolverOptions, ValueOf, log_to_stderr
 
-#: The thread count HiGHS's process-wide scheduler was started with (None: not yet).
-_highs_threads: int | None = None
-
-
-def _highs_scheduler(threads: int) -> None:
+def _highs_scheduler() -> None:
     """HiGHS starts one global thread scheduler per process, sized by the first solve's
-    ``threads``; a later solve asking for another count fails (status unknown). Restart it
-    when the count changes (runs in one process are sequential)."""
-    global _highs_threads
-    if _highs_threads is not None and _highs_threads != threads:
-        import highspy
+    ``threads``; a later solve asking for another count fails (status unknown). The first
+    solve may not be ours: cvxpy's HiGHS (the LP cross-checks of ``lp_bounds``) starts it
+    with its own count, and the next run here ended with status ``error``. So every back
+    end restarts it (runs in one process are sequential)."""
+    import highspy
 
-        highspy.Highs.resetGlobalScheduler(True)
-    _highs_threads = threads
+    highspy.Highs.resetGlobalScheduler(True)
 
 
 class HighsBackend:
@@ -47,7 +42,7 @@ class HighsBackend:
         if not Highs().available():
             raise SolverUnavailableError("solver 'highs' is not available: highspy is "
                                          "installed but appsi_highs reports it unavailable")
-        _highs_scheduler(int(options.threads))
+        _highs_scheduler()
         self.model = model
         self.options = options
         self.opt = Highs()

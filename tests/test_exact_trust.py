@@ -253,6 +253,25 @@ def test_highs_threads_can_change_between_runs_in_one_process():
         assert r.status is Status.OPTIMAL and r.objective == opt, (threads, r.notes)
 
 
+def test_a_cvxpy_lp_before_a_highs_run_in_one_process():
+    """cvxpy's HiGHS (the LP cross-checks) started HiGHS's scheduler with its own thread
+    count, and the next HiGHS run ended with status error (termination unknown)."""
+    script = (
+        "from dcr_opt import generate, solve\n"
+        "from dcr_opt.models.lp_bounds import LP_BOUNDS\n"
+        "inst = generate(9, 1000, 1000, seed=101, transmission_range=150)\n"
+        "LP_BOUNDS['mcf'](inst, 'tsp', 1350.0)\n"
+        "r = solve(inst, 'tsp', 1350.0, 'lazy', warm_start='none')\n"
+        "print(r.status.value, r.objective)\n")
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         check=True).stdout.split()
+    inst = generate(9, 1000, 1000, seed=101, transmission_range=150)
+    assert out[-2:] == ["optimal", str(brute_force(inst, "tsp", 1350.0))]
+
+
 @pytest.mark.parametrize("method", ["mtz", "lazy"])
 def test_a_crashing_solver_keeps_the_best_route(tmp_path, monkeypatch, method):
     """CBC 2.10.3 has exited abnormally after a time stop; the run keeps its route."""
