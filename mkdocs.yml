@@ -30,6 +30,7 @@ nav:
       - Reproducing the thesis: tutorials/06-thesis.md
       - Benchmarks from the literature: tutorials/07-literature.md
       - Extending the toolkit: tutorials/08-extending.md
+      - Formulation strength: tutorials/09-formulation-strength.md
   - Reference:
       - File formats: formats.md
       - Energy models: energy.md

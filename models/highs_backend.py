@@ -20,6 +20,7 @@ from dcr_opt.errors import SolverUnavailableError
 
 from .backend import Incumbent, MipOutcome, MipStatus, SolverOptions, ValueOf, log_to_stderr
 
+
 def _highs_scheduler() -> None:
     """HiGHS starts one global thread scheduler per process, sized by the first solve's
     ``threads``; a later solve asking for another count fails (status unknown). The first

@@ -9,7 +9,7 @@ from dcr_opt.models.lp_bounds import LP_BOUNDS
 
 from .conftest import GRID_CASES
 
-METHODS = ["mtz", "mtz-dl", "lazy"]
+METHODS = ["mtz", "mtz-dl", "lazy", "scf", "mcf"]
 SOLVERS = ["highs", "cbc", "scip"]
 
 

@@ -15,7 +15,7 @@ from dcr_opt.sources import load_instance
 
 from .brute import brute_force
 
-METHODS = ["mtz", "mtz-dl", "lazy"]
+METHODS = ["mtz", "mtz-dl", "lazy", "scf", "mcf"]
 SOLVERS = ["highs", "cbc", "scip"]
 
 #: The trust issue's field where HiGHS reported optimal 211 with a solution worth 92.

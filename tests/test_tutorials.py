@@ -13,7 +13,13 @@ DOCS = Path(__file__).resolve().parents[1] / "docs"
 BLOCK = re.compile(r"^```python exec=\"true\"[^\n]*\n(.*?)^```", re.S | re.M)
 
 
-@pytest.mark.parametrize("page", sorted((DOCS / "tutorials").glob("*.md")), ids=lambda p: p.name)
+#: Tutorials whose runs take half a minute or more: run with the slow tests (CI runs all).
+SLOW = {"09-formulation-strength.md"}
+
+
+@pytest.mark.parametrize("page", [
+    pytest.param(p, marks=pytest.mark.slow) if p.name in SLOW else p
+    for p in sorted((DOCS / "tutorials").glob("*.md"))], ids=lambda p: p.name)
 def test_tutorial_code_runs(page, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     blocks = BLOCK.findall(page.read_text(encoding="utf-8"))

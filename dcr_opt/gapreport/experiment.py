@@ -153,11 +153,13 @@ _TOML_TYPES = {
 
 
 def builtin_experiment() -> Experiment:
-    """What ``dcr-opt gap-report`` runs without arguments (about 1.5 minutes on 2 cores)."""
+    """What ``dcr-opt gap-report`` runs without arguments: every heuristic, the five
+    formulations on the three solvers with and without an ils warm start."""
     return Experiment(
         instances=["@example", "@thesis-small:1"], budgets=["40Wh", "60Wh"],
-        problems=["tsp", "csp"], methods=["greedy1", "greedy2", "ils", "marl", "mtz", "lazy"],
-        solvers=["highs", "cbc"], warm_starts=["none", "ils"], method_seeds=[0],
+        problems=["tsp", "csp"],
+        methods=["greedy1", "greedy2", "ils", "marl", "mtz", "mtz-dl", "scf", "mcf", "lazy"],
+        solvers=["highs", "cbc", "scip"], warm_starts=["none", "ils"], method_seeds=[0],
         time_limit=10.0)
 
 

@@ -24,7 +24,7 @@ MAX_ROUTE_FIGURES = 24
 def plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
     """Write every figure of the report into ``out``; ``{caption: path}``."""
     figs: dict[str, Path] = {}
-    for part in (packet_plots, bounds_plot, profile_plot, route_plots):
+    for part in (packet_plots, bounds_plot, profile_plot, strength_plot, route_plots):
         figs.update(part(rows, out))
     return figs
 
@@ -136,6 +136,28 @@ def profile_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
     ax.set_ylim(0, 1.02)
     _legend(ax, len(prof))
     return {"performance profile": save(fig, out / "performance_profile.png")}
+
+
+def strength_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
+    """Root gap against the number of sensors, one line per formulation (mean over runs)."""
+    from ..models.formulations import SUMMARIES
+
+    gaps: dict[str, dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
+    for r in rows:
+        if r.get("solver") and r["method"] in SUMMARIES and r.get("root_gap") is not None:
+            gaps[r["method"]][int(r["n"])].append(float(r["root_gap"]))
+    if len(gaps) < 2:
+        return {}
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    for form, by_n in sorted(gaps.items()):
+        ns = sorted(by_n)
+        st = style(form)
+        ax.plot(ns, [100 * sum(by_n[n]) / len(by_n[n]) for n in ns], marker="o", label=form,
+                color=st["color"])
+    ax.set_xlabel("sensors n")
+    ax.set_ylabel("root gap to the best known value (%, mean)")
+    _legend(ax, len(gaps))
+    return {"root gap by formulation": save(fig, out / "root_gap_by_formulation.png")}
 
 
 def route_plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:

@@ -123,12 +123,18 @@ def _fmt(v: Any) -> str:
 def extra_sections(rows: list[dict[str, Any]], longevity_rounds: int | None = None
                    ) -> list[str]:
     """Sections before the standard ones: the thesis's claims when the rows carry its
-    groups, and (``longevity_rounds``) a longevity section on the first three cases."""
+    groups, formulation strength when two or more formulations ran, and
+    (``longevity_rounds``) a longevity section on the first three cases."""
+    from .strength import strength_section
+
     sections = []
     if any(r.get("group") for r in rows):
         from .thesis import claims_section
 
         sections.append(claims_section(rows))
+    strength = strength_section(rows)
+    if strength:
+        sections.append(strength)
     if longevity_rounds is not None:
         from ..longevity import LongevityConfig, markdown_section
         from ..sources import load_instance
