@@ -443,8 +443,8 @@ def _add_gap_report(sub: Any) -> None:
     p = sub.add_parser("gap-report", help="run an experiment and report gaps, bounds, times",
                        description="Without arguments: a built-in example (the example field "
                        "and thesis-small seed 1, 40 and 60 Wh, BC-TSP and BC-CSP, greedy1, "
-                       "greedy2, ils, marl, mtz and lazy on HiGHS and CBC with and without an "
-                       "ils warm start, 10 s per exact run).")
+                       "greedy2, ils, marl, and mtz, mtz-dl, scf, mcf and lazy on HiGHS, CBC "
+                       "and SCIP with and without an ils warm start, 10 s per exact run).")
     p.add_argument("instances", nargs="*", help="instance files, folders, globs or @built-ins")
     p.add_argument("--generate", metavar="PRESET", choices=sorted(PRESETS),
                    help="generated instances from a preset (with --seeds)")

@@ -28,7 +28,6 @@ from collections.abc import Callable
 from typing import Any
 
 import pyomo.environ as pyo
-from pyomo.repn import generate_standard_repn
 from pyscipopt import (
     SCIP_EVENTTYPE,
     SCIP_PARAMSETTING,
@@ -39,6 +38,7 @@ from pyscipopt import (
     quicksum,
 )
 
+from . import linear
 from .backend import (
     Incumbent,
     MipOutcome,
@@ -57,24 +57,6 @@ NODE_ROUNDS = 5
 TAILING_OFF = 1e-3
 
 
-def _linear(expr: Any) -> tuple[float, list[tuple[float, Any]]]:
-    """(constant, [(coefficient, Pyomo variable)]) of a linear expression."""
-    repn = generate_standard_repn(expr, compute_values=True)
-    if not repn.is_linear():
-        raise ValueError("the scip back end takes linear models only")
-    return float(repn.constant or 0.0), [(float(c), v) for c, v in
-                                         zip(repn.linear_coefs, repn.linear_vars, strict=True)]
-
-
-def _violation(c: Any, val: ValueOf) -> float:
-    """How far the values ``val`` are outside the Pyomo row ``c`` (0 inside)."""
-    const, terms = _linear(c.body)
-    act = const + sum(coef * val(v) for coef, v in terms)
-    lo = -math.inf if c.lower is None else pyo.value(c.lower)
-    up = math.inf if c.upper is None else pyo.value(c.upper)
-    return max(0.0, lo - act, act - up)
-
-
 class _Translation:
     """One PySCIPOpt model of the Pyomo model: its variables, rows and objective."""
 
@@ -86,15 +68,13 @@ class _Translation:
             self.scip.redirectOutput()
         self.vars: dict[int, Any] = {}
         self.pyomo_vars: list[Any] = []
-        for v in model.component_data_objects(pyo.Var, active=True, descend_into=True):
-            vtype = "C" if relaxed or not v.is_integer() else (
-                "B" if v.is_binary() else "I")
-            lb, ub = (v.value, v.value) if v.fixed else (v.lb, v.ub)
-            self.vars[id(v)] = self.scip.addVar(name=v.name, vtype=vtype, lb=lb, ub=ub)
+        for v, vtype, lb, ub in linear.variables(model):
+            self.vars[id(v)] = self.scip.addVar(name=v.name, vtype="C" if relaxed else vtype,
+                                                lb=lb, ub=ub)
             self.pyomo_vars.append(v)
-        const, terms = _linear(next(model.component_data_objects(pyo.Objective,
-                                                                 active=True)).expr)
-        self.scip.setObjective(self.expression(terms) + const, "maximize")
+        const, terms, maximise = linear.objective(model)
+        self.scip.setObjective(self.expression(terms) + const,
+                               "maximize" if maximise else "minimize")
         late = {id(comp) for name in getattr(model, "late_rows", ())
                 for comp in [model.component(name)] if comp is not None}
         for comp in model.component_objects(pyo.Constraint, active=True, descend_into=True):
@@ -107,9 +87,7 @@ class _Translation:
 
     def row(self, c: Any) -> Any:
         """The SCIP expression constraint of a Pyomo row."""
-        const, terms = _linear(c.body)
-        lo = None if c.lower is None else pyo.value(c.lower) - const
-        up = None if c.upper is None else pyo.value(c.upper) - const
+        terms, lo, up = linear.row_bounds(c)
         expr = self.expression(terms)
         if lo is not None and up is not None:
             return (expr == lo) if lo == up else (lo <= (expr <= up))
@@ -164,7 +142,7 @@ class GsecHandler(Conshdlr):
         for c in rows:
             self.backend.tree_rows.append(c)
             self.backend.translation.add_row(c, removable=True)
-        return any(_violation(c, val) > 1e-6 for c in rows)
+        return any(linear.violation(c, val) > 1e-6 for c in rows)
 
     def _tailing_off(self) -> bool:
         m = self.model

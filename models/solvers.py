@@ -57,3 +57,11 @@ register_solver_entry("scip", "dcr_opt.models.scip_backend:ScipBackend",
                       probe=lambda: _package("pyscipopt", "pip install pyscipopt"),
                       summary="SCIP via PySCIPOpt: branch-and-cut, cuts separated in the tree",
                       in_tree=True)
+
+# Licensed solvers: registered only where their Python package is installed.
+if importlib.util.find_spec("gurobipy") is not None:
+    register_solver_entry("gurobi", "dcr_opt.models.gurobi_backend:GurobiBackend",
+                          probe=lambda: None,
+                          summary="Gurobi via gurobipy: lazy constraints and user cuts in its "
+                                  "callback (pip wheel: models up to 2,000 variables/rows)",
+                          in_tree=True)

@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import importlib.util
 import os
 from pathlib import Path
 
@@ -21,6 +22,11 @@ def bench() -> Path:
 #: Names of the exact-method grid's cases (for ``parametrize``; the instances come from the
 #: ``grid_case`` fixture).
 GRID_CASES = ("n12-path", "n12-s0", "n12-s1")
+
+#: Licensed solvers the exact tests also run where their package is installed (the pip
+#: gurobipy wheel solves these small cases without a licence file).
+OPTIONAL_SOLVERS = [s for s, mod in (("gurobi", "gurobipy"),)
+                    if importlib.util.find_spec(mod) is not None]
 
 
 def _grid_cases():

@@ -7,10 +7,10 @@ from dcr_opt.cli import main
 from dcr_opt.errors import DcrError, SolverUnavailableError
 from dcr_opt.models.lp_bounds import LP_BOUNDS
 
-from .conftest import GRID_CASES
+from .conftest import GRID_CASES, OPTIONAL_SOLVERS
 
 METHODS = ["mtz", "mtz-dl", "lazy", "scf", "mcf"]
-SOLVERS = ["highs", "cbc", "scip"]
+SOLVERS = ["highs", "cbc", "scip", *OPTIONAL_SOLVERS]
 
 
 @pytest.mark.parametrize("warm", [None, "greedy2"])

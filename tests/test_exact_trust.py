@@ -14,9 +14,10 @@ from dcr_opt.formats import read_instance
 from dcr_opt.sources import load_instance
 
 from .brute import brute_force
+from .conftest import OPTIONAL_SOLVERS
 
 METHODS = ["mtz", "mtz-dl", "lazy", "scf", "mcf"]
-SOLVERS = ["highs", "cbc", "scip"]
+SOLVERS = ["highs", "cbc", "scip", *OPTIONAL_SOLVERS]
 
 #: The trust issue's field where HiGHS reported optimal 211 with a solution worth 92.
 STOPS_EARLY = {"name": "stops-early", "depot": {"x": 0.0, "y": 0.0}, "transmission_range": 400.0,
