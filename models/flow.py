@@ -70,8 +70,8 @@ def build_scf(instance: Instance, problem: Problem | str, budget: float) -> pyo.
     for i, j in m.FA:
         out_f.setdefault(i, []).append((i, j))
         in_f.setdefault(j, []).append((i, j))
-    m.supply = pyo.Constraint(expr=sum(m.f[a] for a in out_f.get(s, []))
-                              == sum(m.y[k] for k in m.V))
+    m.supply = pyo.Constraint(rule=lambda m: sum(m.f[a] for a in out_f.get(s, []))
+                              == sum(m.y[k] for k in m.V) if len(m.V) else pyo.Constraint.Skip)
 
     def consume_rule(m, k):
         return (sum(m.f[a] for a in in_f.get(k, [])) - sum(m.f[a] for a in out_f.get(k, []))

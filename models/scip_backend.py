@@ -14,9 +14,9 @@ separation (``lazy``), a constraint handler calls the driver's :class:`.Separati
 The handler has no constraints of its own, so SCIP's dual reductions are switched off (they
 could otherwise remove routes the handler alone forbids). Cuts are Pyomo rows of the model
 (the formulation's ``add_cut``); after a solve they are kept as rows of the SCIP problem, so
-a later solve starts from them. The LP relaxation (the driver's ``root_lp_bound``) is a
-separate LP-only SCIP model. Time limits are wall clock (``timing/clocktype`` 2); SCIP runs
-on one thread whatever ``threads`` says.
+a later solve starts from them. The LP relaxation (the driver's ``root_lp_bound``) is the
+same SCIP model solved once with its integer variables continuous. Time limits are wall
+clock (``timing/clocktype`` 2); SCIP runs on one thread whatever ``threads`` says.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ TAILING_OFF = 1e-3
 class _Translation:
     """One PySCIPOpt model of the Pyomo model: its variables, rows and objective."""
 
-    def __init__(self, model: pyo.ConcreteModel, relaxed: bool, quiet: bool) -> None:
+    def __init__(self, model: pyo.ConcreteModel, quiet: bool) -> None:
         self.scip = Model()
         if quiet:
             self.scip.hideOutput()
@@ -68,10 +68,11 @@ class _Translation:
             self.scip.redirectOutput()
         self.vars: dict[int, Any] = {}
         self.pyomo_vars: list[Any] = []
+        self.types: list[str] = []
         for v, vtype, lb, ub in linear.variables(model):
-            self.vars[id(v)] = self.scip.addVar(name=v.name, vtype="C" if relaxed else vtype,
-                                                lb=lb, ub=ub)
+            self.vars[id(v)] = self.scip.addVar(name=v.name, vtype=vtype, lb=lb, ub=ub)
             self.pyomo_vars.append(v)
+            self.types.append(vtype)
         const, terms, maximise = linear.objective(model)
         self.scip.setObjective(self.expression(terms) + const,
                                "maximize" if maximise else "minimize")
@@ -159,7 +160,7 @@ class GsecHandler(Conshdlr):
 
     @_guarded("DIDNOTRUN")
     def conssepalp(self, constraints, nusefulconss):
-        if self._tailing_off():
+        if self.backend.lp_mode or self._tailing_off():
             return {"result": SCIP_RESULT.DIDNOTRUN}
         val = self.backend.translation.values()
         self._primal(val)
@@ -179,6 +180,8 @@ class GsecHandler(Conshdlr):
 
     @_guarded("INFEASIBLE")
     def consenfolp(self, constraints, nusefulconss, solinfeasible):
+        if self.backend.lp_mode:
+            return {"result": SCIP_RESULT.FEASIBLE}
         val = self.backend.translation.values()
         rows = self.backend.separation.integral(val)
         if not rows:
@@ -190,12 +193,16 @@ class GsecHandler(Conshdlr):
     @_guarded("INFEASIBLE")
     def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):
         # A pseudo solution does not change when rows are added: report, SCIP branches.
+        if self.backend.lp_mode:
+            return {"result": SCIP_RESULT.FEASIBLE}
         violated = self.backend.separation.violated(self.backend.translation.values())
         return {"result": SCIP_RESULT.INFEASIBLE if violated else SCIP_RESULT.FEASIBLE}
 
     @_guarded("INFEASIBLE")
     def conscheck(self, constraints, solution, checkintegrality, checklprows, printreason,
                   completely):
+        if self.backend.lp_mode:
+            return {"result": SCIP_RESULT.FEASIBLE}
         val = self.backend.translation.values(solution)
         feasible = not self.backend.separation.violated(val)
         return {"result": SCIP_RESULT.FEASIBLE if feasible else SCIP_RESULT.INFEASIBLE}
@@ -234,12 +241,13 @@ class ScipBackend:
     def __init__(self, model: pyo.ConcreteModel, options: SolverOptions) -> None:
         self.model = model
         self.options = options
-        self.translation = _Translation(model, relaxed=False, quiet=not options.verbose)
+        self.translation = _Translation(model, quiet=not options.verbose)
         self.separation: Separation | None = None
         self.tree_rows: list[Any] = []  # rows added by the handler in the last solve
         self.incumbents: list[Incumbent] = []
         self.t0 = 0.0
         self.failure: BaseException | None = None  # a callback's exception (see _guarded)
+        self.lp_mode = False  # solving the LP relaxation: the handler stands aside
         self._set_parameters()
 
     def _set_parameters(self) -> None:
@@ -296,21 +304,34 @@ class ScipBackend:
 
     def solve_lp(self, time_limit: float | None = None
                  ) -> tuple[float | None, ValueOf | None]:
-        """The LP relaxation of the model's current rows, on an LP-only SCIP model."""
-        lp = _Translation(self.model, relaxed=True, quiet=not self.options.verbose)
-        s = lp.scip
-        s.setParam("timing/clocktype", 2)
+        """The LP relaxation of the model's current rows: the same SCIP model with its
+        integer variables made continuous, no presolve, heuristics or separation (the
+        constraint handler stands aside), then everything restored."""
+        self._to_problem_stage()
+        tr, s = self.translation, self.translation.scip
+        saved = s.getParams()
+        ints = [(tr.vars[id(v)], t) for v, t in zip(tr.pyomo_vars, tr.types, strict=True)
+                if t != "C"]
+        for var, _ in ints:
+            s.chgVarType(var, "C")
         s.setPresolve(SCIP_PARAMSETTING.OFF)
         s.setHeuristics(SCIP_PARAMSETTING.OFF)
         s.setSeparating(SCIP_PARAMSETTING.OFF)
-        if time_limit is not None:
-            s.setParam("limits/time", max(0.01, time_limit))
-        with log_to_stderr(self.options.verbose):
-            s.optimize()
-        if s.getStatus() != "optimal":
+        s.setParam("limits/time", 1e20 if time_limit is None else max(0.01, time_limit))
+        self.lp_mode = True
+        try:
+            with log_to_stderr(self.options.verbose):
+                s.optimize()
             _raise_on_user_interrupt(s)
-            return None, None
-        return float(s.getObjVal()), lp.values(s.getBestSol())
+            out = ((float(s.getObjVal()), tr.values(s.getBestSol()))
+                   if s.getStatus() == "optimal" else (None, None))
+        finally:
+            self.lp_mode = False
+            s.freeTransform()
+            for var, t in ints:
+                s.chgVarType(var, t)
+            s.setParams(saved)
+        return out
 
     def _set_start(self) -> None:
         s, tr = self.translation.scip, self.translation
