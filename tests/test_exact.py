@@ -10,7 +10,8 @@ from dcr_opt.models.lp_bounds import LP_BOUNDS
 from .conftest import GRID_CASES, OPTIONAL_SOLVERS
 
 METHODS = ["mtz", "mtz-dl", "lazy", "scf", "mcf"]
-SOLVERS = ["highs", "cbc", "scip", *OPTIONAL_SOLVERS]
+OPEN_SOLVERS = ["highs", "cbc", "scip"]
+SOLVERS = [*OPEN_SOLVERS, *OPTIONAL_SOLVERS]
 
 
 @pytest.mark.parametrize("warm", [None, "greedy2"])
@@ -49,7 +50,7 @@ def test_lazy_root_cuts_tighten_the_bound(grid_cases):
     assert r.stats.cuts > 0 and r.stats.rounds > 0
 
 
-@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("solver", OPEN_SOLVERS)  # 100 sensors: beyond gurobi's pip licence
 def test_time_limited_run_returns_incumbent_and_valid_bound(solver):
     inst = generate(100, 10_000, 10_000, seed=3)
     heuristic = solve(inst, "tsp", 40_000.0, "greedy2")
@@ -106,7 +107,7 @@ def test_missing_solver_is_a_clear_error(grid_cases, monkeypatch, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "not available" in err and len(err.strip().splitlines()) == 1
     with pytest.raises(DcrError, match="unknown solver"):
-        solve(inst, "tsp", budget, "lazy", solver="gurobi")
+        solve(inst, "tsp", budget, "lazy", solver="no-such-solver")
 
 
 def test_cli_csp_lazy_json(capsys):

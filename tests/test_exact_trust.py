@@ -17,7 +17,8 @@ from .brute import brute_force
 from .conftest import OPTIONAL_SOLVERS
 
 METHODS = ["mtz", "mtz-dl", "lazy", "scf", "mcf"]
-SOLVERS = ["highs", "cbc", "scip", *OPTIONAL_SOLVERS]
+OPEN_SOLVERS = ["highs", "cbc", "scip"]
+SOLVERS = [*OPEN_SOLVERS, *OPTIONAL_SOLVERS]
 
 #: The trust issue's field where HiGHS reported optimal 211 with a solution worth 92.
 STOPS_EARLY = {"name": "stops-early", "depot": {"x": 0.0, "y": 0.0}, "transmission_range": 400.0,
@@ -174,7 +175,7 @@ def test_cbc_log_incumbent_is_read():
     assert cbc_log_incumbent("Result - Stopped on time limit\n") is None
 
 
-@pytest.mark.parametrize("solver", SOLVERS)
+@pytest.mark.parametrize("solver", OPEN_SOLVERS)  # 100 sensors: beyond gurobi's pip licence
 @pytest.mark.parametrize("method", ["mtz", "lazy"])
 def test_default_warm_start_means_never_worse_than_a_heuristic(method, solver):
     """A limit far too short to prove anything: the answer is still at least the default
