@@ -1,0 +1,70 @@
+"""Whole-process timings of CLI calls: what a user waits for, start-up included.
+
+Usage::
+
+    python benchmarks/startup.py [--repeat 5] [--out benchmarks/results]
+
+Each command runs ``--repeat`` times in a new process (after one untimed run that fills the
+numba cache: "warm cache"); min and median wall-clock seconds go to
+``benchmarks/results/startup.csv``. The MARL row also gives the ratio to the thesis's Java
+simulator on Network1 at 1 kWh (123 s, quoted in issue 14), for the whole process.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+
+ROOT = Path(__file__).resolve().parents[1]
+JAVA_MARL_1KWH_S = 123.0
+
+COMMANDS = {
+    "--help": ["--help"],
+    "methods": ["methods"],
+    "solve greedy2 @example": ["solve", "@example", "--budget", "40Wh", "--method", "greedy2"],
+    "solve ils 1 s, 100 sensors": ["solve", "@thesis-large:1", "--budget", "40km", "--method",
+                                   "ils", "--time-limit", "1"],
+    "solve lazy @example": ["solve", "@example", "--budget", "40Wh", "--method", "lazy"],
+    "solve marl Network1 1 kWh": ["solve", "@Network1", "--budget", "1kWh", "--method",
+                                  "marl", "--seed", "0"],
+}
+TARGETS = {"--help": 0.5, "methods": 0.5, "solve greedy2 @example": 0.8,
+           "solve ils 1 s, 100 sensors": 2.5}
+
+
+def timed(args: list[str]) -> float:
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "dcr_opt.cli", *args], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    args = ap.parse_args()
+    rows = []
+    for name, cmd in COMMANDS.items():
+        timed(cmd)  # fills the numba cache
+        times = [timed(cmd) for _ in range(args.repeat)]
+        row = {"command": "dcr-opt " + " ".join(cmd), "label": name,
+               "min_s": round(min(times), 3), "median_s": round(statistics.median(times), 3),
+               "target_s": TARGETS.get(name),
+               "meets_target": None if name not in TARGETS else min(times) <= TARGETS[name]}
+        if name.startswith("solve marl"):
+            row["java_over_whole_process"] = round(JAVA_MARL_1KWH_S / row["median_s"], 1)
+        rows.append(row)
+        print(row, flush=True)
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_rows(rows, args.out / "startup.csv")
+
+
+if __name__ == "__main__":
+    main()
