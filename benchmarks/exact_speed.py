@@ -16,6 +16,12 @@ Parts:
 
 ``--scale`` runs :mod:`exact_scale` instead (``lazy`` on every solver at 99-150 nodes and on
 the thesis's BC-CSP networks, one process per run).
+
+``--formulations`` runs the five formulations (``mtz``, ``mtz-dl``, ``scf``, ``mcf``,
+``lazy``) unaided on HiGHS on the same random fields and OPLib instances, writing
+``exact_formulations.csv``: LP bound, root bound, root gap to the best objective of the
+case, time to proof. ``mcf`` is skipped where it would exceed 200,000 flow variables
+(``n**3``), as the gap report's strength section does.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import time
 from pathlib import Path
 
@@ -34,7 +41,20 @@ from dcr_opt.models.lp_bounds import LP_BOUNDS
 from dcr_opt.solution import Problem, relative_gap
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared" / "benchmarks"
+SHARED = Path(os.environ.get("DCR_OPT_SHARED", ROOT.parent / "shared")) / "benchmarks"
+
+
+def _cases(quick: bool) -> list[tuple]:
+    """(part, instance, budget): random 100-sensor fields at 40 and 60 km, OPLib n <= 76."""
+    seeds = range(1, 4) if quick else range(1, 11)
+    out = [("random", generate(100, 10_000, 10_000, seed=s, name=f"random100-s{s}"), b)
+           for b in (40_000.0, 60_000.0) for s in seeds]
+    with open(SHARED / "known_values.csv", encoding="utf-8") as fh:
+        names = sorted((rec["instance"], rec["local_instance_file"]) for rec in csv.DictReader(fh)
+                       if "-gen" in rec["instance"] and "gen4" not in rec["instance"])
+    oplib = [read_instance(SHARED / path) for _, path in names]
+    oplib = [i for i in oplib if i.size <= 76]
+    return out + [("oplib", i, float(i.budget)) for i in (oplib[:4] if quick else oplib)]
 
 
 def build_times(rows: list[dict]) -> None:
@@ -69,6 +89,38 @@ def exact_run(part: str, inst, budget: float, limit: float, known=None) -> dict:
             "root_gap_lazy_cuts": relative_gap(r.stats.root_bound, ref)}
 
 
+FORMULATIONS = ("mtz", "mtz-dl", "scf", "mcf", "lazy")
+
+
+def formulation_runs(cases: list[tuple], limit: float) -> list[dict]:
+    """Every formulation unaided on every case; root gaps against the case's best."""
+    rows = []
+    for part, inst, budget in cases:
+        case = []
+        for form in FORMULATIONS:
+            row = {"part": part, "instance": inst.name, "n": inst.n_sensors, "budget": budget,
+                   "method": form}
+            if form == "mcf" and inst.n_sensors ** 3 > 200_000:
+                case.append({**row, "status": "skipped (mcf too large)"})
+                continue
+            r = solve(inst, "tsp", budget, form, solver="highs", time_limit=limit,
+                      warm_start="none")
+            case.append({**row, "status": r.status.value, "objective": r.objective,
+                         "bound": r.bound, "root_lp_bound": r.stats.root_lp_bound,
+                         "root_bound": r.stats.root_bound, "runtime_s": round(r.runtime_s, 2),
+                         "variables": r.stats.variables, "constraints": r.stats.constraints,
+                         "time_to_proof_s": round(r.runtime_s, 2)
+                         if r.status.value == "optimal" else None})
+            print(json.dumps(case[-1]), flush=True)
+        best = max((c["objective"] for c in case if c.get("objective") is not None),
+                   default=None)
+        for c in case:
+            c["root_gap"] = (None if best is None or c.get("root_bound") is None
+                             else relative_gap(c["root_bound"], best))
+        rows += case
+    return rows
+
+
 def main() -> None:
     import sys
 
@@ -80,9 +132,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="3 random seeds, 4 OPLib instances")
     ap.add_argument("--time-limit", type=float, default=60.0)
+    ap.add_argument("--formulations", action="store_true",
+                    help="the five formulations side by side (exact_formulations.csv)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
+    if args.formulations:
+        write_rows(formulation_runs(_cases(args.quick), args.time_limit),
+                   args.out / "exact_formulations.csv")
+        return
     rows: list[dict] = []
     build_times(rows)
     seeds = range(1, 4) if args.quick else range(1, 11)

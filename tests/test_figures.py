@@ -44,3 +44,17 @@ def test_example_report_rows_draw_every_figure(tmp_path):
     cases = {(r["instance"], r["problem"], r["budget"]) for r in rows if r.get("route")}
     assert sum(k.startswith("route ") for k in figs) == len(cases)
     assert all(p.stat().st_size > 5000 for p in figs.values())
+
+
+def test_the_strength_section_compares_every_formulation_that_ran():
+    from dcr_opt.gapreport.strength import strength_section
+
+    rows = [json.loads(line) for line in
+            (ROOT / "docs" / "example-report" / "results.jsonl").read_text().splitlines()]
+    text = strength_section(rows)
+    ran = {r["method"] for r in rows if r.get("solver")}
+    assert ran >= {"mtz", "mtz-dl", "scf", "mcf", "lazy"}
+    assert all(f"| {form} |" in text for form in ran)
+    assert "disagree with cvxpy: 0 of" in text
+    only_lazy = [r for r in rows if r["method"] in ("lazy", "ils")]
+    assert strength_section(only_lazy) is None

@@ -123,18 +123,12 @@ def _fmt(v: Any) -> str:
 def extra_sections(rows: list[dict[str, Any]], longevity_rounds: int | None = None
                    ) -> list[str]:
     """Sections before the standard ones: the thesis's claims when the rows carry its
-    groups, formulation strength when two or more formulations ran, and
-    (``longevity_rounds``) a longevity section on the first three cases."""
-    from .strength import strength_section
-
+    groups, and (``longevity_rounds``) a longevity section on the first three cases."""
     sections = []
     if any(r.get("group") for r in rows):
         from .thesis import claims_section
 
         sections.append(claims_section(rows))
-    strength = strength_section(rows)
-    if strength:
-        sections.append(strength)
     if longevity_rounds is not None:
         from ..longevity import LongevityConfig, markdown_section
         from ..sources import load_instance
@@ -170,7 +164,11 @@ def write(rows: list[dict[str, Any]], out: Path, plots: bool = True,
         figs = draw(rows, out)
     else:
         figs = {}
-    files["md"].write_text(_markdown(rows, summary, figs, sections), encoding="utf-8")
+    from .strength import strength_section
+
+    strength = strength_section(rows)
+    files["md"].write_text(_markdown(rows, summary, figs, sections,
+                                     [strength] if strength else []), encoding="utf-8")
     return files, summary
 
 
@@ -179,10 +177,11 @@ def _table(cols: list[str], rows: list[dict[str, Any]]) -> list[str]:
             *("| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows)]
 
 
-def _markdown(rows, summary, figs, sections=()) -> str:
+def _markdown(rows, summary, figs, sections=(), analyses=()) -> str:
     """The page a reader opens: what the runs say first (the extra sections, such as the
-    thesis's claims, and the per-method summary), then errors and figures; the per-run
-    table last, collapsed (every figure of every run is also in results.csv)."""
+    thesis's claims, and the per-method summary), then errors, the analyses (formulation
+    strength) and figures; the per-run table last, collapsed (every figure of every run is
+    also in results.csv)."""
     n_cases = len({(r["instance"], r["problem"], r["budget"]) for r in rows})
     lines = ["# Gap report", "",
              f"{len(rows)} runs over {n_cases}"
@@ -201,6 +200,8 @@ def _markdown(rows, summary, figs, sections=()) -> str:
         lines += ["", "## Errors", ""]
         lines += [f"- {r['instance']} {r['problem']} {r['budget']} {method_label(r)}: "
                   f"{r.get('error')}" for r in errors]
+    for section in analyses:
+        lines += ["", section.rstrip()]
     if figs:
         lines += ["", "## Figures", ""]
         lines += [f"![{name}]({path.name})" for name, path in figs.items()]
