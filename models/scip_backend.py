@@ -74,6 +74,7 @@ class _Translation:
             self.pyomo_vars.append(v)
             self.types.append(vtype)
         const, terms, maximise = linear.objective(model)
+        self.objective = (const, terms)
         self.scip.setObjective(self.expression(terms) + const,
                                "maximize" if maximise else "minimize")
         late = {id(comp) for name in getattr(model, "late_rows", ())
@@ -96,6 +97,11 @@ class _Translation:
 
     def add_row(self, c: Any, **flags: Any) -> None:
         self.scip.addCons(self.row(c), name=c.name, **flags)
+
+    def objective_at(self, val: ValueOf) -> float:
+        """The model's objective at the values ``val``."""
+        const, terms = self.objective
+        return const + sum(c * val(v) for c, v in terms)
 
     def values(self, sol: Any = None) -> ValueOf:
         """A ValueOf of a SCIP solution (``None``: the current LP or pseudo solution)."""
@@ -156,13 +162,17 @@ class GsecHandler(Conshdlr):
             return False
         _, rounds, last = self.node
         self.node = (node, rounds + 1, lp)
-        return rounds + 1 >= NODE_ROUNDS and last - lp < TAILING_OFF * max(1.0, abs(lp))
+        # SCIP's LP objective is the transformed one (sign and offset may differ): the
+        # change of its value, not its direction, measures progress.
+        return rounds + 1 >= NODE_ROUNDS and abs(last - lp) < TAILING_OFF * max(1.0, abs(lp))
 
     @_guarded("DIDNOTRUN")
     def conssepalp(self, constraints, nusefulconss):
         if self.backend.lp_mode or self._tailing_off():
             return {"result": SCIP_RESULT.DIDNOTRUN}
         val = self.backend.translation.values()
+        if self.model.getDepth() == 0:  # the root's LP value after the cuts so far
+            self.backend.root_lp = self.backend.translation.objective_at(val)
         self._primal(val)
         rows = self.backend.separation.fractional(val)
         return {"result": SCIP_RESULT.CONSADDED if self._add(rows, val)
@@ -248,6 +258,7 @@ class ScipBackend:
         self.t0 = 0.0
         self.failure: BaseException | None = None  # a callback's exception (see _guarded)
         self.lp_mode = False  # solving the LP relaxation: the handler stands aside
+        self.root_lp: float | None = None  # the root's LP value at its last separation
         self._set_parameters()
 
     def _set_parameters(self) -> None:
@@ -356,6 +367,7 @@ class ScipBackend:
             self._recorder = True
         self.incumbents = []
         self.failure = None
+        self.root_lp = None
         self.t0 = time.perf_counter()
         try:
             with log_to_stderr(self.options.verbose):
@@ -383,8 +395,10 @@ class ScipBackend:
         bound = float(s.getDualbound())
         bound = bound if math.isfinite(bound) and abs(bound) < 1e19 else None
         nodes = int(s.getNNodes())
-        # Solved at the root, SCIP's root bound is the LP's before the last cuts.
-        root = bound if nodes <= 1 else float(s.getDualboundRoot())
+        # SCIP's getDualboundRoot has returned the LP bound before any cut; the handler
+        # records the root's LP at its last separation round (a valid bound), and a run
+        # solved at the root has its final bound.
+        root = bound if nodes <= 1 else self.root_lp
         root = root if root is not None and math.isfinite(root) and abs(root) < 1e19 else None
         return MipOutcome(status, obj, bound, nodes, value, list(self.incumbents),
                           message=st, root_bound=root)
