@@ -5,9 +5,11 @@ factory registered with :func:`dcr_opt.registry.register_solver`) and gives the 
 operations: add rows, solve the LP relaxation, read its reduced costs, fix variables to 0,
 solve the MIP (optionally stopping when an incumbent satisfies a predicate), and reset the
 solver's state. Values come back as :data:`ValueOf` functions of Pyomo variables, so the
-driver never sees a solver's column numbering. ``highs`` (:mod:`.highs_backend`) and ``cbc``
-(:mod:`.cbc_backend`) implement it; a new solver implements it and registers a factory, and
-the driver's loop stays as it is.
+driver never sees a solver's column numbering. ``highs`` (:mod:`.highs_backend`), ``cbc``
+(:mod:`.cbc_backend`), ``scip`` (:mod:`.scip_backend`) and ``gurobi``
+(:mod:`.gurobi_backend`) implement it; a new solver implements it and registers a factory,
+and the driver's loop stays as it is. A back end that can separate cuts inside its own
+branch-and-cut tree (``scip``, ``gurobi``) also implements :class:`SeparatingBackend`.
 """
 
 from __future__ import annotations
@@ -110,9 +112,9 @@ class Backend(Protocol):
 class Separation:
     """What an in-tree back end calls to separate a formulation's cuts inside its search.
 
-    Both functions take the values of a solution and return Pyomo rows just added to the
-    model (the formulation's own cuts, so the model stays the one statement of the
-    formulation); an empty list means nothing is violated.
+    ``fractional`` and ``integral`` take the values of a solution and return Pyomo rows just
+    added to the model (the formulation's own cuts, so the model stays the one statement of
+    the formulation); an empty list means nothing is violated.
 
     fractional
         Violated cuts of a fractional LP solution (may miss some: a heuristic separation).

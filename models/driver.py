@@ -1,7 +1,12 @@
 """The exact-solve driver shared by the formulations: warm start, root cuts, cut loop, Result.
 
-``mtz`` is one MIP solve. ``lazy`` is a cut loop on a persistent model, because HiGHS's
-lazy-constraint callback does not fire today (``../shared/notes/solver-facts.md``):
+``mtz``, ``mtz-dl``, ``scf`` and ``mcf`` are one MIP solve each. ``lazy`` on a back end that
+separates in its own tree (:class:`.SeparatingBackend`: ``scip``, ``gurobi``) is one
+branch-and-cut solve: the driver hands it the formulation's :class:`.Separation`, skips the
+root cutting planes (step 3), and step 4 ends after its one MIP (no subtour is left). On
+``highs`` and ``cbc`` it is a cut loop on a persistent model, because HiGHS's
+lazy-constraint callback does not fire today (``../shared/notes/solver-facts.md``) and
+Pyomo gives CBC none:
 
 1. Warm start: a heuristic's route (by default a short ILS run; ``"none"`` for none),
    validated; its time counts in the run.
