@@ -140,11 +140,12 @@ def profile_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
 
 def strength_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
     """Root gap against the number of sensors, one line per formulation (mean over runs)."""
-    from ..models.formulations import SUMMARIES
+    from .strength import exact_methods
 
+    exact = exact_methods()
     gaps: dict[str, dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
     for r in rows:
-        if r.get("solver") and r["method"] in SUMMARIES and r.get("root_gap") is not None:
+        if r.get("solver") and r["method"] in exact and r.get("root_gap") is not None:
             gaps[r["method"]][int(r["n"])].append(float(r["root_gap"]))
     if len(gaps) < 2:
         return {}

@@ -25,7 +25,8 @@ def _estimate(formulation: str, n: int) -> int:
 
 def model_size(formulation: str, instance: Any, problem: str, budget: float
                ) -> dict[str, Any]:
-    """Variables, rows, nonzeros and build time of a built-in formulation's model."""
+    """Variables, rows, nonzeros and build time of a built-in formulation's model (the
+    ones :data:`~dcr_opt.models.lp_bounds.LP_BOUNDS` also states in cvxpy)."""
     import pyomo.environ as pyo
     from pyomo.core.expr.visitor import identify_variables
 
@@ -41,12 +42,18 @@ def model_size(formulation: str, instance: Any, problem: str, budget: float
             "build_s": build}
 
 
-def _rows_by_case(rows: list[dict[str, Any]]) -> dict[tuple, dict[str, list[dict]]]:
-    from ..models.formulations import SUMMARIES
+def exact_methods() -> set[str]:
+    """Names of the registered exact methods (the built-in formulations and any other)."""
+    from ..registry import MethodKind, methods
 
+    return {name for name, spec in methods().items() if spec.kind is MethodKind.EXACT}
+
+
+def _rows_by_case(rows: list[dict[str, Any]]) -> dict[tuple, dict[str, list[dict]]]:
+    exact = exact_methods()
     cases: dict[tuple, dict[str, list[dict]]] = defaultdict(lambda: defaultdict(list))
     for r in rows:
-        if r.get("solver") and r["method"] in SUMMARIES and r.get("source"):
+        if r.get("solver") and r["method"] in exact and r.get("source"):
             key = (r["instance"], r["problem"], r["budget"], r.get("seed"))
             cases[key][r["method"]].append(r)
     return cases
@@ -74,7 +81,7 @@ def strength_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                    "n": first.get("n"), "formulation": form, "lp": lp, "root": root,
                    "root_gap": None if root is None or best is None else
                    relative_gap(root, best), "proof_s": min(proofs) if proofs else None}
-            if _estimate(form, inst.n_sensors) <= MAX_VARIABLES:
+            if form in LP_BOUNDS and _estimate(form, inst.n_sensors) <= MAX_VARIABLES:
                 row.update(model_size(form, inst, problem, dist))
                 row["lp_cvxpy"] = LP_BOUNDS[form](inst, problem, dist)
             out.append(row)
@@ -83,9 +90,8 @@ def strength_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 def strength_section(rows: list[dict[str, Any]]) -> str | None:
     """The markdown section, or ``None`` when fewer than two formulations ran."""
-    from ..models.formulations import SUMMARIES
-
-    ran = {r["method"] for r in rows if r.get("solver") and r["method"] in SUMMARIES}
+    exact = exact_methods()
+    ran = {r["method"] for r in rows if r.get("solver") and r["method"] in exact}
     if len(ran) < 2:
         return None
     table = strength_rows(rows)
