@@ -6,6 +6,7 @@ The formulations themselves live in :mod:`.mtz` and :mod:`.lazy`, the driver in
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -60,11 +61,16 @@ def register_exact(name: str, formulation: Callable[[], Formulation], summary: s
         return solve_exact(formulation(), instance, problem, budget, **options)
 
     def prepare(options: dict[str, Any]) -> None:
-        """Off the clock: import Pyomo and the driver, compile the warm start's kernels
-        and (cut loop) the repair's."""
-        from dcr_opt.registry import get_method
+        """Off the clock: import Pyomo, the driver and the solver's back end, compile the
+        warm start's kernels and (cut loop) the repair's."""
+        from dcr_opt.errors import DcrError
+        from dcr_opt.registry import get_method, get_solver
 
         from .driver import DEFAULT_WARM_START
+
+        # The run itself reports an unknown or missing solver.
+        with contextlib.suppress(DcrError, ImportError):
+            get_solver(options.get("solver", "highs")).factory  # noqa: B018 (imports it)
 
         form = formulation()
         warm = options.get("warm_start", DEFAULT_WARM_START)

@@ -15,6 +15,8 @@ from collections.abc import Callable
 from typing import Any
 
 import pyomo.environ as pyo
+from pyomo.contrib.appsi.base import TerminationCondition as TC
+from pyomo.contrib.appsi.solvers import Highs
 
 from dcr_opt.errors import SolverUnavailableError
 
@@ -38,8 +40,6 @@ class HighsBackend:
     name = "highs"
 
     def __init__(self, model: pyo.ConcreteModel, options: SolverOptions) -> None:
-        from pyomo.contrib.appsi.solvers import Highs
-
         if not Highs().available():
             raise SolverUnavailableError("solver 'highs' is not available: highspy is "
                                          "installed but appsi_highs reports it unavailable")
@@ -132,8 +132,6 @@ class HighsBackend:
                 res = self.opt.solve(self.model)
         finally:
             self.opt.highs_options["solve_relaxation"] = False
-        from pyomo.contrib.appsi.base import TerminationCondition as TC
-
         if res.best_feasible_objective is None or res.termination_condition != TC.optimal:
             self._reduced = None
             return None, None
@@ -166,8 +164,6 @@ class HighsBackend:
                   min_time: float = 0.0) -> MipOutcome:
         """Solve the MIP; with ``stop_when``, interrupt once an improving incumbent found
         after ``min_time`` seconds satisfies it (the cut loop's lazy-constraint stand-in)."""
-        from pyomo.contrib.appsi.base import TerminationCondition as TC
-
         if self._after_lp:
             self.reset()
         self.opt.highs_options["solve_relaxation"] = False
