@@ -99,17 +99,15 @@ def _materialize_locked() -> None:
     configure_numba()
     import numba
 
-    kernels = list(_PENDING)
-    _PENDING.clear()
-    for k in kernels:
+    for k in _PENDING:
         k.dispatcher = numba.njit(cache=True)(k.py_func)
-    real = {id(k): k.dispatcher for k in kernels}
+    _PENDING.clear()
     for name, module in list(sys.modules.items()):
         if not name.startswith("dcr_opt") or module is None:
             continue
         for attr, value in list(vars(module).items()):
-            if isinstance(value, LazyKernel) and id(value) in real:
-                setattr(module, attr, real[id(value)])
+            if isinstance(value, LazyKernel) and value.dispatcher is not None:
+                setattr(module, attr, value.dispatcher)
 
 
 def jit(func: Callable[..., Any]) -> Callable[..., Any]:
