@@ -116,9 +116,19 @@ def _worker_init() -> None:
 
 
 def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """SIGKILL each worker's process group (the worker and its CBC processes) from here.
+
+    A worker's own SIGTERM handler runs only between Python bytecodes: a worker busy in C
+    (a numba compile, an extension import) kept running, and the interpreter's exit, which
+    joins the pool, kept the interrupted sweep alive for more than 15 s in a full test run.
+    Nothing is lost: finished runs are stored by this process, never by a worker.
+    """
     for pid in list(getattr(pool, "_processes", {}) or {}):  # no public accessor exists
-        with contextlib.suppress(ProcessLookupError, PermissionError):
-            os.kill(pid, signal.SIGTERM)
+        try:
+            os.killpg(pid, signal.SIGKILL)  # a worker leads its own group (_worker_init)
+        except (ProcessLookupError, PermissionError):
+            with contextlib.suppress(ProcessLookupError, PermissionError):
+                os.kill(pid, signal.SIGKILL)  # not yet in its own group
 
 
 def _run_local(todo: Sequence[RunSpec], jobs: int, record: Callable[[int, dict], None],
