@@ -78,8 +78,16 @@ def wait_for(cond, timeout: float, what: str) -> None:
 
 
 def start_sweep(out: Path, *extra: str) -> subprocess.Popen:
-    return subprocess.Popen([*CLI, *SLOW_SWEEP, "--out", str(out), *extra],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    """The slow sweep in the background, its output in files beside the store (never in
+    pipes nobody reads until it ends: a full pipe blocks the sweep and its exit)."""
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out.parent / "sweep.out", "w") as so, open(out.parent / "sweep.err", "w") as se:
+        return subprocess.Popen([*CLI, *SLOW_SWEEP, "--out", str(out), *extra], stdout=so,
+                                stderr=se, text=True)
+
+
+def sweep_stderr(out: Path) -> str:
+    return (out.parent / "sweep.err").read_text()
 
 
 def cbc_running(proc: subprocess.Popen) -> bool:
@@ -109,7 +117,7 @@ def test_ctrl_c_stops_within_seconds_keeps_finished_runs_and_leaves_no_process(t
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 130 and took < 10, (proc.returncode, took)
-    assert "interrupted" in proc.stderr.read()
+    assert "interrupted" in sweep_stderr(out)
     wait_for(lambda: not alive(tree), 10, "workers and CBC to exit")
     rows = stored_rows(out)
     assert finished <= {r["key"] for r in rows} and len(rows) < 8
