@@ -65,13 +65,3 @@ def optimum():
     return get
 
 
-
-def pytest_collection_modifyitems(session, config, items):
-    """The fault-path tests with real processes (``test_sweep_faults.py``) run first.
-
-    In three full runs their Ctrl-C tests timed out after some 700 in-process tests, though
-    they passed alone and after either half of the suite; the cause is under investigation
-    (see the session's closing note). Running them first keeps the suite's verdict about
-    the sweep, not about what earlier tests left in this process.
-    """
-    items.sort(key=lambda item: 0 if item.fspath.basename == "test_sweep_faults.py" else 1)

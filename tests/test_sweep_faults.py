@@ -77,13 +77,20 @@ def wait_for(cond, timeout: float, what: str) -> None:
     raise AssertionError(f"timed out waiting for {what}")
 
 
+def _default_sigint() -> None:
+    """Ctrl-C as a user's terminal delivers it: a test run started as a background job of a
+    non-interactive shell ignores SIGINT, children inherit that, and Python then keeps
+    ignoring it (every full CI dry run of session 4 timed out here for that reason)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start_sweep(out: Path, *extra: str) -> subprocess.Popen:
     """The slow sweep in the background, its output in files beside the store (never in
     pipes nobody reads until it ends: a full pipe blocks the sweep and its exit)."""
     out.mkdir(parents=True, exist_ok=True)
     with open(out.parent / "sweep.out", "w") as so, open(out.parent / "sweep.err", "w") as se:
         return subprocess.Popen([*CLI, *SLOW_SWEEP, "--out", str(out), *extra], stdout=so,
-                                stderr=se, text=True)
+                                stderr=se, text=True, preexec_fn=_default_sigint)
 
 
 def sweep_stderr(out: Path) -> str:
@@ -100,10 +107,6 @@ def cbc_running(proc: subprocess.Popen) -> bool:
     return False
 
 
-@pytest.mark.xfail(raises=subprocess.TimeoutExpired, strict=False,
-                   reason="in full fresh-clone CI dry runs the interrupted sweep did not exit "
-                          "within the wait (it does alone and after either half of the suite); "
-                          "under investigation, see the closing note of session 4")
 @pytest.mark.slow
 def test_ctrl_c_stops_within_seconds_keeps_finished_runs_and_leaves_no_process(tmp_path):
     out = tmp_path / "sweep"
@@ -146,10 +149,6 @@ def test_kill_9_of_the_sweep_takes_its_workers_and_solvers_down(tmp_path):
     wait_for(lambda: not alive(tree), 15, "orphaned workers and CBC to exit")
 
 
-@pytest.mark.xfail(raises=subprocess.TimeoutExpired, strict=False,
-                   reason="in full fresh-clone CI dry runs the interrupted sweep did not exit "
-                          "within the wait (it does alone and after either half of the suite); "
-                          "under investigation, see the closing note of session 4")
 @pytest.mark.slow
 def test_a_second_sweep_on_the_same_store_is_refused(tmp_path):
     out = tmp_path / "sweep"
