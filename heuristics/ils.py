@@ -26,48 +26,88 @@ from . import route_kernels as rk
 from .common import collects, csr
 from .greedy import greedy2_route
 
-#: Nearest neighbours per location used by the spatial ruin moves.
-NEIGHBOURS = 20
+#: Neighbours per node of the granular moves; instances with at most
+#: ``FULL_NEIGHBOURHOOD + 1`` locations use all of them (the full neighbourhoods).
+NEIGHBOURS = 40
+FULL_NEIGHBOURHOOD = 200
+#: Rows of the distance matrix ranked at a time when the neighbour lists are built.
+_ROW_BLOCK = 256
 
 
-def _kernel_data(instance: Instance, problem: Problem):
-    """CSR of what each stop collects, float packets, candidate stops (see route_kernels)."""
-    cover = collects(instance, problem)
-    cov_ptr, cov_idx = csr(cover)
+def nearest(dist: np.ndarray, k: int) -> np.ndarray:
+    """``(N, k)`` int64: each node's ``k`` nearest other nodes, nearest first (ties by
+    index), ranked ``_ROW_BLOCK`` rows at a time so memory stays O(N k + N * block)."""
+    n = dist.shape[0]
+    k = min(k, n - 1)
+    out = np.empty((n, max(k, 0)), dtype=np.int64)
+    if k <= 0:
+        return out
+    for lo in range(0, n, _ROW_BLOCK):
+        rows = np.array(dist[lo:lo + _ROW_BLOCK], dtype=np.float64)
+        idx = np.arange(lo, lo + rows.shape[0])
+        rows[idx - lo, idx] = np.inf  # never its own neighbour
+        part = (np.argpartition(rows, k - 1, axis=1)[:, :k] if k < n - 1
+                else np.argsort(rows, axis=1, kind="stable")[:, :k])
+        vals = np.take_along_axis(rows, part, axis=1)
+        order = np.lexsort((part, vals), axis=1)
+        out[lo:lo + rows.shape[0]] = np.take_along_axis(part, order, axis=1)
+    return out
+
+
+def _transpose(ptr: np.ndarray, idx: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """CSR of the transpose of an ``n x n`` CSR pattern."""
+    rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(ptr))
+    order = np.argsort(idx, kind="stable")
+    t_ptr = np.zeros(n + 1, dtype=np.int64)
+    np.add.at(t_ptr, idx + 1, 1)
+    return np.cumsum(t_ptr), np.ascontiguousarray(rows[order])
+
+
+def kernel_data(instance: Instance, problem: Problem) -> rk.Data:
+    """What the route kernels need of ``instance`` (:data:`route_kernels.Data`)."""
+    n = instance.size
+    if problem is Problem.CSP:
+        cov_ptr, cov_idx = csr(collects(instance, problem))
+    else:  # a stop collects itself: the identity, without an N x N mask
+        cov_ptr, cov_idx = np.arange(n + 1, dtype=np.int64), np.arange(n, dtype=np.int64)
+    by_ptr, by_idx = _transpose(cov_ptr, cov_idx, n)
     packets = instance.packets.astype(np.float64)
     sensors = instance.sensors
-    gains = cover[sensors].astype(np.float64) @ packets
-    cand = np.ascontiguousarray(sensors[gains > 0], dtype=np.int64)
+    gains = np.add.reduceat(packets[cov_idx], cov_ptr[:-1]) if cov_idx.size else np.zeros(n)
+    gains[np.diff(cov_ptr) == 0] = 0.0
+    cand = np.ascontiguousarray(sensors[gains[sensors] > 0], dtype=np.int64)
+    is_cand = np.zeros(n, dtype=np.bool_)
+    is_cand[cand] = True
     dist = np.ascontiguousarray(instance.dist, dtype=np.float64)
-    return dist, cand, cov_ptr, cov_idx, packets
-
-
-def _nearest(dist: np.ndarray) -> np.ndarray:
-    k = min(NEIGHBOURS, dist.shape[0] - 1)
-    order = np.argsort(dist, axis=1, kind="stable")
-    return np.ascontiguousarray(order[:, 1:k + 1] if k > 0 else order[:, :0], dtype=np.int64)
+    sym = instance.distance_rule != "EXPLICIT" or bool(np.array_equal(dist, dist.T))
+    near = nearest(dist, n - 1 if n - 1 <= FULL_NEIGHBOURHOOD else NEIGHBOURS)
+    near_ptr = np.arange(n + 1, dtype=np.int64) * near.shape[1]
+    rev_ptr, rev_idx = _transpose(near_ptr, near.ravel(), n)
+    return rk.Data(dist, sym, cand, is_cand, near, rev_ptr, rev_idx, cov_ptr, cov_idx,
+                   by_ptr, by_idx, packets)
 
 
 def local_optimum(instance: Instance, problem: Problem, budget: float,
                   route: Sequence[int]) -> list[int]:
     """``route`` (indices, start to end) dropped to the budget, then locally optimal.
 
-    Stops with the smallest loss / saving ratio go first; then 2-opt, Or-opt, insertion
-    and 1-1 exchanges run while the value grows (:func:`route_kernels.polish_route`).
+    Stops with the smallest loss / saving ratio go first; then 2-opt, Or-opt, exchanges
+    and insertion run while the value grows (:func:`route_kernels.polish`).
     The exact cut loop uses it to repair a MIP solution's depot cycle.
     """
-    dist, cand, cov_ptr, cov_idx, packets = _kernel_data(instance, problem)
+    data = kernel_data(instance, problem)
     arr = np.zeros(instance.size + 2, dtype=np.int64)
     arr[:len(route)] = route
-    k = rk.polish_route(arr, len(route), budget_cap(budget), dist, cand, cov_ptr, cov_idx,
-                        packets)
+    st = rk.new_state(data, int(route[0]), int(route[-1]))
+    k = rk.polish(data, st, arr, len(route), budget_cap(budget))
     return [int(v) for v in arr[:k]]
 
 
 def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
               iterations: int = 2000, time_limit: float | None = None,
               start: Sequence[int] | None = None, max_stale: int = 2000,
-              threshold: float = 0.05, tabu: float = 0.5) -> list[int]:
+              threshold: float = 0.05, accept_stops: float = 2.5, tabu: float = 0.5,
+              ruin_max: int = rk.RUIN_MAX) -> list[int]:
     """Best route (indices, start to end) found by the iterated local search.
 
     Starts from ``start`` (default: Greedy 2's route), polished. Each iteration ruins a
@@ -84,8 +124,7 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     seed = check_seed(seed)
     time_limit = check_time_limit(time_limit)
     t_end = None if time_limit is None else time.perf_counter() + time_limit
-    dist, cand, cov_ptr, cov_idx, packets = _kernel_data(instance, problem)
-    near = _nearest(dist)
+    data = kernel_data(instance, problem)
     cap = budget_cap(budget)
     if start is None:
         start = greedy2_route(instance, problem, budget) + [instance.end]
@@ -95,8 +134,9 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     best[:len(start)] = start
     best_k = len(start)
     rk.seed_rng(seed)
+    st = rk.new_state(data, start[0], start[-1])
     cur = best.copy()
-    cur_k = rk.polish_route(cur, best_k, cap, dist, cand, cov_ptr, cov_idx, packets)
+    cur_k = rk.polish(data, st, cur, best_k, cap)
     polished = list(cur[:cur_k])
     if (route_value(instance, problem, polished), -route_length(instance, polished)
             ) > (route_value(instance, problem, start), -route_length(instance, start)):
@@ -109,9 +149,9 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
         if t_end is not None and t > t_end:
             break
         step = min(chunk, iterations - done)
-        cur_k, best_k, stale = rk.ils_chunk(cur, cur_k, best, best_k, step, stale, cap, dist,
-                                            cand, near, cov_ptr, cov_idx, packets, max_stale,
-                                            threshold, tabu)
+        cur_k, best_k, stale = rk.ils_chunk(data, st, cur, cur_k, best, best_k, step, stale,
+                                            cap, max_stale, threshold, accept_stops, tabu,
+                                            ruin_max)
         done += step
         if time_limit is not None:
             per = (time.perf_counter() - t) / step

@@ -5,7 +5,8 @@ import pytest
 
 from dcr_opt import generate, solve
 from dcr_opt.heuristics import route_kernels as rk
-from dcr_opt.heuristics.ils import _kernel_data, local_optimum
+from dcr_opt.heuristics.common import collects
+from dcr_opt.heuristics.ils import kernel_data, local_optimum, nearest
 from dcr_opt.solution import Problem, budget_cap, evaluate, route_length, route_value
 
 
@@ -33,17 +34,104 @@ def test_two_opt_leaves_no_improving_reversal(seed):
             assert delta >= -1e-7
 
 
+def _state(inst, problem, route):
+    data = kernel_data(inst, problem)
+    st = rk.new_state(data, inst.start, inst.end)
+    rk.load_route(data, st, route, len(route))
+    return data, st
+
+
+def _check_state(inst, problem, data, st):
+    """Everything the state keeps incrementally, recomputed from its route."""
+    k = int(st.meta[rk.K])
+    route = [int(v) for v in st.route[:k]]
+    assert route[0] == inst.start and route[-1] == inst.end
+    assert len(set(route[1:-1])) == k - 2
+    assert st.fmeta[rk.VAL] == route_value(inst, problem, route)
+    assert st.fmeta[rk.LEN] == pytest.approx(route_length(inst, route), abs=1e-6)
+    pos = np.full(inst.size, -1)
+    pos[route[1:-1]] = np.arange(1, k - 1)
+    assert np.array_equal(st.pos, pos)
+    cover = collects(inst, problem)
+    cnt = cover[route[:-1] if inst.end == inst.start else route].sum(axis=0)
+    assert np.array_equal(st.cnt, cnt)
+    gain = (cover & (cnt == 0)[None, :]).astype(float) @ inst.packets.astype(float)
+    assert np.allclose(st.gain[data.cand], gain[data.cand])
+
+
+@pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
+@pytest.mark.parametrize("seed", range(3))
+def test_granular_moves_keep_the_state_exact(problem, seed):
+    """Each move (2-opt, Or-opt, exchange, insertion, removal, reload) leaves positions,
+    counts, gains, length and value equal to a recomputation from the route."""
+    inst = generate(60, 1000, 1000, seed=seed, transmission_range=120)
+    rng = np.random.default_rng(seed)
+    route = _random_route(inst, rng, 30)
+    data, st = _state(inst, problem, route)
+    _check_state(inst, problem, data, st)
+    cap = 0.8 * route_length(inst, list(route))
+    rk.queue_all(st)
+    rk.improve(data, st, 1e12, False)  # 2-opt and Or-opt only
+    _check_state(inst, problem, data, st)
+    assert st.fmeta[rk.LEN] <= route_length(inst, list(route)) + 1e-9
+    rk.drop_to(data, st, cap)
+    _check_state(inst, problem, data, st)
+    assert st.fmeta[rk.LEN] <= cap
+    rk.queue_all(st)
+    rk.improve(data, st, cap, True)  # with exchanges
+    _check_state(inst, problem, data, st)
+    rk.fill(data, st, cap, 0.3, 2.0)
+    _check_state(inst, problem, data, st)
+    assert st.fmeta[rk.LEN] <= cap + 1e-9
+    other = _random_route(inst, rng, 10)
+    rk.load_route(data, st, other, len(other))
+    _check_state(inst, problem, data, st)
+    rk.seed_rng(seed)
+    best = np.zeros(inst.size + 2, dtype=np.int64)
+    best[:len(other)] = other
+    cur = best.copy()
+    k_cur, k_best, _ = rk.ils_chunk(data, st, cur, len(other), best, len(other), 30, 0, cap,
+                                    10, 0.05, 2.5, 0.5, rk.RUIN_MAX)
+    _check_state(inst, problem, data, st)
+    for arr, kk in ((cur, k_cur), (best, k_best)):
+        r = [int(v) for v in arr[:kk]]
+        assert len(set(r[1:-1])) == kk - 2 and route_length(inst, r) <= cap + 1e-9
+
+
 @pytest.mark.parametrize("seed", range(4))
-def test_or_opt_keeps_the_nodes_and_never_lengthens(seed):
-    inst = generate(30, 1000, 1000, seed=seed)
-    rng = np.random.default_rng(10 + seed)
-    route = _random_route(inst, rng, 25)
-    before = route.copy()
-    changed = rk.or_opt(route, len(route), inst.dist, 3)
-    assert route[0] == before[0] and route[-1] == before[-1]
-    assert sorted(route) == sorted(before)
-    after, orig = route_length(inst, list(route)), route_length(inst, list(before))
-    assert after <= orig + 1e-9 and (after < orig - 1e-9) == changed
+def test_granular_local_optimum_has_no_improving_move_in_the_full_neighbourhood(seed):
+    """Below FULL_NEIGHBOURHOOD nodes the neighbour lists are complete, so after
+    :func:`improve` no 2-opt reversal and no single-stop move shortens the route."""
+    inst = generate(40, 1000, 1000, seed=seed)
+    route = _random_route(inst, np.random.default_rng(seed), 30)
+    data, st = _state(inst, Problem.TSP, route)
+    rk.queue_all(st)
+    rk.improve(data, st, 1e12, False)
+    k = int(st.meta[rk.K])
+    r = st.route[:k].copy()
+    d = inst.dist
+    assert sorted(r) == sorted(route)
+    for i in range(k - 3):
+        for j in range(i + 2, k - 1):
+            delta = (d[r[i], r[j]] + d[r[i + 1], r[j + 1]]
+                     - d[r[i], r[i + 1]] - d[r[j], r[j + 1]])
+            assert delta >= -1e-7
+    for i in range(1, k - 1):
+        saving = d[r[i - 1], r[i]] + d[r[i], r[i + 1]] - d[r[i - 1], r[i + 1]]
+        for j in range(k - 1):
+            if j in (i - 1, i):
+                continue
+            assert d[r[j], r[i]] + d[r[i], r[j + 1]] - d[r[j], r[j + 1]] >= saving - 1e-7
+
+
+def test_neighbour_lists_are_the_nearest_nodes():
+    inst = generate(300, 1000, 1000, seed=2)
+    near = nearest(inst.dist, 12)
+    d = inst.dist
+    for u in range(0, inst.size, 7):
+        others = np.delete(np.arange(inst.size), u)
+        expect = others[np.lexsort((others, d[u, others]))][:12]
+        assert np.array_equal(near[u], expect)
 
 
 @pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
@@ -59,14 +147,12 @@ def test_local_optimum_repairs_an_over_budget_route(problem):
 
 def test_kernel_value_counts_each_sensor_once():
     inst = generate(40, 1000, 1000, seed=5, transmission_range=250)
-    dist, cand, cov_ptr, cov_idx, packets = _kernel_data(inst, Problem.CSP)
     rng = np.random.default_rng(0)
+    data, st = _state(inst, Problem.CSP, _random_route(inst, rng, 2))
     for size in (3, 8, 15):
         route = _random_route(inst, rng, size)
-        inroute = np.zeros(inst.size, dtype=np.bool_)
-        cnt = np.zeros(inst.size, dtype=np.int64)
-        value = rk.load(route, len(route), inroute, cnt, cov_ptr, cov_idx, packets)
-        assert value == route_value(inst, Problem.CSP, list(route))
+        rk.load_route(data, st, route, len(route))
+        assert st.fmeta[rk.VAL] == route_value(inst, Problem.CSP, list(route))
 
 
 def test_marl_local_search_never_worse():
