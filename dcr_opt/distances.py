@@ -1,7 +1,10 @@
 """Distance rules: real Euclidean and the TSPLIB rules used by library instances.
 
-All functions take an ``(N, 2)`` coordinate array and return a dense ``(N, N)``
-float matrix, computed with numpy broadcasting (no Python loops over pairs).
+Each rule maps two coordinate arrays, ``(M, 2)`` and ``(N, 2)``, to the ``(M, N)`` float
+matrix of their distances, with numpy broadcasting; :func:`matrix` fills the dense
+``(N, N)`` matrix of one instance a block of :data:`ROW_BLOCK` rows at a time, so the
+temporaries stay O(N * block) (a 7397-node instance needs its 438 MB matrix, not 2 GB of
+broadcast intermediates).
 
 References
 ----------
@@ -26,55 +29,60 @@ def _nint(a: np.ndarray) -> np.ndarray:
     return np.floor(a + 0.5)
 
 
-def _euclid(xy: np.ndarray) -> np.ndarray:
-    diff = xy[:, None, :] - xy[None, :, :]
-    return np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+#: Rows of a distance matrix computed at a time by :func:`matrix`.
+ROW_BLOCK = 256
 
 
-def euclidean(xy: np.ndarray) -> np.ndarray:
+def _squares(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    diff = a[:, None, :] - b[None, :, :]
+    return np.einsum("ijk,ijk->ij", diff, diff)
+
+
+def euclidean(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Real (unrounded) Euclidean distances."""
-    return _euclid(xy)
+    return np.sqrt(_squares(a, b))
 
 
-def euc_2d(xy: np.ndarray) -> np.ndarray:
+def euc_2d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """TSPLIB ``EUC_2D``: Euclidean distance rounded to the nearest integer."""
-    return _nint(_euclid(xy))
+    return _nint(euclidean(a, b))
 
 
-def ceil_2d(xy: np.ndarray) -> np.ndarray:
+def ceil_2d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """TSPLIB ``CEIL_2D``: Euclidean distance rounded up."""
-    return np.ceil(_euclid(xy))
+    return np.ceil(euclidean(a, b))
 
 
-def att(xy: np.ndarray) -> np.ndarray:
+def att(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """TSPLIB ``ATT`` pseudo-Euclidean distance."""
-    diff = xy[:, None, :] - xy[None, :, :]
-    r = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff) / 10.0)
+    r = np.sqrt(_squares(a, b) / 10.0)
     t = _nint(r)
     return np.where(t < r, t + 1.0, t)
 
 
-def geo(xy: np.ndarray) -> np.ndarray:
+def _radians(xy: np.ndarray) -> np.ndarray:
+    deg = np.trunc(xy)
+    minutes = xy - deg
+    return _GEO_PI * (deg + 5.0 * minutes / 3.0) / 180.0
+
+
+def geo(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """TSPLIB ``GEO``: great-circle distance on the TSPLIB sphere, coordinates DDD.MM.
 
     The degree part is truncated (``(int) x``), as in TSPLIB's reference code and
-    Concorde; the 1995 document's ``nint`` is a known misprint.
+    Concorde; the 1995 document's ``nint`` is a known misprint. The formula gives 1 for a
+    point and itself; :func:`matrix` sets the diagonal to 0.
     """
-    deg = np.trunc(xy)
-    minutes = xy - deg
-    rad = _GEO_PI * (deg + 5.0 * minutes / 3.0) / 180.0
-    lat, lon = rad[:, 0], rad[:, 1]
-    q1 = np.cos(lon[:, None] - lon[None, :])
-    q2 = np.cos(lat[:, None] - lat[None, :])
-    q3 = np.cos(lat[:, None] + lat[None, :])
+    ra, rb = _radians(a), _radians(b)
+    q1 = np.cos(ra[:, None, 1] - rb[None, :, 1])
+    q2 = np.cos(ra[:, None, 0] - rb[None, :, 0])
+    q3 = np.cos(ra[:, None, 0] + rb[None, :, 0])
     arg = np.clip(0.5 * ((1.0 + q1) * q2 - (1.0 - q1) * q3), -1.0, 1.0)
-    d = np.floor(_GEO_RRR * np.arccos(arg) + 1.0)
-    np.fill_diagonal(d, 0.0)
-    return d
+    return np.floor(_GEO_RRR * np.arccos(arg) + 1.0)
 
 
 #: Rules computed from coordinates, by name. ``EXPLICIT`` matrices come from files.
-RULES: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+RULES: dict[str, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
     "euclidean": euclidean,
     "EUC_2D": euc_2d,
     "CEIL_2D": ceil_2d,
@@ -91,4 +99,12 @@ def matrix(rule: str, xy: np.ndarray) -> np.ndarray:
         known = ", ".join(sorted(RULES))
         msg = f"unsupported distance rule {rule!r} (known: {known}, EXPLICIT)"
         raise FormatError(msg) from None
-    return fn(np.asarray(xy, dtype=float))
+    xy = np.asarray(xy, dtype=float)
+    n = xy.shape[0]
+    out = np.empty((n, n))
+    for lo in range(0, n, ROW_BLOCK):
+        block = out[lo:lo + ROW_BLOCK]
+        block[:] = fn(xy[lo:lo + ROW_BLOCK], xy)
+        rows = np.arange(block.shape[0])
+        block[rows, lo + rows] = 0.0  # a location and itself
+    return out

@@ -3,33 +3,12 @@
 A route is an int64 array ``route[:k]`` (start first, end last). What a route collects
 is tracked by ``cnt[j]``, the number of its stops that collect location ``j`` (BC-TSP: a
 stop collects itself; BC-CSP: every sensor within ``Tr``), given as a CSR matrix
-``cov_ptr, cov_idx`` and its transpose ``by_ptr, by_idx`` (who collects ``j``). A
-candidate ``u`` adds ``gain[u]``, the packets of its locations with ``cnt == 0``, kept up
-to date as stops come and go, and a stop ``v`` loses those with ``cnt == 1``, so nothing
-is ever counted twice.
-
-The search is granular: every move of a node ``a`` is tried only against the ``K``
-nearest nodes of ``a`` (``near``), and positions (``pos``) make a move's evaluation O(1):
-
-* 2-opt: the reversals that make ``a`` adjacent to a neighbour (symmetric distances);
-* Or-opt: a segment of 1-3 stops starting at ``a`` moved next to a neighbour of its
-  first or last stop, either orientation;
-* exchange: stop ``a`` swapped for an unvisited neighbour that collects more, in place
-  or at the neighbour's own cheapest position;
-* insertion: each candidate's cheapest position among the edges next to its neighbours
-  and the two end edges, cached and recomputed only when an edge it looks at changed
-  (``touched`` nodes mark their reverse neighbours ``dirty``).
-
-Moves are driven by a queue of touched nodes (don't-look bits): after a ruin only the
-nodes whose edges changed are examined again, so an iteration costs what the ruin
-touched, plus one O(n) pass per insertion over the cached insertion costs.
-Everything a kernel needs of the instance is a :data:`Data`; the mutable search state
-is a :data:`State`. With ``K >= n - 1`` the neighbourhoods are the full ones.
+``cov_ptr, cov_idx``. A candidate stop ``u`` adds the packets of the locations it
+collects with ``cnt == 0`` and a stop ``v`` loses those with ``cnt == 1``, so nothing is
+ever counted twice. The loop itself is written out in :func:`ils_chunk`.
 """
 
 from __future__ import annotations
-
-from collections import namedtuple
 
 import numpy as np
 
@@ -37,7 +16,7 @@ from dcr_opt.compiled import jit
 
 EPS = 1e-9
 
-#: Local search rounds at most (moves to a local optimum, then insertion), while value grows.
+#: Local search rounds at most (2-opt, Or-opt, fill, exchange), while the value grows.
 POLISH_ROUNDS = 50
 #: Or-opt moves segments of up to this many stops.
 OR_OPT_SEGMENT = 3
@@ -45,731 +24,12 @@ OR_OPT_SEGMENT = 3
 #: stops (< 0.4), the stops nearest a random stop (< 0.6), over-fill with random nodes
 #: (< 0.8), over-fill with a node and its neighbours (the rest).
 RUIN_SEGMENT, RUIN_RANDOM, RUIN_SPATIAL, RUIN_OVERFILL = 0.2, 0.4, 0.6, 0.8
-#: A removal ruin takes ``RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * U(0, 1)`` of the stops ...
+#: A removal ruin takes ``RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * U(0, 1)`` of the stops.
 RUIN_SHARE_MIN, RUIN_SHARE_SPREAD = 0.1, 0.4
-#: ... and at most this many, however long the route: a ruin stays local at scale.
-RUIN_MAX = 60
 #: Recreate: every insertion ratio times ``U(1 - RECREATE_NOISE, 1 + RECREATE_NOISE)``.
 RECREATE_NOISE = 0.3
 #: Recreate ranks by ``gain / extra`` with this probability, else by ``gain**2 / extra``.
 LINEAR_RATIO_SHARE = 0.5
-
-#: The instance as the kernels see it: dense distances (``sym``: symmetric), candidate
-#: stops (``cand``, ``is_cand``), ``near[u]`` (``K`` nearest nodes) and its transpose
-#: ``rev_ptr, rev_idx``, coverage CSR ``cov_*`` and its transpose ``by_*``, packets.
-Data = namedtuple("Data", ["dist", "sym", "cand", "is_cand", "near", "rev_ptr", "rev_idx",
-                           "cov_ptr", "cov_idx", "by_ptr", "by_idx", "packets"])
-
-#: Search state: ``route[:meta[K]]``, length and value (``fmeta``), stop positions
-#: (``pos``, -1 for non-stops and the two ends), ``inroute``, ``cnt``, ``gain``, the
-#: insertion cache (``ext`` over edge ``ea -> eb``, ``dirty``), the touched list and
-#: queue, ``blocked`` (tabu), per-candidate ``noise`` and two scratch masks.
-State = namedtuple("State", ["route", "meta", "fmeta", "pos", "inroute", "cnt", "gain", "ext",
-                             "ea", "eb", "dirty", "touched", "tmark", "queue", "inq",
-                             "blocked", "noise", "mark", "buf"])
-
-K, NT, QH, QN = 0, 1, 2, 3  # meta: route size, touched count, queue head, queue count
-LEN, VAL = 0, 1  # fmeta: route length, route value
-
-
-def new_state(data: Data, start: int, end: int) -> State:
-    """A state holding the route ``start -> end`` (what the two ends collect counted)."""
-    n = data.dist.shape[0]
-    st = State(route=np.zeros(n + 2, dtype=np.int64), meta=np.zeros(4, dtype=np.int64),
-               fmeta=np.zeros(2), pos=np.full(n, -1, dtype=np.int64),
-               inroute=np.zeros(n, dtype=np.bool_), cnt=np.zeros(n, dtype=np.int64),
-               gain=np.zeros(n), ext=np.zeros(n), ea=np.zeros(n, dtype=np.int64),
-               eb=np.zeros(n, dtype=np.int64), dirty=np.ones(n, dtype=np.bool_),
-               touched=np.zeros(n, dtype=np.int64), tmark=np.zeros(n, dtype=np.bool_),
-               queue=np.zeros(n, dtype=np.int64), inq=np.zeros(n, dtype=np.bool_),
-               blocked=np.zeros(n, dtype=np.bool_), noise=np.ones(n),
-               mark=np.zeros(n, dtype=np.bool_),
-               buf=np.zeros(max(OR_OPT_SEGMENT, n + 2), dtype=np.int64))
-    init_state(data, st, start, end)
-    return st
-
-
-# ---------------------------------------------------------------- state bookkeeping
-
-
-@jit
-def init_state(D, st, start, end):
-    """Route ``start -> end``; gains of every node with nothing collected but the ends."""
-    n = D.dist.shape[0]
-    for u in range(n):
-        g = 0.0
-        for a in range(D.cov_ptr[u], D.cov_ptr[u + 1]):
-            g += D.packets[D.cov_idx[a]]
-        st.gain[u] = g
-    st.route[0] = start
-    st.route[1] = end
-    st.meta[:] = 0
-    st.meta[K] = 2
-    st.inroute[start] = True
-    st.inroute[end] = True
-    st.fmeta[LEN] = D.dist[start, end]
-    st.fmeta[VAL] = add_cover(D, st, start, 1)
-    if end != start:
-        st.fmeta[VAL] += add_cover(D, st, end, 1)
-
-
-@jit
-def add_cover(D, st, u, sign):
-    """Count stop ``u`` in (``sign = 1``) or out (``-1``); keep ``gain`` exact; return the
-    change in value."""
-    delta = 0.0
-    for a in range(D.cov_ptr[u], D.cov_ptr[u + 1]):
-        j = D.cov_idx[a]
-        if sign > 0:
-            if st.cnt[j] == 0:
-                delta += D.packets[j]
-                for b in range(D.by_ptr[j], D.by_ptr[j + 1]):
-                    st.gain[D.by_idx[b]] -= D.packets[j]
-            st.cnt[j] += 1
-        else:
-            st.cnt[j] -= 1
-            if st.cnt[j] == 0:
-                delta -= D.packets[j]
-                for b in range(D.by_ptr[j], D.by_ptr[j + 1]):
-                    st.gain[D.by_idx[b]] += D.packets[j]
-    return delta
-
-
-@jit
-def loss_of(D, st, v):
-    """What removing stop ``v`` would lose (its locations only it collects)."""
-    g = 0.0
-    for a in range(D.cov_ptr[v], D.cov_ptr[v + 1]):
-        j = D.cov_idx[a]
-        if st.cnt[j] == 1:
-            g += D.packets[j]
-    return g
-
-
-@jit
-def touch(st, v):
-    """Note that an edge at ``v`` changed: its reverse neighbours' insertion caches go stale
-    (at the next :func:`flush`) and ``v`` is queued for the local search."""
-    if not st.tmark[v]:
-        st.tmark[v] = True
-        st.touched[st.meta[NT]] = v
-        st.meta[NT] += 1
-    if not st.inq[v]:
-        st.inq[v] = True
-        n = st.queue.shape[0]
-        st.queue[(st.meta[QH] + st.meta[QN]) % n] = v
-        st.meta[QN] += 1
-
-
-@jit
-def pop(st):
-    """Next queued node, or -1."""
-    if st.meta[QN] == 0:
-        return -1
-    v = st.queue[st.meta[QH]]
-    st.meta[QH] = (st.meta[QH] + 1) % st.queue.shape[0]
-    st.meta[QN] -= 1
-    st.inq[v] = False
-    return v
-
-
-@jit
-def clear_queue(st):
-    while pop(st) >= 0:
-        pass
-
-
-@jit
-def flush(D, st):
-    """Mark dirty the cached insertions of every node that has a touched node as neighbour."""
-    for t in range(st.meta[NT]):
-        v = st.touched[t]
-        st.tmark[v] = False
-        for a in range(D.rev_ptr[v], D.rev_ptr[v + 1]):
-            st.dirty[D.rev_idx[a]] = True
-    st.meta[NT] = 0
-
-
-@jit
-def position(st, v):
-    """Position of ``v`` in the route: a stop's, 0 for the start, ``k - 1`` for a distinct
-    end, -1 when it is not in the route."""
-    if v == st.route[0]:
-        return 0
-    k = st.meta[K]
-    if v == st.route[k - 1]:
-        return k - 1
-    return st.pos[v]
-
-
-@jit
-def other_end(st, v):
-    """``k - 1`` when ``v`` is the depot of a closed tour (it is also at the end), else -1."""
-    k = st.meta[K]
-    if v == st.route[0] and v == st.route[k - 1]:
-        return k - 1
-    return -1
-
-
-@jit
-def route_length_of(D, st):
-    r = st.route
-    total = 0.0
-    for i in range(st.meta[K] - 1):
-        total += D.dist[r[i], r[i + 1]]
-    return total
-
-
-# ---------------------------------------------------------------- primitives
-
-
-@jit
-def insert(D, st, p, u):
-    """Make ``u`` a stop after position ``p``."""
-    r = st.route
-    k = st.meta[K]
-    a, b = r[p], r[p + 1]
-    st.fmeta[LEN] += D.dist[a, u] + D.dist[u, b] - D.dist[a, b]
-    for s in range(k, p + 1, -1):
-        r[s] = r[s - 1]
-    r[p + 1] = u
-    k += 1
-    st.meta[K] = k
-    for s in range(p + 1, k - 1):
-        st.pos[r[s]] = s
-    st.inroute[u] = True
-    st.fmeta[VAL] += add_cover(D, st, u, 1)
-    touch(st, a)
-    touch(st, u)
-    touch(st, b)
-
-
-@jit
-def remove(D, st, p):
-    """Remove the stop at position ``p``; return it."""
-    r = st.route
-    k = st.meta[K]
-    v, a, b = r[p], r[p - 1], r[p + 1]
-    st.fmeta[LEN] -= D.dist[a, v] + D.dist[v, b] - D.dist[a, b]
-    for s in range(p, k - 1):
-        r[s] = r[s + 1]
-    k -= 1
-    st.meta[K] = k
-    for s in range(p, k - 1):
-        st.pos[r[s]] = s
-    st.pos[v] = -1
-    st.inroute[v] = False
-    st.dirty[v] = True
-    st.fmeta[VAL] += add_cover(D, st, v, -1)
-    touch(st, a)
-    touch(st, v)
-    touch(st, b)
-    return v
-
-
-@jit
-def reverse(st, i, j):
-    """Reverse ``route[i..j]`` (stops only); the caller accounts for the length."""
-    r = st.route
-    touch(st, r[i - 1])
-    touch(st, r[i])
-    touch(st, r[j])
-    touch(st, r[j + 1])
-    lo, hi = i, j
-    while lo < hi:
-        r[lo], r[hi] = r[hi], r[lo]
-        lo += 1
-        hi -= 1
-    for s in range(i, j + 1):
-        st.pos[r[s]] = s
-
-
-@jit
-def move_segment(st, i, seg, j, flip):
-    """Move ``route[i:i+seg]`` between ``route[j]`` and ``route[j+1]`` (``j`` outside
-    ``[i-1, i+seg-1]``), reversed when ``flip``; the caller accounts for the length."""
-    r = st.route
-    touch(st, r[i - 1])
-    touch(st, r[i])
-    touch(st, r[i + seg - 1])
-    touch(st, r[i + seg])
-    touch(st, r[j])
-    touch(st, r[j + 1])
-    for s in range(seg):
-        st.buf[s] = r[i + seg - 1 - s] if flip else r[i + s]
-    if j >= i + seg:
-        for s in range(i, j - seg + 1):
-            r[s] = r[s + seg]
-        dst, lo, hi = j - seg + 1, i, j
-    else:
-        for s in range(i + seg - 1, j + seg, -1):
-            r[s] = r[s - seg]
-        dst, lo, hi = j + 1, j + 1, i + seg - 1
-    for s in range(seg):
-        r[dst + s] = st.buf[s]
-    for s in range(lo, hi + 1):
-        st.pos[r[s]] = s
-
-
-# ---------------------------------------------------------------- insertion costs
-
-
-@jit
-def edge_extra(D, st, u, p):
-    """Extra length of ``u`` between ``route[p]`` and ``route[p + 1]``."""
-    a, b = st.route[p], st.route[p + 1]
-    return D.dist[a, u] + D.dist[u, b] - D.dist[a, b]
-
-
-@jit
-def best_insertion(D, st, u, skip):
-    """Cheapest insertion of ``u`` over the two end edges and the edges at its neighbours
-    that are stops; edges at stop ``skip`` (or none, -1) are left out. ``(extra, p)``."""
-    r = st.route
-    k = st.meta[K]
-    best, bp = np.inf, -1
-    for p in (0, k - 2):
-        if r[p] == skip or r[p + 1] == skip:
-            continue
-        e = edge_extra(D, st, u, p)
-        if e < best:
-            best, bp = e, p
-    for a in range(D.near.shape[1]):
-        w = D.near[u, a]
-        pw = st.pos[w]
-        if pw < 1 or w == skip:
-            continue
-        for p in (pw - 1, pw):
-            if r[p] == skip or r[p + 1] == skip:
-                continue
-            e = edge_extra(D, st, u, p)
-            if e < best:
-                best, bp = e, p
-    return best, bp
-
-
-@jit
-def insertion(D, st, u):
-    """:func:`best_insertion` of ``u``, from the cache while its edge and neighbours hold."""
-    r = st.route
-    k = st.meta[K]
-    if not st.dirty[u]:
-        a = st.ea[u]
-        pa = 0 if a == r[0] else st.pos[a]
-        if pa >= 0 and pa + 1 < k and r[pa + 1] == st.eb[u]:
-            best, bp = st.ext[u], pa
-            for p in (0, k - 2):  # the end edges are not watched: look at them each time
-                e = edge_extra(D, st, u, p)
-                if e < best:
-                    best, bp = e, p
-            return best, bp
-    best, bp = best_insertion(D, st, u, -1)
-    st.dirty[u] = False
-    st.ext[u] = best
-    st.ea[u] = r[bp]
-    st.eb[u] = r[bp + 1]
-    return best, bp
-
-
-# ---------------------------------------------------------------- moves
-
-
-@jit
-def two_opt_node(D, st, a):
-    """Best 2-opt reversal that makes ``a`` adjacent to one of its neighbours; apply it if
-    it shortens the route. Returns whether it did."""
-    r = st.route
-    k = st.meta[K]
-    best, bi, bj = -EPS, -1, -1
-    for pa in (position(st, a), other_end(st, a)):
-        if pa < 0:
-            continue
-        for t in range(D.near.shape[1]):
-            c = D.near[a, t]
-            for pc in (position(st, c), other_end(st, c)):
-                if pc < 0:
-                    continue
-                lo, hi = min(pa, pc), max(pa, pc)
-                if hi < lo + 2:
-                    continue
-                x, y = r[lo], r[hi]
-                if hi <= k - 2:  # edges (lo, lo+1), (hi, hi+1) -> (lo, hi), (lo+1, hi+1)
-                    d = (D.dist[x, y] + D.dist[r[lo + 1], r[hi + 1]]
-                         - D.dist[x, r[lo + 1]] - D.dist[y, r[hi + 1]])
-                    if d < best:
-                        best, bi, bj = d, lo + 1, hi
-                if lo >= 1:  # edges (lo-1, lo), (hi-1, hi) -> (lo-1, hi-1), (lo, hi)
-                    d = (D.dist[r[lo - 1], r[hi - 1]] + D.dist[x, y]
-                         - D.dist[r[lo - 1], x] - D.dist[r[hi - 1], y])
-                    if d < best:
-                        best, bi, bj = d, lo, hi - 1
-    if bi < 0:
-        return False
-    reverse(st, bi, bj)
-    st.fmeta[LEN] += best
-    return True
-
-
-@jit
-def or_opt_node(D, st, a):
-    """Best Or-opt move of a segment of 1..OR_OPT_SEGMENT stops starting at stop ``a``,
-    next to a neighbour of its first or last stop; apply it if it shortens the route."""
-    r = st.route
-    k = st.meta[K]
-    i = st.pos[a]
-    if i < 1:
-        return False
-    best, bl, bj, bflip = -EPS, 0, -1, False
-    for seg in range(1, OR_OPT_SEGMENT + 1):
-        if i + seg - 1 > k - 2:
-            break
-        f, e = r[i], r[i + seg - 1]
-        p, q = r[i - 1], r[i + seg]
-        saving = D.dist[p, f] + D.dist[e, q] - D.dist[p, q]
-        internal = 0.0  # extra length of the reversed segment (0 when distances are symmetric)
-        if not D.sym:
-            for s in range(i, i + seg - 1):
-                internal += D.dist[r[s + 1], r[s]] - D.dist[r[s], r[s + 1]]
-        for end in range(2 if seg > 1 else 1):
-            src = f if end == 0 else e
-            for t in range(D.near.shape[1]):
-                c = D.near[src, t]
-                for pc in (position(st, c), other_end(st, c)):
-                    if pc < 0:
-                        continue
-                    for j in (pc - 1, pc):
-                        if j < 0 or j > k - 2 or (j >= i - 1 and j <= i + seg - 1):
-                            continue
-                        x, y = r[j], r[j + 1]
-                        base = D.dist[x, y]
-                        fwd = D.dist[x, f] + D.dist[e, y] - base - saving
-                        rev = D.dist[x, e] + D.dist[f, y] - base + internal - saving
-                        if fwd < best:
-                            best, bl, bj, bflip = fwd, seg, j, False
-                        if rev < best:
-                            best, bl, bj, bflip = rev, seg, j, True
-    if bj < 0:
-        return False
-    move_segment(st, i, bl, bj, bflip)
-    st.fmeta[LEN] += best
-    return True
-
-
-@jit
-def exchange_node(D, st, v, cap):
-    """Swap stop ``v`` for the unvisited neighbour that adds the most value (then the
-    shortest), in ``v``'s place or at the neighbour's cheapest position, within ``cap``.
-    Returns the value added (0 when no exchange helps)."""
-    r = st.route
-    p = st.pos[v]
-    if p < 1:
-        return 0.0
-    a, b = r[p - 1], r[p + 1]
-    saving = D.dist[a, v] + D.dist[v, b] - D.dist[a, b]
-    loss = loss_of(D, st, v)
-    for t in range(D.cov_ptr[v], D.cov_ptr[v + 1]):  # what only v collects
-        j = D.cov_idx[t]
-        st.mark[j] = st.cnt[j] == 1
-    flush(D, st)
-    base = st.fmeta[LEN] - saving
-    best_g, best_len, best_u, best_p = loss + EPS, np.inf, -1, -1
-    for t in range(D.near.shape[1]):
-        u = D.near[v, t]
-        if not D.is_cand[u] or st.inroute[u] or st.blocked[u]:
-            continue
-        g = st.gain[u]
-        for s in range(D.cov_ptr[u], D.cov_ptr[u + 1]):
-            if st.mark[D.cov_idx[s]]:
-                g += D.packets[D.cov_idx[s]]
-        if g < best_g:
-            continue
-        here = D.dist[a, u] + D.dist[u, b] - D.dist[a, b]
-        extra, q = insertion(D, st, u)
-        if r[q] == v or r[q + 1] == v:
-            extra, q = best_insertion(D, st, u, v)
-        if here <= extra:
-            extra, q = here, -1
-        if base + extra > cap:
-            continue
-        if g > best_g or base + extra < best_len:
-            best_g, best_len, best_u, best_p = g, base + extra, u, q
-    for t in range(D.cov_ptr[v], D.cov_ptr[v + 1]):
-        st.mark[D.cov_idx[t]] = False
-    if best_u < 0:
-        return 0.0
-    before = st.fmeta[VAL]
-    remove(D, st, p)
-    # best_p is a position before v left: shift it (edges at v were never candidates)
-    q = p - 1 if best_p < 0 else (best_p if best_p < p else best_p - 1)
-    insert(D, st, q, best_u)
-    return st.fmeta[VAL] - before
-
-
-@jit
-def improve(D, st, cap, exchanges):
-    """Granular local search from the queued nodes until none of them has an improving
-    2-opt, Or-opt or (``exchanges``) exchange move. Returns the value added."""
-    added = 0.0
-    while True:
-        v = pop(st)
-        if v < 0:
-            break
-        if not st.inroute[v]:
-            continue
-        if D.sym and two_opt_node(D, st, v):
-            continue
-        if or_opt_node(D, st, v):
-            continue
-        if exchanges and st.fmeta[LEN] <= cap:
-            added += exchange_node(D, st, v, cap)
-    return added
-
-
-@jit
-def fill(D, st, cap, noise, power):
-    """Insert by best ``gain**power / extra`` (times a per-candidate ``U(1-noise, 1+noise)``
-    drawn once per call) while something fits. Returns the value added."""
-    if noise > 0.0:
-        for u in D.cand:
-            st.noise[u] = 1.0 + noise * (2.0 * np.random.random() - 1.0)
-    added = 0.0
-    while True:
-        flush(D, st)
-        best_r, best_u, best_p = -1.0, -1, -1
-        length = st.fmeta[LEN]
-        for u in D.cand:
-            if st.inroute[u] or st.blocked[u]:
-                continue
-            g = st.gain[u]
-            if g <= 0.0:
-                continue
-            extra, p = insertion(D, st, u)
-            if length + extra > cap:
-                continue
-            ratio = g ** power / max(extra, EPS)
-            if noise > 0.0:
-                ratio *= st.noise[u]
-            if ratio > best_r:
-                best_r, best_u, best_p = ratio, u, p
-        if best_u < 0:
-            break
-        before = st.fmeta[VAL]
-        insert(D, st, best_p, best_u)
-        added += st.fmeta[VAL] - before
-    return added
-
-
-@jit
-def drop_to(D, st, cap):
-    """Remove the stop with the smallest loss / saving ratio until the route fits."""
-    r = st.route
-    while st.fmeta[LEN] > cap and st.meta[K] > 2:
-        k = st.meta[K]
-        best_r, best_p = np.inf, -1
-        for p in range(1, k - 1):
-            v = r[p]
-            saving = D.dist[r[p - 1], v] + D.dist[v, r[p + 1]] - D.dist[r[p - 1], r[p + 1]]
-            ratio = loss_of(D, st, v) / max(saving, EPS)
-            if ratio < best_r:
-                best_r, best_p = ratio, p
-        remove(D, st, best_p)
-
-
-@jit
-def local_search(D, st, cap):
-    """:func:`improve` to a local optimum, fill the freed budget, repeat while value grows;
-    then the exact length."""
-    for _ in range(POLISH_ROUNDS):
-        improve(D, st, cap, True)
-        if fill(D, st, cap, 0.0, 1.0) <= 0.0:
-            break
-    improve(D, st, cap, False)
-    st.fmeta[LEN] = route_length_of(D, st)
-
-
-@jit
-def load_route(D, st, src, ks):
-    """Make ``src[:ks]`` (same ends) the state's route, touching only what differs."""
-    r = st.route
-    k = st.meta[K]
-    for p in range(1, ks - 1):
-        st.mark[src[p]] = True
-    for p in range(1, ks - 1):  # stops whose neighbours differ (or that are new)
-        v = src[p]
-        op = st.pos[v]
-        if op < 1 or r[op - 1] != src[p - 1] or r[op + 1] != src[p + 1]:
-            touch(st, v)
-    if k < 3 or ks < 3 or r[1] != src[1]:
-        touch(st, r[0])
-    if k < 3 or ks < 3 or r[k - 2] != src[ks - 2]:
-        touch(st, r[k - 1])
-    for p in range(1, k - 1):  # stops that go
-        v = r[p]
-        if not st.mark[v]:
-            st.fmeta[VAL] += add_cover(D, st, v, -1)
-            st.inroute[v] = False
-            st.pos[v] = -1
-            st.dirty[v] = True
-            touch(st, v)
-    for p in range(1, ks - 1):  # stops that come
-        v = src[p]
-        st.mark[v] = False
-        if not st.inroute[v]:
-            st.fmeta[VAL] += add_cover(D, st, v, 1)
-            st.inroute[v] = True
-    r[:ks] = src[:ks]
-    st.meta[K] = ks
-    for p in range(1, ks - 1):
-        st.pos[r[p]] = p
-    st.fmeta[LEN] = route_length_of(D, st)
-
-
-@jit
-def queue_all(st):
-    """Queue every node of the route (a full local search)."""
-    for p in range(st.meta[K]):
-        touch(st, st.route[p])
-
-
-@jit
-def polish(D, st, route, k, cap):
-    """Load ``route[:k]``, drop stops until it fits ``cap``, then :func:`local_search` from
-    every node; the result is written back to ``route``; returns its ``k``."""
-    load_route(D, st, route, k)
-    clear_queue(st)
-    drop_to(D, st, cap)
-    queue_all(st)
-    local_search(D, st, cap)
-    k = st.meta[K]
-    route[:k] = st.route[:k]
-    return k
-
-
-@jit
-def _better(val, length, ref_val, ref_len):
-    return val > ref_val + EPS or (val > ref_val - EPS and length < ref_len - 1e-7)
-
-
-@jit
-def ruin(D, st, cap, tabu, ruin_max):
-    """One random ruin of the state's route (see :func:`ils_chunk`)."""
-    r = st.route
-    k = st.meta[K]
-    m = k - 2
-    kind = np.random.random()
-    use_tabu = np.random.random() < tabu
-    share = RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * np.random.random()
-    size = 1 + np.random.randint(0, max(1, int(np.ceil(share * max(m, 1)))))
-    size = min(size, ruin_max)
-    if kind < RUIN_SPATIAL:
-        if m <= 0:
-            return
-        size = min(size, m)
-        if kind < RUIN_SEGMENT:  # a random segment
-            first = 1 + np.random.randint(0, m - size + 1)
-            for _ in range(size):
-                st.blocked[remove(D, st, first)] = use_tabu
-        elif kind < RUIN_RANDOM:  # random stops
-            for _ in range(size):
-                p = 1 + np.random.randint(0, st.meta[K] - 2)
-                st.blocked[remove(D, st, p)] = use_tabu
-        else:  # the stops nearest to a random stop
-            c = r[1 + np.random.randint(0, m)]
-            removed = 0
-            for a in range(-1, D.near.shape[1]):
-                if removed >= size:
-                    break
-                v = c if a < 0 else D.near[c, a]
-                if st.pos[v] < 1:
-                    continue
-                remove(D, st, st.pos[v])
-                st.blocked[v] = use_tabu
-                removed += 1
-        return
-    # over-fill with random nodes (or a random node's neighbours), then drop to the budget
-    free = st.buf
-    nf = 0
-    for u in D.cand:
-        if not st.inroute[u] and st.gain[u] > 0.0:
-            free[nf] = u
-            nf += 1
-    if nf == 0:
-        return
-    size = min(nf, 1 + np.random.randint(0, max(1, m // 3 + 2)), ruin_max)
-    if kind < RUIN_OVERFILL:
-        for t in range(size):
-            x = t + np.random.randint(0, nf - t)
-            free[t], free[x] = free[x], free[t]
-    else:
-        c = free[np.random.randint(0, nf)]
-        free[0] = c
-        got = 1
-        for a in range(D.near.shape[1]):
-            if got >= size:
-                break
-            u = D.near[c, a]
-            if D.is_cand[u] and not st.inroute[u]:
-                free[got] = u
-                got += 1
-        size = got
-    for t in range(size):
-        u = free[t]
-        if st.inroute[u]:
-            continue
-        flush(D, st)
-        _, p = insertion(D, st, u)
-        insert(D, st, p, u)
-    improve(D, st, cap, False)
-    drop_to(D, st, cap)
-
-
-@jit
-def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, threshold,
-              accept_stops, tabu, ruin_max):
-    """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
-
-    Each iteration loads the current route, ruins it (removes a random segment, random
-    stops or the stops nearest a random stop, each with probability 0.2, at most
-    ``ruin_max``; or over-fills it with random nodes, or a random node and its
-    neighbours, each 0.2, shortens it and drops back to the budget); with probability
-    ``tabu`` the removed nodes may not return in that iteration. It recreates by noisy
-    ratio insertion and runs :func:`local_search` from the touched nodes. The result
-    replaces the current route when it is better, or within ``threshold`` (relative) of
-    the best; after ``max_stale`` iterations without a new best the search restarts from
-    the best. Returns ``(cur_k, best_k, stale)``; the arrays are updated in place.
-    """
-    load_route(D, st, best, best_k)
-    best_val, best_len = st.fmeta[VAL], st.fmeta[LEN]
-    load_route(D, st, cur, cur_k)
-    cur_val, cur_len = st.fmeta[VAL], st.fmeta[LEN]
-    for _ in range(iters):
-        load_route(D, st, cur, cur_k)
-        clear_queue(st)
-        st.blocked[:] = False
-        ruin(D, st, cap, tabu, ruin_max)
-        power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
-        fill(D, st, cap, RECREATE_NOISE, power)
-        local_search(D, st, cap)
-        k, value, length = st.meta[K], st.fmeta[VAL], st.fmeta[LEN]
-        if length > cap:  # only if even the direct start-end trip breaks the budget
-            continue
-        if _better(value, length, best_val, best_len):
-            best[:k] = st.route[:k]
-            best_k, best_val, best_len = k, value, length
-            stale = 0
-        else:
-            stale += 1
-        slack = min(threshold, accept_stops / max(best_k - 2, 1))
-        if _better(value, length, cur_val, cur_len) or value >= best_val * (1.0 - slack):
-            cur[:k] = st.route[:k]
-            cur_k, cur_val, cur_len = k, value, length
-        if stale >= max_stale and stale % max_stale == 0:
-            cur[:best_k] = best[:best_k]
-            cur_k, cur_val, cur_len = best_k, best_val, best_len
-    return cur_k, best_k, stale
-
-
-# ---------------------------------------------------------------- dense helpers (Yang)
 
 
 @jit
@@ -783,6 +43,60 @@ def route_len(route, k, dist):
     for i in range(k - 1):
         total += dist[route[i], route[i + 1]]
     return total
+
+
+@jit
+def packets_at_count(u, level, cnt, cov_ptr, cov_idx, packets):
+    """Packets of the locations ``u`` collects that exactly ``level`` stops collect now."""
+    g = 0.0
+    for a in range(cov_ptr[u], cov_ptr[u + 1]):
+        j = cov_idx[a]
+        if cnt[j] == level:
+            g += packets[j]
+    return g
+
+
+@jit
+def gain_of(u, cnt, cov_ptr, cov_idx, packets):
+    """What adding stop ``u`` would collect (its locations nobody collects yet)."""
+    return packets_at_count(u, 0, cnt, cov_ptr, cov_idx, packets)
+
+
+@jit
+def loss_of(v, cnt, cov_ptr, cov_idx, packets):
+    """What removing stop ``v`` would lose (its locations only it collects)."""
+    return packets_at_count(v, 1, cnt, cov_ptr, cov_idx, packets)
+
+
+@jit
+def add_stop(u, cnt, cov_ptr, cov_idx, packets, sign):
+    """Add (``sign = 1``) or remove (``-1``) stop ``u``; return the change in value."""
+    delta = 0.0
+    for a in range(cov_ptr[u], cov_ptr[u + 1]):
+        j = cov_idx[a]
+        if sign > 0:
+            if cnt[j] == 0:
+                delta += packets[j]
+            cnt[j] += 1
+        else:
+            cnt[j] -= 1
+            if cnt[j] == 0:
+                delta -= packets[j]
+    return delta
+
+
+@jit
+def load(route, k, inroute, cnt, cov_ptr, cov_idx, packets):
+    """Reset ``inroute`` and ``cnt`` to ``route[:k]``; return its value."""
+    inroute[:] = False
+    cnt[:] = 0
+    value = 0.0
+    for i in range(k):
+        v = route[i]
+        if not inroute[v]:
+            inroute[v] = True
+            value += add_stop(v, cnt, cov_ptr, cov_idx, packets, 1)
+    return value
 
 
 @jit
@@ -807,6 +121,52 @@ def two_opt(route, k, dist):
                     changed = True
                     b = route[i + 1]
                     dab = dist[a, b]
+    return changed
+
+
+@jit
+def or_opt(route, k, dist, max_seg):
+    """Move segments of 1..max_seg stops (either orientation) while the route shortens."""
+    changed = False
+    improved = True
+    buf = np.empty(max_seg, dtype=np.int64)
+    while improved:
+        improved = False
+        for seg in range(1, max_seg + 1):
+            i = 1
+            while i + seg < k:
+                p, q = route[i - 1], route[i + seg]
+                f, e = route[i], route[i + seg - 1]
+                saving = dist[p, f] + dist[e, q] - dist[p, q]
+                best, best_j, flip = saving - EPS, -1, False
+                for j in range(k - 1):
+                    if j >= i - 1 and j <= i + seg - 1:
+                        continue
+                    a, b = route[j], route[j + 1]
+                    base = dist[a, b]
+                    fwd = dist[a, f] + dist[e, b] - base
+                    rev = dist[a, e] + dist[f, b] - base
+                    if fwd < best:
+                        best, best_j, flip = fwd, j, False
+                    if rev < best:
+                        best, best_j, flip = rev, j, True
+                if best_j < 0:
+                    i += 1
+                    continue
+                for s in range(seg):
+                    buf[s] = route[i + seg - 1 - s] if flip else route[i + s]
+                if best_j > i:  # insert after route[best_j], which lies after the segment
+                    for s in range(i, best_j - seg + 1):
+                        route[s] = route[s + seg]
+                    dst = best_j - seg + 1
+                else:  # insert after route[best_j], before the segment
+                    for s in range(i + seg - 1, best_j + seg, -1):
+                        route[s] = route[s - seg]
+                    dst = best_j + 1
+                for s in range(seg):
+                    route[dst + s] = buf[s]
+                improved = True
+                changed = True
     return changed
 
 
@@ -838,3 +198,295 @@ def insert_at(route, k, pos, u):
         route[s] = route[s - 1]
     route[pos + 1] = u
     return k + 1
+
+
+@jit
+def remove_at(route, k, pos):
+    for s in range(pos, k - 1):
+        route[s] = route[s + 1]
+    return k - 1
+
+
+@jit
+def put_in(route, k, pos, u, inroute, cnt, cov_ptr, cov_idx, packets):
+    """Make ``u`` a stop after ``route[pos]``; return ``(k, value added)``."""
+    k = insert_at(route, k, pos, u)
+    inroute[u] = True
+    return k, add_stop(u, cnt, cov_ptr, cov_idx, packets, 1)
+
+
+@jit
+def take_out(route, k, pos, inroute, cnt, cov_ptr, cov_idx, packets):
+    """Remove the stop at ``route[pos]``; return ``(k, the stop, value lost)``."""
+    v = route[pos]
+    k = remove_at(route, k, pos)
+    inroute[v] = False
+    return k, v, -add_stop(v, cnt, cov_ptr, cov_idx, packets, -1)
+
+
+@jit
+def fill(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr, cov_idx, packets,
+         noise, power):
+    """Insert by best ``gain**power / extra`` (times ``U(1-noise, 1+noise)``) while it fits.
+
+    Returns ``(k, length, value added)``.
+    """
+    added = 0.0
+    while True:
+        best_r, best_u, best_pos, best_extra = -1.0, -1, -1, 0.0
+        for u in cand:
+            if inroute[u] or blocked[u]:
+                continue
+            g = gain_of(u, cnt, cov_ptr, cov_idx, packets)
+            if g <= 0.0:
+                continue
+            extra, pos = cheapest_position(u, route, k, dist)
+            if length + extra > cap:
+                continue
+            r = g ** power / max(extra, EPS)
+            if noise > 0.0:
+                r *= 1.0 + noise * (2.0 * np.random.random() - 1.0)
+            if r > best_r:
+                best_r, best_u, best_pos, best_extra = r, u, pos, extra
+        if best_u < 0:
+            break
+        k, a = put_in(route, k, best_pos, best_u, inroute, cnt, cov_ptr, cov_idx, packets)
+        length += best_extra
+        added += a
+    return k, length, added
+
+
+@jit
+def drop_to(route, k, length, cap, dist, inroute, cnt, cov_ptr, cov_idx, packets):
+    """Remove the stop with the smallest loss / saving ratio until the route fits."""
+    lost = 0.0
+    while length > cap and k > 2:
+        best_r, best_p, best_s = np.inf, -1, 0.0
+        for p in range(1, k - 1):
+            v = route[p]
+            saving = dist[route[p - 1], v] + dist[v, route[p + 1]] - dist[route[p - 1],
+                                                                          route[p + 1]]
+            r = loss_of(v, cnt, cov_ptr, cov_idx, packets) / max(saving, EPS)
+            if r < best_r:
+                best_r, best_p, best_s = r, p, saving
+        k, _, loss = take_out(route, k, best_p, inroute, cnt, cov_ptr, cov_idx, packets)
+        length -= best_s
+        lost += loss
+    return k, length, lost
+
+
+@jit
+def replace(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr, cov_idx,
+            packets):
+    """1-1 exchanges: swap a stop for an unvisited node when the value grows and it fits.
+
+    Returns ``(k, length, value added)``; first improvement over the stops, best
+    exchange for each stop.
+    """
+    added = 0.0
+    p = 1
+    while p < k - 1:
+        v = route[p]
+        a, b = route[p - 1], route[p + 1]
+        saving = dist[a, v] + dist[v, b] - dist[a, b]
+        k, _, loss = take_out(route, k, p, inroute, cnt, cov_ptr, cov_idx, packets)
+        base = length - saving
+        best_g, best_u, best_pos, best_extra = loss + EPS, -1, -1, 0.0
+        for u in cand:
+            if inroute[u] or blocked[u] or u == v:
+                continue
+            g = gain_of(u, cnt, cov_ptr, cov_idx, packets)
+            if g < best_g:
+                continue
+            extra, pos = cheapest_position(u, route, k, dist)
+            if base + extra > cap:
+                continue
+            if g > best_g or extra < best_extra:
+                best_g, best_u, best_pos, best_extra = g, u, pos, extra
+        if best_u >= 0:
+            k, gain = put_in(route, k, best_pos, best_u, inroute, cnt, cov_ptr, cov_idx,
+                             packets)
+            length = base + best_extra
+            added += gain - loss
+        else:
+            k, _ = put_in(route, k, p - 1, v, inroute, cnt, cov_ptr, cov_idx, packets)
+        p += 1
+    return k, length, added
+
+
+@jit
+def local_search(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr, cov_idx,
+                 packets):
+    """Shorten (2-opt, Or-opt), fill the freed budget, exchange; repeat while value grows.
+
+    Nodes marked in ``blocked`` are never inserted (the ILS blocks what it just removed).
+    """
+    value_added = 0.0
+    for _ in range(POLISH_ROUNDS):
+        two_opt(route, k, dist)
+        or_opt(route, k, dist, OR_OPT_SEGMENT)
+        length = route_len(route, k, dist)
+        k, length, a1 = fill(route, k, length, cap, dist, cand, inroute, blocked, cnt,
+                             cov_ptr, cov_idx, packets, 0.0, 1.0)
+        k, length, a2 = replace(route, k, length, cap, dist, cand, inroute, blocked, cnt,
+                                cov_ptr, cov_idx, packets)
+        value_added += a1 + a2
+        if a1 + a2 <= 0.0:
+            break
+    two_opt(route, k, dist)
+    or_opt(route, k, dist, OR_OPT_SEGMENT)
+    length = route_len(route, k, dist)
+    return k, length, value_added
+
+
+@jit
+def _better(val, length, ref_val, ref_len):
+    return val > ref_val + EPS or (val > ref_val - EPS and length < ref_len - 1e-7)
+
+
+@jit
+def ils_chunk(cur, cur_k, best, best_k, iters, stale, cap, dist, cand, near, cov_ptr, cov_idx,
+              packets, max_stale, threshold, tabu):
+    """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
+
+    Each iteration ruins a copy of the current route (removes a random segment, random
+    stops or the stops nearest a random stop, each with probability 0.2; or over-fills it
+    with random nodes, or a random node and its ``near`` neighbours, each 0.2, 2-opts it
+    and drops back to the budget); with probability ``tabu`` the removed nodes may not
+    return in that iteration. It recreates by noisy ratio insertion and runs
+    :func:`local_search`. The copy replaces the current
+    route when it is better, or within ``threshold`` (relative) of the best; after
+    ``max_stale`` iterations without a new best the search restarts from the best.
+    Returns ``(cur_k, best_k, stale)``; the arrays are updated in place.
+    """
+    n = dist.shape[0]
+    inroute = np.zeros(n, dtype=np.bool_)
+    cnt = np.zeros(n, dtype=np.int64)
+    cand_route = np.empty_like(cur)
+    best_val = load(best, best_k, inroute, cnt, cov_ptr, cov_idx, packets)
+    best_len = route_len(best, best_k, dist)
+    cur_val = load(cur, cur_k, inroute, cnt, cov_ptr, cov_idx, packets)
+    cur_len = route_len(cur, cur_k, dist)
+    free = np.empty(cand.shape[0], dtype=np.int64)
+    is_cand = np.zeros(n, dtype=np.bool_)
+    is_cand[cand] = True
+    blocked = np.zeros(n, dtype=np.bool_)
+    for _ in range(iters):
+        k = cur_k
+        cand_route[:k] = cur[:k]
+        value = load(cand_route, k, inroute, cnt, cov_ptr, cov_idx, packets)
+        blocked[:] = False
+        m = k - 2
+        kind = np.random.random()
+        use_tabu = np.random.random() < tabu
+        share = RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * np.random.random()
+        size = 1 + np.random.randint(0, max(1, int(np.ceil(share * max(m, 1)))))
+        if kind < RUIN_SPATIAL and m > 0:
+            size = min(size, m)
+            if kind < RUIN_SEGMENT:  # a random segment
+                first = 1 + np.random.randint(0, m - size + 1)
+                for _r in range(size):
+                    k, v, loss = take_out(cand_route, k, first, inroute, cnt, cov_ptr,
+                                          cov_idx, packets)
+                    blocked[v] = use_tabu
+                    value -= loss
+            elif kind < RUIN_RANDOM:  # random stops
+                for _r in range(size):
+                    p = 1 + np.random.randint(0, k - 2)
+                    k, v, loss = take_out(cand_route, k, p, inroute, cnt, cov_ptr, cov_idx,
+                                          packets)
+                    blocked[v] = use_tabu
+                    value -= loss
+            else:  # the stops nearest to a random stop
+                c = cand_route[1 + np.random.randint(0, m)]
+                removed = 0
+                for a in range(-1, near.shape[1]):
+                    if removed >= size:
+                        break
+                    v = c if a < 0 else near[c, a]
+                    if not inroute[v] or v == cand_route[0] or v == cand_route[k - 1]:
+                        continue
+                    p = 1
+                    while cand_route[p] != v:  # v is a stop, so this ends before k - 1
+                        p += 1
+                    k, _, loss = take_out(cand_route, k, p, inroute, cnt, cov_ptr, cov_idx,
+                                          packets)
+                    blocked[v] = use_tabu
+                    value -= loss
+                    removed += 1
+        else:  # over-fill with random nodes (or a random node's neighbours), drop to budget
+            nf = 0
+            for u in cand:
+                if not inroute[u] and gain_of(u, cnt, cov_ptr, cov_idx, packets) > 0.0:
+                    free[nf] = u
+                    nf += 1
+            if nf > 0:
+                size = min(nf, 1 + np.random.randint(0, max(1, m // 3 + 2)))
+                if kind < RUIN_OVERFILL:
+                    for r in range(size):
+                        x = r + np.random.randint(0, nf - r)
+                        free[r], free[x] = free[x], free[r]
+                else:
+                    c = free[np.random.randint(0, nf)]
+                    free[0] = c
+                    got = 1
+                    for a in range(near.shape[1]):
+                        if got >= size:
+                            break
+                        u = near[c, a]
+                        if is_cand[u] and not inroute[u]:
+                            free[got] = u
+                            got += 1
+                    size = got
+                for r in range(size):
+                    u = free[r]
+                    if inroute[u]:
+                        continue
+                    _, pos = cheapest_position(u, cand_route, k, dist)
+                    k, a = put_in(cand_route, k, pos, u, inroute, cnt, cov_ptr, cov_idx,
+                                  packets)
+                    value += a
+                two_opt(cand_route, k, dist)
+                length = route_len(cand_route, k, dist)
+                k, length, lost = drop_to(cand_route, k, length, cap, dist, inroute, cnt,
+                                          cov_ptr, cov_idx, packets)
+                value -= lost
+        length = route_len(cand_route, k, dist)
+        power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
+        k, length, a = fill(cand_route, k, length, cap, dist, cand, inroute, blocked, cnt,
+                            cov_ptr, cov_idx, packets, RECREATE_NOISE, power)
+        value += a
+        k, length, a = local_search(cand_route, k, length, cap, dist, cand, inroute, blocked,
+                                    cnt, cov_ptr, cov_idx, packets)
+        value += a
+        if length > cap:  # only if even the direct start-end trip breaks the budget
+            continue
+        if _better(value, length, best_val, best_len):
+            best[:k] = cand_route[:k]
+            best_k, best_val, best_len = k, value, length
+            stale = 0
+        else:
+            stale += 1
+        if _better(value, length, cur_val, cur_len) or value >= best_val * (1.0 - threshold):
+            cur[:k] = cand_route[:k]
+            cur_k, cur_val, cur_len = k, value, length
+        if stale >= max_stale and stale % max_stale == 0:
+            cur[:best_k] = best[:best_k]
+            cur_k, cur_val, cur_len = best_k, best_val, best_len
+    return cur_k, best_k, stale
+
+
+@jit
+def polish_route(route, k, cap, dist, cand, cov_ptr, cov_idx, packets):
+    """Drop stops until ``route[:k]`` fits ``cap`` (:func:`drop_to`), then
+    :func:`local_search`, in place; return the new ``k``."""
+    n = dist.shape[0]
+    inroute = np.zeros(n, dtype=np.bool_)
+    cnt = np.zeros(n, dtype=np.int64)
+    load(route, k, inroute, cnt, cov_ptr, cov_idx, packets)
+    length = route_len(route, k, dist)
+    k, length, _ = drop_to(route, k, length, cap, dist, inroute, cnt, cov_ptr, cov_idx, packets)
+    blocked = np.zeros(n, dtype=np.bool_)
+    k, _, _ = local_search(route, k, length, cap, dist, cand, inroute, blocked, cnt, cov_ptr,
+                           cov_idx, packets)
+    return k

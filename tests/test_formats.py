@@ -160,3 +160,16 @@ def test_format_override_and_detection(tmp_path):
         read_instance(p, format="json")
     with pytest.raises(FormatError, match="cannot tell"):
         read_instance(_write(tmp_path, "hello\n", "what.dat"))
+
+
+@pytest.mark.parametrize("rule", ["euclidean", "EUC_2D", "CEIL_2D", "ATT", "GEO"])
+def test_blocked_distance_matrix_equals_the_direct_one(rule):
+    """:func:`distances.matrix` fills the matrix in row blocks; the result is the rule
+    applied to all pairs at once, with a zero diagonal, bit for bit."""
+    rng = np.random.default_rng(1)
+    n = distances.ROW_BLOCK + 45
+    xy = np.round(rng.uniform(-80, 80, size=(n, 2)), 2)
+    xy[7] = xy[3]  # co-located points keep the rule's own value (GEO: 1)
+    direct = distances.RULES[rule](xy, xy)
+    np.fill_diagonal(direct, 0.0)
+    assert np.array_equal(distances.matrix(rule, xy), direct)

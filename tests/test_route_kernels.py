@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from dcr_opt import generate, solve
+from dcr_opt.heuristics import granular_kernels as gk
 from dcr_opt.heuristics import route_kernels as rk
 from dcr_opt.heuristics.common import collects
-from dcr_opt.heuristics.ils import kernel_data, local_optimum, nearest
+from dcr_opt.heuristics.ils import dense_data, ils_route, kernel_data, local_optimum, nearest
 from dcr_opt.solution import Problem, budget_cap, evaluate, route_length, route_value
 
 
@@ -36,19 +37,19 @@ def test_two_opt_leaves_no_improving_reversal(seed):
 
 def _state(inst, problem, route):
     data = kernel_data(inst, problem)
-    st = rk.new_state(data, inst.start, inst.end)
-    rk.load_route(data, st, route, len(route))
+    st = gk.new_state(data, inst.start, inst.end)
+    gk.load_route(data, st, route, len(route))
     return data, st
 
 
 def _check_state(inst, problem, data, st):
     """Everything the state keeps incrementally, recomputed from its route."""
-    k = int(st.meta[rk.K])
+    k = int(st.meta[gk.K])
     route = [int(v) for v in st.route[:k]]
     assert route[0] == inst.start and route[-1] == inst.end
     assert len(set(route[1:-1])) == k - 2
-    assert st.fmeta[rk.VAL] == route_value(inst, problem, route)
-    assert st.fmeta[rk.LEN] == pytest.approx(route_length(inst, route), abs=1e-6)
+    assert st.fmeta[gk.VAL] == route_value(inst, problem, route)
+    assert st.fmeta[gk.LEN] == pytest.approx(route_length(inst, route), abs=1e-6)
     pos = np.full(inst.size, -1)
     pos[route[1:-1]] = np.arange(1, k - 1)
     assert np.array_equal(st.pos, pos)
@@ -70,28 +71,28 @@ def test_granular_moves_keep_the_state_exact(problem, seed):
     data, st = _state(inst, problem, route)
     _check_state(inst, problem, data, st)
     cap = 0.8 * route_length(inst, list(route))
-    rk.queue_all(st)
-    rk.improve(data, st, 1e12, False)  # 2-opt and Or-opt only
+    gk.queue_all(st)
+    gk.improve(data, st, 1e12, False)  # 2-opt and Or-opt only
     _check_state(inst, problem, data, st)
-    assert st.fmeta[rk.LEN] <= route_length(inst, list(route)) + 1e-9
-    rk.drop_to(data, st, cap)
+    assert st.fmeta[gk.LEN] <= route_length(inst, list(route)) + 1e-9
+    gk.drop_to(data, st, cap)
     _check_state(inst, problem, data, st)
-    assert st.fmeta[rk.LEN] <= cap
-    rk.queue_all(st)
-    rk.improve(data, st, cap, True)  # with exchanges
+    assert st.fmeta[gk.LEN] <= cap
+    gk.queue_all(st)
+    gk.improve(data, st, cap, True)  # with exchanges
     _check_state(inst, problem, data, st)
-    rk.fill(data, st, cap, 0.3, 2.0)
+    gk.fill(data, st, cap, 0.3, 2.0)
     _check_state(inst, problem, data, st)
-    assert st.fmeta[rk.LEN] <= cap + 1e-9
+    assert st.fmeta[gk.LEN] <= cap + 1e-9
     other = _random_route(inst, rng, 10)
-    rk.load_route(data, st, other, len(other))
+    gk.load_route(data, st, other, len(other))
     _check_state(inst, problem, data, st)
     rk.seed_rng(seed)
     best = np.zeros(inst.size + 2, dtype=np.int64)
     best[:len(other)] = other
     cur = best.copy()
-    k_cur, k_best, _ = rk.ils_chunk(data, st, cur, len(other), best, len(other), 30, 0, cap,
-                                    10, 0.05, 2.5, 0.5, rk.RUIN_MAX)
+    k_cur, k_best, _ = gk.ils_chunk(data, st, cur, len(other), best, len(other), 30, 0, cap,
+                                    10, 0.05, 2.5, 0.5, gk.RUIN_MAX)
     _check_state(inst, problem, data, st)
     for arr, kk in ((cur, k_cur), (best, k_best)):
         r = [int(v) for v in arr[:kk]]
@@ -100,14 +101,14 @@ def test_granular_moves_keep_the_state_exact(problem, seed):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_granular_local_optimum_has_no_improving_move_in_the_full_neighbourhood(seed):
-    """Below FULL_NEIGHBOURHOOD nodes the neighbour lists are complete, so after
+    """With at most NEIGHBOURS + 1 nodes the neighbour lists are complete, so after
     :func:`improve` no 2-opt reversal and no single-stop move shortens the route."""
     inst = generate(40, 1000, 1000, seed=seed)
     route = _random_route(inst, np.random.default_rng(seed), 30)
     data, st = _state(inst, Problem.TSP, route)
-    rk.queue_all(st)
-    rk.improve(data, st, 1e12, False)
-    k = int(st.meta[rk.K])
+    gk.queue_all(st)
+    gk.improve(data, st, 1e12, False)
+    k = int(st.meta[gk.K])
     r = st.route[:k].copy()
     d = inst.dist
     assert sorted(r) == sorted(route)
@@ -139,20 +140,26 @@ def test_local_optimum_repairs_an_over_budget_route(problem):
     inst = generate(40, 1000, 1000, seed=3, transmission_range=150)
     everything = [inst.start, *map(int, inst.sensors), inst.end]
     budget = 0.4 * route_length(inst, everything)
-    route = local_optimum(inst, problem, budget, everything)
-    ev = evaluate(inst, problem, budget, inst.to_ids(route))  # raises if invalid
-    assert ev.objective == route_value(inst, problem, route) > 0
-    assert route_length(inst, route) <= budget_cap(budget)
+    for granular in (False, True):
+        route = local_optimum(inst, problem, budget, everything, granular=granular)
+        ev = evaluate(inst, problem, budget, inst.to_ids(route))  # raises if invalid
+        assert ev.objective == route_value(inst, problem, route) > 0
+        assert route_length(inst, route) <= budget_cap(budget)
 
 
 def test_kernel_value_counts_each_sensor_once():
     inst = generate(40, 1000, 1000, seed=5, transmission_range=250)
+    dist, cand, cov_ptr, cov_idx, packets = dense_data(inst, Problem.CSP)
     rng = np.random.default_rng(0)
     data, st = _state(inst, Problem.CSP, _random_route(inst, rng, 2))
     for size in (3, 8, 15):
         route = _random_route(inst, rng, size)
-        rk.load_route(data, st, route, len(route))
-        assert st.fmeta[rk.VAL] == route_value(inst, Problem.CSP, list(route))
+        inroute = np.zeros(inst.size, dtype=np.bool_)
+        cnt = np.zeros(inst.size, dtype=np.int64)
+        value = rk.load(route, len(route), inroute, cnt, cov_ptr, cov_idx, packets)
+        assert value == route_value(inst, Problem.CSP, list(route))
+        gk.load_route(data, st, route, len(route))
+        assert st.fmeta[gk.VAL] == value
 
 
 def test_marl_local_search_never_worse():
@@ -171,3 +178,21 @@ def test_negative_iterations_and_episodes_are_clear_errors():
         solve(inst, "tsp", 2000.0, "ils", iterations=-1)
     with pytest.raises(DcrError, match="episodes"):
         solve(inst, "tsp", 2000.0, "marl", episodes=-1)
+
+
+@pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
+def test_granular_ils_finds_the_brute_force_optimum(problem):
+    """The granular engine (forced on small instances) reaches the optimum that
+    enumeration proves, from a start route that is far from it, reproducibly."""
+    from .brute import brute_force
+
+    inst = generate(9, 1000, 1000, seed=11, transmission_range=180)
+    budget = 2200.0
+    opt = brute_force(inst, problem, budget)
+    first = ils_route(inst, problem, budget, seed=3, iterations=300, granular=True,
+                      start=[inst.start, inst.end])
+    again = ils_route(inst, problem, budget, seed=3, iterations=300, granular=True,
+                      start=[inst.start, inst.end])
+    assert first == again
+    assert route_value(inst, problem, first) == opt
+    assert route_length(inst, first) <= budget_cap(budget)
