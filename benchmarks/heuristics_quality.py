@@ -16,7 +16,13 @@ Parts (each row of ``heuristics_quality.csv`` says which):
 4. ``ils-random``: ILS (time limit 2 s) against ``lazy`` (60 s) on 100-sensor random
    instances at 40 km;
 5. ``ils-oplib``: ILS (time limit 2 s) on the OPLib instances with n <= 152 against the
-   EA4OP values of ``known_values.csv``.
+   EA4OP values of ``known_values.csv``;
+6. ``scale`` (not in the default set; ``--parts scale``): ILS on the OPLib Gen1-3 instances
+   with 400 <= n <= 1002 at ``--scale-seconds`` (default 60) and on the larger ones
+   (``--large``, comma-separated names, default 1379, 3038 and 7397 nodes of Gen1) at
+   ``--large-seconds`` (default 300), each run in a fresh process (peak RSS reported, numba
+   compiled before the clock starts), next to PyVRP (``pip install pyvrp``) at the same
+   limit when it imports: ``--jobs 2`` runs ours and the peer side by side.
 """
 
 from __future__ import annotations
@@ -24,8 +30,12 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import statistics
+import subprocess
+import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
@@ -34,6 +44,7 @@ from dcr_opt import generate, generate_preset, read_instance, solve
 from dcr_opt.data import network_path
 
 ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_PARTS = "speed,marl-network1,marl-small,ils-random,ils-oplib"
 SHARED = ROOT.parent / "shared" / "benchmarks"
 
 
@@ -43,12 +54,89 @@ def timed(*args, **kw):
     return r, time.perf_counter() - t
 
 
+def _child(kind: str, path: str, seconds: float) -> None:
+    """One scale run in this (fresh) process; prints a JSON line."""
+    inst = read_instance(Path(path))
+    budget = float(inst.budget)
+    if kind == "ils":
+        from dcr_opt.heuristics.ils import warm_up
+
+        warm_up()  # numba compiled (or loaded) before the clock starts
+        t = time.perf_counter()
+        r = solve(inst, "tsp", budget, "ils", seed=1, time_limit=seconds, iterations=10**9)
+        print(json.dumps({"objective": r.objective, "runtime_s": r.runtime_s,
+                          "wall_s": time.perf_counter() - t}))
+    else:
+        sys.path.insert(0, str(Path(__file__).parent))
+        from pyvrp_peer import pyvrp_route
+
+        t = time.perf_counter()
+        value, _ = pyvrp_route(inst, budget, seconds, seed=1)
+        print(json.dumps({"objective": value, "runtime_s": time.perf_counter() - t,
+                          "wall_s": time.perf_counter() - t}))
+
+
+def _run_child(kind: str, path: Path, seconds: float) -> dict:
+    """Run :func:`_child` in a fresh process; add its own peak RSS (``os.wait4``)."""
+    proc = subprocess.Popen([sys.executable, __file__, "--child", kind, str(path),
+                             str(seconds)], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True)
+    out = proc.stdout.read()
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0 or not out.strip():
+        return {"error": f"exit code {proc.returncode}"}
+    row = json.loads(out.strip().splitlines()[-1])
+    row["peak_rss_mb"] = round(usage.ru_maxrss / 1024, 1)  # Linux: KiB
+    return row
+
+
+def _scale(args, emit) -> None:
+    with open(SHARED / "known_values.csv", encoding="utf-8") as fh:
+        recs = [r for r in csv.DictReader(fh) if r["family"] in ("OPLib gen1", "OPLib gen2",
+                                                                 "OPLib gen3")]
+    mid = [r for r in recs if 400 <= int(r["n"]) <= 1002]
+    large = [r for r in recs if r["instance"] in args.large.split(",")]
+    try:
+        import pyvrp  # noqa: F401
+        peer = True
+    except ImportError:
+        peer = False
+    jobs = [(r, args.scale_seconds) for r in mid] + [(r, args.large_seconds) for r in large]
+    kinds = ("ils", "pyvrp") if peer else ("ils",)
+    gaps: dict[str, list[float]] = {k: [] for k in kinds}
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        for rec, seconds in jobs:
+            path = SHARED / rec["local_instance_file"]
+            futs = {k: pool.submit(_run_child, k, path, seconds) for k in kinds}
+            known = float(rec["optimal_or_best_value"])
+            for kind, fut in futs.items():
+                row = fut.result()
+                gap = (known - row["objective"]) / known if "objective" in row else None
+                if gap is not None and int(rec["n"]) <= 1002:
+                    gaps[kind].append(gap)
+                emit({"part": "scale", "instance": rec["instance"], "n": int(rec["n"]),
+                      "method": kind, "time_limit": seconds, "known": known,
+                      "gap_to_known": gap, **row})
+    for kind, g in gaps.items():
+        if g:
+            emit({"part": "scale-mean", "method": kind, "n_range": "400-1002",
+                  "mean_gap_to_known": statistics.mean(g), "worst_gap_to_known": max(g)})
+
+
 def main() -> None:
+    if len(sys.argv) == 5 and sys.argv[1] == "--child":
+        _child(sys.argv[2], sys.argv[3], float(sys.argv[4]))
+        return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer seeds and instances")
-    ap.add_argument("--parts", default="speed,marl-network1,marl-small,ils-random,ils-oplib",
+    ap.add_argument("--parts", default=DEFAULT_PARTS,
                     help="comma-separated parts to run (default: all)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    ap.add_argument("--scale-seconds", type=float, default=60.0)
+    ap.add_argument("--large-seconds", type=float, default=300.0)
+    ap.add_argument("--large", default="nrw1379-gen1-50,pcb3038-gen1-50,pla7397-gen1-50")
+    ap.add_argument("--jobs", type=int, default=1, help="runs side by side (scale part)")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
@@ -58,6 +146,8 @@ def main() -> None:
         print(json.dumps(row), flush=True)
 
     parts = set(args.parts.split(","))
+    if "scale" in parts:
+        _scale(args, emit)
     warm = generate(5, 100, 100, seed=0)
     for m in ("greedy1", "greedy2", "yang", "yang-packets", "marl", "ils"):
         solve(warm, "tsp", 200.0, m)  # imports, numba cache: not part of any timing
@@ -135,7 +225,7 @@ def main() -> None:
               "runtime_s": round(dt, 2)})
     if gaps:
         emit({"part": "ils-oplib-mean", "mean_gap_to_known": statistics.mean(gaps)})
-    name = ("heuristics_quality.csv" if len(parts) == 5
+    name = ("heuristics_quality.csv" if parts == set(DEFAULT_PARTS.split(","))
             else f"heuristics_{'_'.join(sorted(parts))}.csv")
     write_rows(rows, args.out / name)
 
