@@ -1,8 +1,4 @@
-"""Granular compiled (numba) route moves and ruin-and-recreate loop: ``ils`` at scale.
-
-:mod:`.route_kernels` holds the dense moves that ``ils`` uses on smaller instances (full
-O(k^2) sweeps, O(n k) insertion scans); from ``ils.GRANULAR_FROM`` locations on, these
-kernels replace them.
+"""Compiled (numba) granular route moves and the ruin-and-recreate loop behind ``ils``.
 
 A route is an int64 array ``route[:k]`` (start first, end last). What a route collects
 is tracked by ``cnt[j]``, the number of its stops that collect location ``j`` (BC-TSP: a
@@ -140,13 +136,13 @@ def add_cover(D, st, u, sign):
 
 
 @jit(inline=True)
-def loss_of(D, st, v):
+def loss_of(cov_ptr, cov_idx, packets, cnt, v):
     """What removing stop ``v`` would lose (its locations only it collects)."""
     g = 0.0
-    for a in range(D.cov_ptr[v], D.cov_ptr[v + 1]):
-        j = D.cov_idx[a]
-        if st.cnt[j] == 1:
-            g += D.packets[j]
+    for a in range(cov_ptr[v], cov_ptr[v + 1]):
+        j = cov_idx[a]
+        if cnt[j] == 1:
+            g += packets[j]
     return g
 
 
@@ -194,23 +190,25 @@ def flush(D, st):
     st.meta[NT] = 0
 
 
+# Hot helpers take arrays, not the Data / State tuples: numba reference-counts every array
+# of a tuple on each call, which cost 40x in the move loops.
+
+
 @jit(inline=True)
-def position(st, v):
+def position(route, pos, k, v):
     """Position of ``v`` in the route: a stop's, 0 for the start, ``k - 1`` for a distinct
     end, -1 when it is not in the route."""
-    if v == st.route[0]:
+    if v == route[0]:
         return 0
-    k = st.meta[K]
-    if v == st.route[k - 1]:
+    if v == route[k - 1]:
         return k - 1
-    return st.pos[v]
+    return pos[v]
 
 
 @jit(inline=True)
-def other_end(st, v):
+def other_end(route, k, v):
     """``k - 1`` when ``v`` is the depot of a closed tour (it is also at the end), else -1."""
-    k = st.meta[K]
-    if v == st.route[0] and v == st.route[k - 1]:
+    if v == route[0] and v == route[k - 1]:
         return k - 1
     return -1
 
@@ -319,54 +317,65 @@ def move_segment(st, i, seg, j, flip):
 
 
 @jit(inline=True)
-def edge_extra(D, st, u, p):
+def edge_extra(dist, route, u, p):
     """Extra length of ``u`` between ``route[p]`` and ``route[p + 1]``."""
-    a, b = st.route[p], st.route[p + 1]
-    return D.dist[a, u] + D.dist[u, b] - D.dist[a, b]
+    a, b = route[p], route[p + 1]
+    return dist[a, u] + dist[u, b] - dist[a, b]
 
 
 @jit
 def best_insertion(D, st, u, skip):
     """Cheapest insertion of ``u`` over the two end edges and the edges at its neighbours
     that are stops; edges at stop ``skip`` (or none, -1) are left out. ``(extra, p)``."""
-    r = st.route
+    r, pos, dist, near = st.route, st.pos, D.dist, D.near
     k = st.meta[K]
     best, bp = np.inf, -1
     for p in (0, k - 2):
         if r[p] == skip or r[p + 1] == skip:
             continue
-        e = edge_extra(D, st, u, p)
+        e = edge_extra(dist, r, u, p)
         if e < best:
             best, bp = e, p
-    for a in range(D.near.shape[1]):
-        w = D.near[u, a]
-        pw = st.pos[w]
+    for a in range(near.shape[1]):
+        w = near[u, a]
+        pw = pos[w]
         if pw < 1 or w == skip:
             continue
         for p in (pw - 1, pw):
             if r[p] == skip or r[p + 1] == skip:
                 continue
-            e = edge_extra(D, st, u, p)
+            e = edge_extra(dist, r, u, p)
             if e < best:
                 best, bp = e, p
     return best, bp
 
 
 @jit(inline=True)
+def cached_insertion(dist, route, pos, k, ext, ea, eb, dirty, u):
+    """The cached cheapest insertion of ``u`` (the end edges looked at afresh), or
+    ``(inf, -1)`` when the cache is stale: its edge is gone or a neighbour was touched."""
+    if dirty[u]:
+        return np.inf, -1
+    a = ea[u]
+    pa = 0 if a == route[0] else pos[a]
+    if pa < 0 or pa + 1 >= k or route[pa + 1] != eb[u]:
+        return np.inf, -1
+    best, bp = ext[u], pa
+    for p in (0, k - 2):  # the end edges are not watched: look at them each time
+        e = edge_extra(dist, route, u, p)
+        if e < best:
+            best, bp = e, p
+    return best, bp
+
+
+@jit
 def insertion(D, st, u):
     """:func:`best_insertion` of ``u``, from the cache while its edge and neighbours hold."""
     r = st.route
-    k = st.meta[K]
-    if not st.dirty[u]:
-        a = st.ea[u]
-        pa = 0 if a == r[0] else st.pos[a]
-        if pa >= 0 and pa + 1 < k and r[pa + 1] == st.eb[u]:
-            best, bp = st.ext[u], pa
-            for p in (0, k - 2):  # the end edges are not watched: look at them each time
-                e = edge_extra(D, st, u, p)
-                if e < best:
-                    best, bp = e, p
-            return best, bp
+    best, bp = cached_insertion(D.dist, r, st.pos, st.meta[K], st.ext, st.ea, st.eb,
+                                st.dirty, u)
+    if bp >= 0:
+        return best, bp
     best, bp = best_insertion(D, st, u, -1)
     st.dirty[u] = False
     st.ext[u] = best
@@ -382,15 +391,15 @@ def insertion(D, st, u):
 def two_opt_node(D, st, a):
     """Best 2-opt reversal that makes ``a`` adjacent to one of its neighbours; apply it if
     it shortens the route. Returns whether it did."""
-    r = st.route
+    r, pos = st.route, st.pos
     k = st.meta[K]
     best, bi, bj = -EPS, -1, -1
-    for pa in (position(st, a), other_end(st, a)):
+    for pa in (position(r, st.pos, k, a), other_end(r, k, a)):
         if pa < 0:
             continue
         for t in range(D.near.shape[1]):
             c = D.near[a, t]
-            for pc in (position(st, c), other_end(st, c)):
+            for pc in (position(r, pos, k, c), other_end(r, k, c)):
                 if pc < 0:
                     continue
                 lo, hi = min(pa, pc), max(pa, pc)
@@ -418,9 +427,9 @@ def two_opt_node(D, st, a):
 def or_opt_node(D, st, a):
     """Best Or-opt move of a segment of 1..OR_OPT_SEGMENT stops starting at stop ``a``,
     next to a neighbour of its first or last stop; apply it if it shortens the route."""
-    r = st.route
+    r, pos = st.route, st.pos
     k = st.meta[K]
-    i = st.pos[a]
+    i = pos[a]
     if i < 1:
         return False
     best, bl, bj, bflip = -EPS, 0, -1, False
@@ -438,7 +447,7 @@ def or_opt_node(D, st, a):
             src = f if end == 0 else e
             for t in range(D.near.shape[1]):
                 c = D.near[src, t]
-                for pc in (position(st, c), other_end(st, c)):
+                for pc in (position(r, pos, k, c), other_end(r, k, c)):
                     if pc < 0:
                         continue
                     for j in (pc - 1, pc):
@@ -470,7 +479,7 @@ def exchange_node(D, st, v, cap):
         return 0.0
     a, b = r[p - 1], r[p + 1]
     saving = D.dist[a, v] + D.dist[v, b] - D.dist[a, b]
-    loss = loss_of(D, st, v)
+    loss = loss_of(D.cov_ptr, D.cov_idx, D.packets, st.cnt, v)
     for t in range(D.cov_ptr[v], D.cov_ptr[v + 1]):  # what only v collects
         j = D.cov_idx[t]
         st.mark[j] = st.cnt[j] == 1
@@ -488,7 +497,10 @@ def exchange_node(D, st, v, cap):
         if g < best_g:
             continue
         here = D.dist[a, u] + D.dist[u, b] - D.dist[a, b]
-        extra, q = insertion(D, st, u)
+        extra, q = cached_insertion(D.dist, r, st.pos, st.meta[K], st.ext, st.ea, st.eb,
+                                    st.dirty, u)
+        if q < 0:
+            extra, q = insertion(D, st, u)
         if r[q] == v or r[q + 1] == v:
             extra, q = best_insertion(D, st, u, v)
         if here <= extra:
@@ -541,13 +553,18 @@ def fill(D, st, cap, noise, power):
         flush(D, st)
         best_r, best_u, best_p = -1.0, -1, -1
         length = st.fmeta[LEN]
+        dist, r, pos, k = D.dist, st.route, st.pos, st.meta[K]
+        inroute, blocked, gain = st.inroute, st.blocked, st.gain
+        ext, ea, eb, dirty = st.ext, st.ea, st.eb, st.dirty
         for u in D.cand:
-            if st.inroute[u] or st.blocked[u]:
+            if inroute[u] or blocked[u]:
                 continue
-            g = st.gain[u]
+            g = gain[u]
             if g <= 0.0:
                 continue
-            extra, p = insertion(D, st, u)
+            extra, p = cached_insertion(dist, r, pos, k, ext, ea, eb, dirty, u)
+            if p < 0:
+                extra, p = insertion(D, st, u)
             if length + extra > cap:
                 continue
             ratio = g ** power / max(extra, EPS)
@@ -573,7 +590,7 @@ def drop_to(D, st, cap):
         for p in range(1, k - 1):
             v = r[p]
             saving = D.dist[r[p - 1], v] + D.dist[v, r[p + 1]] - D.dist[r[p - 1], r[p + 1]]
-            ratio = loss_of(D, st, v) / max(saving, EPS)
+            ratio = loss_of(D.cov_ptr, D.cov_idx, D.packets, st.cnt, v) / max(saving, EPS)
             if ratio < best_r:
                 best_r, best_p = ratio, p
         remove(D, st, best_p)
@@ -771,3 +788,9 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
             cur[:best_k] = best[:best_k]
             cur_k, cur_val, cur_len = best_k, best_val, best_len
     return cur_k, best_k, stale
+
+
+@jit
+def seed_rng(seed):
+    """Seed numba's generator (one per thread, shared by every kernel)."""
+    np.random.seed(seed)

@@ -23,18 +23,11 @@ from dcr_opt.solution import (
 from dcr_opt.stats import HeuristicStats
 
 from . import granular_kernels as gk
-from . import route_kernels as rk
 from .common import collects, csr
 from .greedy import greedy2_route
 
-#: From this many locations on, ``ils`` and :func:`local_optimum` use the granular
-#: kernels (:mod:`.granular_kernels`); below, the dense ones (:mod:`.route_kernels`), whose
-#: full sweeps are faster on short routes.
-GRANULAR_FROM = 250
-#: Neighbours per node of the granular moves.
+#: Neighbours per node of the granular moves and the spatial ruins.
 NEIGHBOURS = 40
-#: Nearest neighbours per location of the dense kernels' spatial ruins.
-DENSE_NEIGHBOURS = 20
 #: Rows of the distance matrix ranked at a time when the neighbour lists are built.
 _ROW_BLOCK = 256
 
@@ -68,19 +61,7 @@ def _transpose(ptr: np.ndarray, idx: np.ndarray, n: int) -> tuple[np.ndarray, np
     return np.cumsum(t_ptr), np.ascontiguousarray(rows[order])
 
 
-def dense_data(instance: Instance, problem: Problem):
-    """Distances, candidate stops, coverage CSR and float packets for :mod:`.route_kernels`."""
-    cover = collects(instance, problem)
-    cov_ptr, cov_idx = csr(cover)
-    packets = instance.packets.astype(np.float64)
-    sensors = instance.sensors
-    gains = cover[sensors].astype(np.float64) @ packets
-    cand = np.ascontiguousarray(sensors[gains > 0], dtype=np.int64)
-    dist = np.ascontiguousarray(instance.dist, dtype=np.float64)
-    return dist, cand, cov_ptr, cov_idx, packets
-
-
-def kernel_data(instance: Instance, problem: Problem, neighbours: int = NEIGHBOURS
+def kernel_data(instance: Instance, problem: Problem, neighbours: int | None = None
                 ) -> gk.Data:
     """What the granular kernels need of ``instance`` (:data:`granular_kernels.Data`)."""
     n = instance.size
@@ -98,36 +79,26 @@ def kernel_data(instance: Instance, problem: Problem, neighbours: int = NEIGHBOU
     is_cand[cand] = True
     dist = np.ascontiguousarray(instance.dist, dtype=np.float64)
     sym = instance.distance_rule != "EXPLICIT" or bool(np.array_equal(dist, dist.T))
-    near = nearest(dist, neighbours)
+    near = nearest(dist, NEIGHBOURS if neighbours is None else neighbours)
     near_ptr = np.arange(n + 1, dtype=np.int64) * near.shape[1]
     rev_ptr, rev_idx = _transpose(near_ptr, near.ravel(), n)
     return gk.Data(dist, sym, cand, is_cand, near, rev_ptr, rev_idx, cov_ptr, cov_idx,
                    by_ptr, by_idx, packets)
 
 
-def _granular(instance: Instance, granular: bool | None) -> bool:
-    return instance.size >= GRANULAR_FROM if granular is None else bool(granular)
-
-
 def local_optimum(instance: Instance, problem: Problem, budget: float,
-                  route: Sequence[int], *, granular: bool | None = None) -> list[int]:
+                  route: Sequence[int]) -> list[int]:
     """``route`` (indices, start to end) dropped to the budget, then locally optimal.
 
     Stops with the smallest loss / saving ratio go first; then 2-opt, Or-opt, exchanges
-    and insertion run while the value grows (:func:`route_kernels.polish_route`, or
-    :func:`granular_kernels.polish` from :data:`GRANULAR_FROM` locations on).
+    and insertion run while the value grows (:func:`granular_kernels.polish`).
     The exact cut loop uses it to repair a MIP solution's depot cycle.
     """
     arr = np.zeros(instance.size + 2, dtype=np.int64)
     arr[:len(route)] = route
-    cap = budget_cap(budget)
-    if _granular(instance, granular):
-        data = kernel_data(instance, problem)
-        st = gk.new_state(data, int(route[0]), int(route[-1]))
-        k = gk.polish(data, st, arr, len(route), cap)
-    else:
-        dist, cand, cov_ptr, cov_idx, packets = dense_data(instance, problem)
-        k = rk.polish_route(arr, len(route), cap, dist, cand, cov_ptr, cov_idx, packets)
+    data = kernel_data(instance, problem)
+    st = gk.new_state(data, int(route[0]), int(route[-1]))
+    k = gk.polish(data, st, arr, len(route), budget_cap(budget))
     return [int(v) for v in arr[:k]]
 
 
@@ -135,7 +106,7 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
               iterations: int = 2000, time_limit: float | None = None,
               start: Sequence[int] | None = None, max_stale: int = 2000,
               threshold: float = 0.05, accept_stops: float = 1.5,
-              tabu: float = 0.5, granular: bool | None = None) -> list[int]:
+              tabu: float = 0.5) -> list[int]:
     """Best route (indices, start to end) found by the iterated local search.
 
     Starts from ``start`` (default: Greedy 2's route), polished. Each iteration ruins a
@@ -144,12 +115,10 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     and drops the worst loss / saving ratios back to the budget), recreates it by noisy
     ``gain / extra`` or ``gain**2 / extra`` insertion, and polishes it (2-opt, Or-opt,
     insertion into the freed budget, 1-1 exchanges). The copy becomes the current route
-    when it is better or within ``threshold`` of the best (on the granular kernels: within
-    ``min(threshold, accept_stops / stops)``, about ``accept_stops`` stops' worth of
-    packets); after ``max_stale`` iterations without a new best the search restarts from
-    the best. The result is never worse than ``start``. Kernels: :mod:`.route_kernels`
-    below :data:`GRANULAR_FROM` locations, :mod:`.granular_kernels` from there on
-    (``granular`` forces one or the other).
+    when it is better or within ``min(threshold, accept_stops / stops)`` of the best
+    (about ``accept_stops`` stops' worth of packets); after ``max_stale`` iterations
+    without a new best the search restarts from the best. The result is never worse than
+    ``start``. Kernels: :mod:`.granular_kernels` (numba).
     """
     iterations = check_int("iterations", iterations, low=0)
     seed = check_seed(seed)
@@ -162,24 +131,11 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     best = np.zeros(instance.size + 2, dtype=np.int64)
     best[:len(start)] = start
     best_k = len(start)
-    rk.seed_rng(seed)
+    gk.seed_rng(seed)
     cur = best.copy()
-    if _granular(instance, granular):
-        data = kernel_data(instance, problem)
-        st = gk.new_state(data, start[0], start[-1])
-        cur_k = gk.polish(data, st, cur, best_k, cap)
-
-        def chunk_of(step, cur_k, best_k, stale):
-            return gk.ils_chunk(data, st, cur, cur_k, best, best_k, step, stale, cap,
-                                max_stale, threshold, accept_stops, tabu, gk.RUIN_MAX)
-    else:
-        dist, cand, cov_ptr, cov_idx, packets = dense_data(instance, problem)
-        near = _dense_nearest(dist)
-        cur_k = rk.polish_route(cur, best_k, cap, dist, cand, cov_ptr, cov_idx, packets)
-
-        def chunk_of(step, cur_k, best_k, stale):
-            return rk.ils_chunk(cur, cur_k, best, best_k, step, stale, cap, dist, cand, near,
-                                cov_ptr, cov_idx, packets, max_stale, threshold, tabu)
+    data = kernel_data(instance, problem)
+    st = gk.new_state(data, start[0], start[-1])
+    cur_k = gk.polish(data, st, cur, best_k, cap)
     polished = list(cur[:cur_k])
     if (route_value(instance, problem, polished), -route_length(instance, polished)
             ) > (route_value(instance, problem, start), -route_length(instance, start)):
@@ -192,17 +148,14 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
         if t_end is not None and t > t_end:
             break
         step = min(chunk, iterations - done)
-        cur_k, best_k, stale = chunk_of(step, cur_k, best_k, stale)
+        cur_k, best_k, stale = gk.ils_chunk(data, st, cur, cur_k, best, best_k, step, stale,
+                                            cap, max_stale, threshold, accept_stops, tabu,
+                                            gk.RUIN_MAX)
         done += step
         if time_limit is not None:
             per = (time.perf_counter() - t) / step
             chunk = max(1, min(1000, int(0.05 / max(per, 1e-9))))
     return [int(v) for v in best[:best_k]]
-
-
-def _dense_nearest(dist: np.ndarray) -> np.ndarray:
-    """The dense kernels' neighbour lists (:data:`DENSE_NEIGHBOURS`)."""
-    return nearest(dist, DENSE_NEIGHBOURS)
 
 
 def warm_up_instance() -> Instance:
@@ -222,10 +175,9 @@ def warm_up(options: dict | None = None) -> None:
         return
     inst = warm_up_instance()
     for problem in Problem:
-        for granular in (False, True):
-            ils_route(inst, problem, 3.0, iterations=3, granular=granular)
-            ils_route(inst, problem, 3.0, iterations=3, time_limit=1.0, granular=granular)
-            local_optimum(inst, problem, 3.0, [0, 1, 2, 0], granular=granular)
+        ils_route(inst, problem, 3.0, iterations=3)
+        ils_route(inst, problem, 3.0, iterations=3, time_limit=1.0)
+        local_optimum(inst, problem, 3.0, [0, 1, 2, 0])
     _warm = True
 
 
@@ -245,9 +197,9 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     iterations
         Ruin-and-recreate iterations (default 2000, about half a second at 100 sensors).
     time_limit
-        Optional cap in seconds on the whole run, checked between iterations (one
-        iteration at n = 1000 can take up to about a second); with it the result can
-        depend on the machine's speed.
+        Optional cap in seconds on the whole run (wall clock, Greedy 2's start included),
+        checked between chunks of iterations sized to about 0.05 s; with it the result
+        can depend on the machine's speed.
 
     Returns
     -------
@@ -256,11 +208,14 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
 
     Notes
     -----
-    One iteration costs a few insertion, exchange and 2-opt passes, :math:`O(k n)`,
-    :math:`O(k^2 n)` and :math:`O(k^2)` for ``k`` stops, compiled with numba (cached
-    after the first call). Gains are what a stop adds now and losses what only it
-    collects, so BC-CSP never counts a sensor twice. Half of the ruins forbid the
-    removed nodes from coming back in the same iteration (a one-iteration tabu), which
+    The granular kernels (:mod:`.granular_kernels`) try each move only against a node's
+    ``K = 40`` nearest neighbours, evaluate it in O(1) from stop positions, cache every
+    candidate's cheapest insertion and re-examine only the nodes a ruin touched; a ruin
+    removes at most 60 stops, so an iteration costs about :math:`O(r (n + K^2))` for
+    ``r`` touched stops, and memory is the distance matrix plus :math:`O(n K)`. Compiled
+    with numba (cached after the first call). Gains are what a stop adds now and losses
+    what only it collects, so BC-CSP never counts a sensor twice. Half of the ruins forbid
+    the removed nodes from coming back in the same iteration (a one-iteration tabu), which
     keeps the search from falling straight back into the route it ruined.
 
     References

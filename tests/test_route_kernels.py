@@ -7,7 +7,7 @@ from dcr_opt import generate, solve
 from dcr_opt.heuristics import granular_kernels as gk
 from dcr_opt.heuristics import route_kernels as rk
 from dcr_opt.heuristics.common import collects
-from dcr_opt.heuristics.ils import dense_data, ils_route, kernel_data, local_optimum, nearest
+from dcr_opt.heuristics.ils import ils_route, kernel_data, local_optimum, nearest
 from dcr_opt.solution import Problem, budget_cap, evaluate, route_length, route_value
 
 
@@ -87,7 +87,7 @@ def test_granular_moves_keep_the_state_exact(problem, seed):
     other = _random_route(inst, rng, 10)
     gk.load_route(data, st, other, len(other))
     _check_state(inst, problem, data, st)
-    rk.seed_rng(seed)
+    gk.seed_rng(seed)
     best = np.zeros(inst.size + 2, dtype=np.int64)
     best[:len(other)] = other
     cur = best.copy()
@@ -140,26 +140,20 @@ def test_local_optimum_repairs_an_over_budget_route(problem):
     inst = generate(40, 1000, 1000, seed=3, transmission_range=150)
     everything = [inst.start, *map(int, inst.sensors), inst.end]
     budget = 0.4 * route_length(inst, everything)
-    for granular in (False, True):
-        route = local_optimum(inst, problem, budget, everything, granular=granular)
-        ev = evaluate(inst, problem, budget, inst.to_ids(route))  # raises if invalid
-        assert ev.objective == route_value(inst, problem, route) > 0
-        assert route_length(inst, route) <= budget_cap(budget)
+    route = local_optimum(inst, problem, budget, everything)
+    ev = evaluate(inst, problem, budget, inst.to_ids(route))  # raises if invalid
+    assert ev.objective == route_value(inst, problem, route) > 0
+    assert route_length(inst, route) <= budget_cap(budget)
 
 
 def test_kernel_value_counts_each_sensor_once():
     inst = generate(40, 1000, 1000, seed=5, transmission_range=250)
-    dist, cand, cov_ptr, cov_idx, packets = dense_data(inst, Problem.CSP)
     rng = np.random.default_rng(0)
     data, st = _state(inst, Problem.CSP, _random_route(inst, rng, 2))
-    for size in (3, 8, 15):
+    for size in (3, 8, 15, 4):
         route = _random_route(inst, rng, size)
-        inroute = np.zeros(inst.size, dtype=np.bool_)
-        cnt = np.zeros(inst.size, dtype=np.int64)
-        value = rk.load(route, len(route), inroute, cnt, cov_ptr, cov_idx, packets)
-        assert value == route_value(inst, Problem.CSP, list(route))
         gk.load_route(data, st, route, len(route))
-        assert st.fmeta[gk.VAL] == value
+        assert st.fmeta[gk.VAL] == route_value(inst, Problem.CSP, list(route))
 
 
 def test_marl_local_search_never_worse():
@@ -182,16 +176,16 @@ def test_negative_iterations_and_episodes_are_clear_errors():
 
 @pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
 def test_granular_ils_finds_the_brute_force_optimum(problem):
-    """The granular engine (forced on small instances) reaches the optimum that
-    enumeration proves, from a start route that is far from it, reproducibly."""
+    """The ILS reaches the optimum that enumeration proves, from the empty route,
+    reproducibly."""
     from .brute import brute_force
 
     inst = generate(9, 1000, 1000, seed=11, transmission_range=180)
     budget = 2200.0
     opt = brute_force(inst, problem, budget)
-    first = ils_route(inst, problem, budget, seed=3, iterations=300, granular=True,
+    first = ils_route(inst, problem, budget, seed=3, iterations=300,
                       start=[inst.start, inst.end])
-    again = ils_route(inst, problem, budget, seed=3, iterations=300, granular=True,
+    again = ils_route(inst, problem, budget, seed=3, iterations=300,
                       start=[inst.start, inst.end])
     assert first == again
     assert route_value(inst, problem, first) == opt
