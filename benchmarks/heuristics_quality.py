@@ -118,6 +118,10 @@ def _scale(args, emit) -> None:
                 emit({"part": "scale", "instance": rec["instance"], "n": int(rec["n"]),
                       "method": kind, "time_limit": seconds, "known": known,
                       "gap_to_known": gap, **row})
+    for rec in large:  # a 1 s limit on the largest instances: is it honoured?
+        row = _run_child("ils", SHARED / rec["local_instance_file"], 1.0)
+        emit({"part": "scale-time-limit", "instance": rec["instance"], "n": int(rec["n"]),
+              "method": "ils", "time_limit": 1.0, **row})
     for kind, g in gaps.items():
         if g:
             emit({"part": "scale-mean", "method": kind, "n_range": "400-1002",

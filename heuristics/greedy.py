@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from dcr_opt.instance import Instance
@@ -74,15 +76,17 @@ def greedy1(instance: Instance, problem: Problem, budget: float) -> Result:
     return _finish(instance, problem, budget, greedy1_route(instance, problem, budget), "greedy1")
 
 
-def greedy2_route(instance: Instance, problem: Problem, budget: float) -> list[int]:
-    """Route (indices, without the end node) of Greedy 2."""
+def greedy2_route(instance: Instance, problem: Problem, budget: float, *,
+                  deadline: float | None = None) -> list[int]:
+    """Route (indices, without the end node) of Greedy 2; with a ``deadline``
+    (``time.perf_counter()`` value) it stops there with the route built so far."""
     col = Collector(instance, problem)
     d = instance.dist
     unvisited = np.zeros(instance.size, dtype=bool)
     unvisited[instance.sensors] = True
     here, left = instance.start, budget_cap(budget)
     route = [here]
-    while True:
+    while deadline is None or time.perf_counter() < deadline:
         cand = feasible_mask(instance, here, left, unvisited) & (col.gain > 0)
         if not cand.any():
             break

@@ -126,14 +126,18 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     t_end = None if time_limit is None else time.perf_counter() + time_limit
     cap = budget_cap(budget)
     if start is None:
-        start = greedy2_route(instance, problem, budget) + [instance.end]
+        start = greedy2_route(instance, problem, budget, deadline=t_end) + [instance.end]
     start = [int(v) for v in start]
+    if t_end is not None and time.perf_counter() > t_end:
+        return start  # the limit ran out building the start (7397 nodes: 2.5 s)
     best = np.zeros(instance.size + 2, dtype=np.int64)
     best[:len(start)] = start
     best_k = len(start)
     gk.seed_rng(seed)
     cur = best.copy()
     data = kernel_data(instance, problem)
+    if t_end is not None and time.perf_counter() > t_end:
+        return start
     st = gk.new_state(data, start[0], start[-1])
     cur_k = gk.polish(data, st, cur, best_k, cap)
     polished = list(cur[:cur_k])

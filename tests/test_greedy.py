@@ -63,3 +63,16 @@ def test_greedy_scales():
     r = solve(inst, "csp", 60_000.0, "greedy2")
     assert r.objective > 0 and np.isfinite(r.length)
     assert evaluate(inst, "csp", 60_000.0, r.route).objective == r.objective
+
+
+def test_greedy2_deadline_stops_with_a_valid_partial_route():
+    """``ils`` passes its time limit to Greedy 2 (its start): a deadline already past
+    gives the start alone; none gives the full route."""
+    import time
+
+    from dcr_opt.heuristics.greedy import greedy2_route
+
+    inst = generate(50, 1000, 1000, seed=2)
+    assert greedy2_route(inst, Problem.TSP, 3000.0, deadline=time.perf_counter() - 1) == [0]
+    assert len(greedy2_route(inst, Problem.TSP, 3000.0, deadline=time.perf_counter() + 60)
+               ) == len(greedy2_route(inst, Problem.TSP, 3000.0)) > 1
