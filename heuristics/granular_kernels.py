@@ -522,9 +522,9 @@ def exchange_node(D, st, v, cap):
 
 
 @jit
-def improve(D, st, cap, exchanges):
+def improve(D, st, cap, exchanges, relocate=True):
     """Granular local search from the queued nodes until none of them has an improving
-    2-opt, Or-opt or (``exchanges``) exchange move. Returns the value added."""
+    2-opt, (``relocate``) Or-opt or (``exchanges``) exchange move. Returns the value added."""
     added = 0.0
     while True:
         v = pop(st)
@@ -534,7 +534,7 @@ def improve(D, st, cap, exchanges):
             continue
         if D.sym and two_opt_node(D, st, v):
             continue
-        if or_opt_node(D, st, v):
+        if relocate and or_opt_node(D, st, v):
             continue
         if exchanges and st.fmeta[LEN] <= cap:
             added += exchange_node(D, st, v, cap)
@@ -794,3 +794,21 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
 def seed_rng(seed):
     """Seed numba's generator (one per thread, shared by every kernel)."""
     np.random.seed(seed)
+
+
+@jit
+def insertions(D, st, cand):
+    """:func:`insertion` of every node of ``cand``: (extra lengths, positions)."""
+    flush(D, st)
+    extra = np.empty(cand.shape[0])
+    pos = np.empty(cand.shape[0], dtype=np.int64)
+    for c in range(cand.shape[0]):
+        extra[c], pos[c] = insertion(D, st, cand[c])
+    return extra, pos
+
+
+@jit
+def two_opt_all(D, st):
+    """2-opt from every node of the route until no reversal at a neighbour shortens it."""
+    queue_all(st)
+    improve(D, st, np.inf, False, False)

@@ -6,7 +6,8 @@ next point minimises ``cost / |newly covered sensors|`` (``yang``) or
 ``cost / newly covered packets`` (``yang-packets``, the thesis's criterion). Each
 chosen point is inserted into the tour at its cheapest position (2-opt shortens the
 tour after every fifth point and at the end; both are the compiled moves of
-:mod:`.route_kernels` that the ILS uses); a candidate whose insertion would break
+:mod:`.granular_kernels` that the ILS uses, with every node a neighbour, so the insertion
+is the exact cheapest one); a candidate whose insertion would break
 the budget is passed over,
 and the algorithm stops when no candidate fits. For BC-TSP a point covers only itself.
 """
@@ -19,20 +20,20 @@ from dcr_opt.instance import Instance
 from dcr_opt.registry import MethodKind, register_method
 from dcr_opt.solution import Problem, Result, budget_cap
 
-from . import route_kernels as rk
+from . import granular_kernels as gk
 from .common import Collector, collects
 
 
 def yang_route(instance: Instance, problem: Problem, budget: float, *,
                by_packets: bool = False) -> list[int]:
     """Route (indices, start to end) of the budget-constrained spanning-tree covering."""
-    dist = np.ascontiguousarray(instance.dist, dtype=np.float64)
+    from .ils import kernel_data
+
+    data = kernel_data(instance, problem, neighbours=instance.size - 1)
+    dist = data.dist
+    st = gk.new_state(data, instance.start, instance.end)
     col = Collector(instance, problem)
     covers = collects(instance, problem)
-    route = np.zeros(instance.size + 2, dtype=np.int64)
-    route[:2] = instance.start, instance.end
-    k = 2
-    length = rk.route_len(route, k, dist)
     cap = budget_cap(budget)
     chosen = np.zeros(instance.size, dtype=bool)
     chosen[[instance.start, instance.end]] = True
@@ -47,23 +48,21 @@ def yang_route(instance: Instance, problem: Problem, budget: float, *,
         else:
             newly = (covers[cand] & ~col.collected[None, :]).sum(axis=1).astype(float)
         alpha = tree_dist[cand] / np.maximum(newly, 1e-12)
-        extra, pos = rk.cheapest_positions(np.ascontiguousarray(cand, dtype=np.int64), route,
-                                           k, dist)
-        fits = length + extra <= cap
+        extra, pos = gk.insertions(data, st, np.ascontiguousarray(cand, dtype=np.int64))
+        fits = st.fmeta[gk.LEN] + extra <= cap
         if not fits.any():
             break
         idx = np.flatnonzero(fits)
         best = idx[np.lexsort((cand[idx], alpha[idx]))[0]]
         v = int(cand[best])
-        k = rk.insert_at(route, k, int(pos[best]), v)
-        if k % 5 == 0:  # 2-opt every fifth point keeps n = 1000 well under 1 s
-            rk.two_opt(route, k, dist)
-        length = rk.route_len(route, k, dist)
+        gk.insert(data, st, int(pos[best]), v)
+        if st.meta[gk.K] % 5 == 0:  # 2-opt every fifth point keeps n = 1000 well under 1 s
+            gk.two_opt_all(data, st)
         chosen[v] = True
         col.visit(v)
         tree_dist = np.minimum(tree_dist, dist[v])
-    rk.two_opt(route, k, dist)
-    return [int(u) for u in route[:k]]
+    gk.two_opt_all(data, st)
+    return [int(u) for u in st.route[:st.meta[gk.K]]]
 
 
 def warm_up(options: dict | None = None) -> None:
@@ -99,7 +98,8 @@ def yang(instance: Instance, problem: Problem, budget: float) -> Result:
     Notes
     -----
     Each step scores every candidate (:math:`O(n \\cdot k)` for the insertion costs of a
-    tour of ``k`` points); every fifth step runs 2-opt on the tour, :math:`O(k^2)` a pass.
+    tour of ``k`` points, cached between steps); every fifth step runs 2-opt on the tour,
+    :math:`O(k n)` a pass (every node a neighbour).
     The thesis's simulator cut the tree at the first MST edge where twice the tree cost
     exceeded the budget; this version grows a real tour and checks its length.
 

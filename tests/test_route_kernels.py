@@ -5,7 +5,6 @@ import pytest
 
 from dcr_opt import generate, solve
 from dcr_opt.heuristics import granular_kernels as gk
-from dcr_opt.heuristics import route_kernels as rk
 from dcr_opt.heuristics.common import collects
 from dcr_opt.heuristics.ils import ils_route, kernel_data, local_optimum, nearest
 from dcr_opt.solution import Problem, budget_cap, evaluate, route_length, route_value
@@ -18,12 +17,16 @@ def _random_route(inst, rng, size):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_two_opt_leaves_no_improving_reversal(seed):
+    """With every node a neighbour, :func:`two_opt_all` is a full 2-opt (Yang's)."""
     inst = generate(30, 1000, 1000, seed=seed)
     rng = np.random.default_rng(seed)
-    route = _random_route(inst, rng, 20)
-    before = route.copy()
-    k = len(route)
-    rk.two_opt(route, k, inst.dist)
+    before = _random_route(inst, rng, 20)
+    data = kernel_data(inst, Problem.TSP, neighbours=inst.size - 1)
+    st = gk.new_state(data, inst.start, inst.end)
+    gk.load_route(data, st, before, len(before))
+    gk.two_opt_all(data, st)
+    k = int(st.meta[gk.K])
+    route = st.route[:k]
     d = inst.dist
     assert route[0] == before[0] and route[-1] == before[-1]
     assert sorted(route) == sorted(before)
