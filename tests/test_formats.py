@@ -72,11 +72,11 @@ def _ea4op_pairs(bench, max_n=400):
             yield inst_path, sol
 
 
-def test_ea4op_routes_rescore(bench):
-    """Every EA4OP route re-scores to its ROUTE_SCORE and ROUTE_COST with our rules."""
+def _rescore(pairs) -> tuple[int, set[str]]:
+    """Re-score EA4OP routes with the toolkit's rules; (routes checked, distance rules)."""
     rules = set()
     count = 0
-    for inst_path, sol_path in _ea4op_pairs(bench):
+    for inst_path, sol_path in pairs:
         inst = read_instance(inst_path)
         sol = parse_solution(sol_path.read_text())
         if inst.size > 1100:
@@ -92,6 +92,23 @@ def test_ea4op_routes_rescore(bench):
         assert length == pytest.approx(sol.cost, abs=1e-9), inst_path.name
         rules.add(inst.distance_rule)
         count += 1
+    return count, rules
+
+
+def test_shipped_ea4op_routes_rescore():
+    """The EA4OP routes shipped with the package re-score to their ROUTE_SCORE and
+    ROUTE_COST (EUC_2D and ATT rules): runs everywhere, CI included."""
+    shipped = DATA_DIR / "oplib"
+    pairs = [(shipped / f"{sol.stem}.oplib", sol)
+             for sol in sorted((shipped / "ea4op").glob("*.sol"))]
+    assert len(pairs) == 5
+    count, rules = _rescore(pairs)
+    assert count == 5 and rules == {"EUC_2D", "ATT"}
+
+
+def test_ea4op_routes_rescore(bench):
+    """Every EA4OP route of the shared benchmarks re-scores likewise (every rule)."""
+    count, rules = _rescore(_ea4op_pairs(bench))
     assert count > 100
     assert rules == {"EUC_2D", "CEIL_2D", "ATT", "GEO", "EXPLICIT"}
 
@@ -137,9 +154,8 @@ def test_oplib_explicit_formats_agree(tmp_path):
         assert np.array_equal(inst.dist, m), fmt
 
 
-def test_tsiligirides(bench):
-    inst = read_instance(bench / "tsiligirides_chao/tsiligrides_problem1/"
-                                 "tsiligirides_problem_1_budget_05.txt")
+def test_tsiligirides():
+    inst = read_instance(DATA_DIR / "tsiligirides" / "tsiligirides_problem_1_budget_05.txt")
     assert inst.end_is_distinct and inst.end == inst.size - 1
     assert inst.n_sensors == 30 and float(inst.budget) == 5.0
     assert inst.dist[0, 1] == pytest.approx(np.hypot(18 - 10.5, 15.9 - 14.4))  # first sensor

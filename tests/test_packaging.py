@@ -22,6 +22,8 @@ def test_wheel_ships_namespaced_packages(tmp_path):
     assert "models" not in tops and "heuristics" not in tops
     assert "dcr_opt/models/__init__.py" in names and "dcr_opt/heuristics/greedy.py" in names
     assert "dcr_opt/data/example.json" in names and "dcr_opt/data/networks/N1.txt" in names
+    assert "dcr_opt/data/oplib/ea4op/eil51-gen1-50.sol" in names  # the tests' EA4OP routes
+    assert "dcr_opt/data/tsiligirides/tsiligirides_problem_1_budget_05.txt" in names
 
     venv = _venv_with_parent_deps(tmp_path)
     py = venv / "bin" / "python"
