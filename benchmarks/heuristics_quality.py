@@ -40,12 +40,12 @@ from pathlib import Path
 
 from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
 
-from dcr_opt import generate, generate_preset, read_instance, solve
+from dcr_opt import evaluate, generate, generate_preset, read_instance, solve
 from dcr_opt.data import network_path
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_PARTS = "speed,marl-network1,marl-small,ils-random,ils-oplib"
-SHARED = ROOT.parent / "shared" / "benchmarks"
+SHARED = Path(os.environ.get("DCR_OPT_SHARED", ROOT.parent / "shared")) / "benchmarks"
 
 
 def timed(*args, **kw):
@@ -91,6 +91,22 @@ def _run_child(kind: str, path: Path, seconds: float) -> dict:
     return row
 
 
+def known_value(rec: dict) -> tuple[float, str]:
+    """The EA4OP value of a ``known_values.csv`` row, and where it comes from. A stale one
+    (computed on scores the library changed later: nrw1379-gen3) is replaced by the score
+    of EA4OP's own route re-scored on the current instance file."""
+    if not rec["value_status"].startswith("STALE"):
+        return float(rec["optimal_or_best_value"]), "published"
+    from dcr_opt.formats.oplib import parse_solution
+
+    gen = rec["family"].split()[-1]
+    sol = parse_solution((SHARED / "oplib" / "solutions" / "ea4op" / gen /
+                          f"{rec['instance']}.sol").read_text())
+    inst = read_instance(SHARED / rec["local_instance_file"])
+    ev = evaluate(inst, "tsp", float(inst.budget), sol.route)
+    return float(ev.objective), "EA4OP route re-scored (published value stale)"
+
+
 def _scale(args, emit) -> None:
     with open(SHARED / "known_values.csv", encoding="utf-8") as fh:
         recs = [r for r in csv.DictReader(fh) if r["family"] in ("OPLib gen1", "OPLib gen2",
@@ -109,7 +125,7 @@ def _scale(args, emit) -> None:
         for rec, seconds in jobs:
             path = SHARED / rec["local_instance_file"]
             futs = {k: pool.submit(_run_child, k, path, seconds) for k in kinds}
-            known = float(rec["optimal_or_best_value"])
+            known, source = known_value(rec)
             for kind, fut in futs.items():
                 row = fut.result()
                 gap = (known - row["objective"]) / known if "objective" in row else None
@@ -117,7 +133,7 @@ def _scale(args, emit) -> None:
                     gaps[kind].append(gap)
                 emit({"part": "scale", "instance": rec["instance"], "n": int(rec["n"]),
                       "method": kind, "time_limit": seconds, "known": known,
-                      "gap_to_known": gap, **row})
+                      "known_source": source, "gap_to_known": gap, **row})
     for rec in large:  # a 1 s limit on the largest instances: is it honoured?
         row = _run_child("ils", SHARED / rec["local_instance_file"], 1.0)
         emit({"part": "scale-time-limit", "instance": rec["instance"], "n": int(rec["n"]),
