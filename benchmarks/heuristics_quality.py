@@ -22,7 +22,13 @@ Parts (each row of ``heuristics_quality.csv`` says which):
    (``--large``, comma-separated names, default 1379, 3038 and 7397 nodes of Gen1) at
    ``--large-seconds`` (default 300), each run in a fresh process (peak RSS reported, numba
    compiled before the clock starts), next to PyVRP (``pip install pyvrp``) at the same
-   limit when it imports: ``--jobs 2`` runs ours and the peer side by side.
+   limit when it imports: ``--jobs 2`` runs ours and the peer side by side;
+7. ``scale-csp`` (not in the default set): BC-CSP with ``ils`` (``--csp-seconds``, default
+   10) on the thesis's T1-T5 (Tr 200 m, 200 and 600 Wh) and Network1 (Tr 500 m, 1 kWh),
+   against the exact values and bounds of ``exact_scale.csv`` where a run proved or bounded
+   them, and on OPLib geometry with a transmission range about the mean node spacing
+   (rd400 Tr 50, pr1002 Tr 400, pcb3038 Tr 60, pla7397 Tr 700, the files' budgets), next
+   to Greedy 2; each run a fresh ``dcr-opt solve`` process (peak RSS reported).
 """
 
 from __future__ import annotations
@@ -107,6 +113,59 @@ def known_value(rec: dict) -> tuple[float, str]:
     return float(ev.objective), "EA4OP route re-scored (published value stale)"
 
 
+def _run_cli(argv: list[str]) -> dict:
+    """``dcr-opt solve ... --json`` in a fresh process; its result and own peak RSS."""
+    entry = "import sys; from dcr_opt.cli import main; sys.exit(main())"
+    proc = subprocess.Popen([sys.executable, "-c", entry, "solve", *argv, "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    out = proc.stdout.read()
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    if proc.returncode != 0 or not out.strip():
+        return {"error": f"exit code {proc.returncode}"}
+    res = json.loads(out)
+    return {"objective": res["objective"], "runtime_s": res["runtime_s"],
+            "peak_rss_mb": round(usage.ru_maxrss / 1024, 1)}
+
+
+def _exact_reference() -> dict[str, tuple[int, float]]:
+    """Best objective and smallest bound per BC-CSP case of ``exact_scale.csv``."""
+    ref: dict[str, tuple[int, float]] = {}
+    path = ROOT / "benchmarks" / "results" / "exact_scale.csv"
+    if not path.exists():
+        return ref
+    with open(path, encoding="utf-8") as fh:
+        for row in csv.DictReader(fh):
+            if row["part"] != "csp" or not row["objective"]:
+                continue
+            obj, bound = int(float(row["objective"])), float(row["bound"] or "inf")
+            old = ref.get(row["case"], (0, float("inf")))
+            ref[row["case"]] = (max(old[0], obj), min(old[1], bound))
+    return ref
+
+
+def _scale_csp(args, emit) -> None:
+    ref = _exact_reference()
+    cases = [(f"T{i}@{b}", [f"@T{i}", "--tr", "200", "--budget", b])
+             for i in range(1, 6) for b in ("200Wh", "600Wh")]
+    cases.append(("Network1@1kWh", ["@Network1", "--tr", "500", "--budget", "1kWh"]))
+    for name, tr in (("rd400-gen1-50", 50), ("pr1002-gen1-50", 400),
+                     ("pcb3038-gen1-50", 60), ("pla7397-gen1-50", 700)):
+        path = SHARED / "oplib" / "instances" / "gen1" / f"{name}.oplib"
+        cases.append((f"{name}@Tr{tr}", [str(path), "--tr", str(tr)]))
+    for case, argv in cases:
+        base = [*argv, "--problem", "csp"]
+        greedy = _run_cli([*base, "--method", "greedy2"])
+        row = _run_cli([*base, "--method", "ils", "--seed", "1", "--time-limit",
+                        str(args.csp_seconds)])
+        best, bound = ref.get(case, (None, None))
+        gap = (None if bound in (None, float("inf")) or "objective" not in row
+               else (bound - row["objective"]) / bound)
+        emit({"part": "scale-csp", "instance": case, "method": "ils",
+              "time_limit": args.csp_seconds, "greedy2": greedy.get("objective"),
+              "exact_best": best, "exact_bound": bound, "gap_to_bound": gap, **row})
+
+
 def _scale(args, emit) -> None:
     with open(SHARED / "known_values.csv", encoding="utf-8") as fh:
         recs = [r for r in csv.DictReader(fh) if r["family"] in ("OPLib gen1", "OPLib gen2",
@@ -157,6 +216,7 @@ def main() -> None:
     ap.add_argument("--large-seconds", type=float, default=300.0)
     ap.add_argument("--large", default="nrw1379-gen1-50,pcb3038-gen1-50,pla7397-gen1-50")
     ap.add_argument("--jobs", type=int, default=1, help="runs side by side (scale part)")
+    ap.add_argument("--csp-seconds", type=float, default=10.0)
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
@@ -168,6 +228,8 @@ def main() -> None:
     parts = set(args.parts.split(","))
     if "scale" in parts:
         _scale(args, emit)
+    if "scale-csp" in parts:
+        _scale_csp(args, emit)
     warm = generate(5, 100, 100, seed=0)
     for m in ("greedy1", "greedy2", "yang", "yang-packets", "marl", "ils"):
         solve(warm, "tsp", 200.0, m)  # imports, numba cache: not part of any timing
