@@ -28,7 +28,9 @@ Parts (each row of ``heuristics_quality.csv`` says which):
    against the exact values and bounds of ``exact_scale.csv`` where a run proved or bounded
    them, and on OPLib geometry with a transmission range about the mean node spacing
    (rd400 Tr 50, pr1002 Tr 400, pcb3038 Tr 60, pla7397 Tr 700, the files' budgets), next
-   to Greedy 2; each run a fresh ``dcr-opt solve`` process (peak RSS reported).
+   to Greedy 2; each run a fresh ``dcr-opt solve`` process (peak RSS reported);
+8. ``scale-time-limit``: ``ils`` with a 1 s limit on the ``--large`` instances (wall clock
+   of the method, ``runtime_s``, against the limit).
 """
 
 from __future__ import annotations
@@ -166,6 +168,16 @@ def _scale_csp(args, emit) -> None:
               "exact_best": best, "exact_bound": bound, "gap_to_bound": gap, **row})
 
 
+def _scale_time_limit(args, emit) -> None:
+    """A 1 s limit on the ``--large`` instances: is it honoured?"""
+    with open(SHARED / "known_values.csv", encoding="utf-8") as fh:
+        large = [r for r in csv.DictReader(fh) if r["instance"] in args.large.split(",")]
+    for rec in large:
+        row = _run_child("ils", SHARED / rec["local_instance_file"], 1.0)
+        emit({"part": "scale-time-limit", "instance": rec["instance"], "n": int(rec["n"]),
+              "method": "ils", "time_limit": 1.0, **row})
+
+
 def _scale(args, emit) -> None:
     with open(SHARED / "known_values.csv", encoding="utf-8") as fh:
         recs = [r for r in csv.DictReader(fh) if r["family"] in ("OPLib gen1", "OPLib gen2",
@@ -193,10 +205,6 @@ def _scale(args, emit) -> None:
                 emit({"part": "scale", "instance": rec["instance"], "n": int(rec["n"]),
                       "method": kind, "time_limit": seconds, "known": known,
                       "known_source": source, "gap_to_known": gap, **row})
-    for rec in large:  # a 1 s limit on the largest instances: is it honoured?
-        row = _run_child("ils", SHARED / rec["local_instance_file"], 1.0)
-        emit({"part": "scale-time-limit", "instance": rec["instance"], "n": int(rec["n"]),
-              "method": "ils", "time_limit": 1.0, **row})
     for kind, g in gaps.items():
         if g:
             emit({"part": "scale-mean", "method": kind, "n_range": "400-1002",
@@ -230,6 +238,8 @@ def main() -> None:
         _scale(args, emit)
     if "scale-csp" in parts:
         _scale_csp(args, emit)
+    if "scale-time-limit" in parts:
+        _scale_time_limit(args, emit)
     warm = generate(5, 100, 100, seed=0)
     for m in ("greedy1", "greedy2", "yang", "yang-packets", "marl", "ils"):
         solve(warm, "tsp", 200.0, m)  # imports, numba cache: not part of any timing
