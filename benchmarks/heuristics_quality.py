@@ -9,8 +9,9 @@ Parts (each row of ``heuristics_quality.csv`` says which):
 2. ``marl-network1``: MARL with the thesis defaults on the thesis's Network1 at 0.5, 1 and
    2 kWh (100 J/m), 5 seeds, next to greedy2 in the same run; the thesis's Java simulator
    took 11 s, 46 s and 91 s on this machine (issue 4);
-3. ``marl-small``: MARL against the exact optimum (``lazy``) on thesis-small instances
-   at 50, 70, 90 and 110 Wh over 10 seeds;
+3. ``marl-small``: MARL against the exact optimum (``lazy`` on ``--reference-solver``,
+   120 s; where it is not proved, against its bound) on thesis-small instances at 50, 70,
+   90 and 110 Wh over 10 seeds;
    parts 2 and 3 run ``marl`` (learned route polished by local search) and ``marl-no-ls``
    (``local_search=False``, the thesis's algorithm alone) side by side;
 4. ``ils-random``: ILS (time limit 2 s) against ``lazy`` (60 s) on 100-sensor random
@@ -225,6 +226,9 @@ def main() -> None:
     ap.add_argument("--large", default="nrw1379-gen1-50,pcb3038-gen1-50,pla7397-gen1-50")
     ap.add_argument("--jobs", type=int, default=1, help="runs side by side (scale part)")
     ap.add_argument("--csp-seconds", type=float, default=10.0)
+    ap.add_argument("--reference-solver", default="highs",
+                    help="solver of the exact references of marl-small and ils-random "
+                         "(default highs: its re-solve loop; scip separates in the tree)")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     rows: list[dict] = []
@@ -272,14 +276,16 @@ def main() -> None:
         gaps: dict[str, list[float]] = {label: [] for label, _ in variants}
         for seed in small_seeds:
             inst = generate_preset("thesis-small", seed)
-            opt = solve(inst, "tsp", f"{wh}Wh", "lazy", time_limit=120, warm_start="ils")
+            opt = solve(inst, "tsp", f"{wh}Wh", "lazy", time_limit=120, warm_start="ils",
+                        solver=args.reference_solver)
             ref = opt.bound if opt.bound is not None else opt.objective
             for label, extra in variants:
                 r = solve(inst, "tsp", f"{wh}Wh", "marl", seed=seed, **extra)
                 gaps[label].append((ref - r.objective) / ref if ref else 0.0)
                 emit({"part": "marl-small", "instance": inst.name, "budget": f"{wh}Wh",
                       "method": label, "objective": r.objective, "exact": opt.objective,
-                      "exact_status": opt.status.value, "gap_to_bound": gaps[label][-1]})
+                      "exact_status": opt.status.value, "exact_solver": opt.solver,
+                      "gap_to_bound": gaps[label][-1]})
         for label, _ in variants:
             emit({"part": "marl-small-mean", "budget": f"{wh}Wh", "method": label,
                   "mean_gap": statistics.mean(gaps[label])})
@@ -288,12 +294,13 @@ def main() -> None:
     gaps = []
     for seed in rs_seeds if "ils-random" in parts else ():
         inst = generate(100, 10_000, 10_000, seed=seed, name=f"random100-s{seed}")
-        opt = solve(inst, "tsp", 40_000.0, "lazy", time_limit=60, warm_start="ils")
+        opt = solve(inst, "tsp", 40_000.0, "lazy", time_limit=60, warm_start="ils",
+                    solver=args.reference_solver)
         r, dt = timed(inst, "tsp", 40_000.0, "ils", seed=seed, time_limit=2.0, iterations=10**6)
         gaps.append((opt.objective - r.objective) / opt.objective)
         emit({"part": "ils-random", "instance": inst.name, "method": "ils",
               "objective": r.objective, "runtime_s": round(dt, 2), "lazy": opt.objective,
-              "lazy_status": opt.status.value, "lazy_bound": opt.bound,
+              "lazy_status": opt.status.value, "lazy_bound": opt.bound, "lazy_solver": opt.solver,
               "gap_to_lazy": gaps[-1]})
     if gaps:
         emit({"part": "ils-random-mean", "mean_gap_to_lazy": statistics.mean(gaps)})

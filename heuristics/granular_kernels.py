@@ -51,6 +51,8 @@ RUIN_SHARE_MIN, RUIN_SHARE_SPREAD = 0.1, 0.4
 RUIN_MAX = 60
 #: Recreate: every insertion ratio times ``U(1 - RECREATE_NOISE, 1 + RECREATE_NOISE)``.
 RECREATE_NOISE = 0.3
+#: A restart (after ``max_stale`` iterations without a new best) builds its route with this noise.
+RESTART_NOISE = 0.6
 #: Recreate ranks by ``gain / extra`` with this probability, else by ``gain**2 / extra``.
 LINEAR_RATIO_SHARE = 0.5
 
@@ -745,6 +747,21 @@ def ruin(D, st, cap, tabu, ruin_max):
 
 
 @jit
+def restart(D, st, cap):
+    """Replace the state's route by a new noisy construction from the bare start-end trip,
+    polished. Returns its ``k``."""
+    clear_queue(st)
+    st.blocked[:] = False
+    while st.meta[K] > 2:
+        remove(D, st, st.meta[K] - 2)
+    power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
+    fill(D, st, cap, RESTART_NOISE, power)
+    queue_all(st)
+    local_search(D, st, cap)
+    return st.meta[K]
+
+
+@jit
 def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, threshold,
               accept_stops, tabu, ruin_max):
     """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
@@ -756,8 +773,9 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
     ``tabu`` the removed nodes may not return in that iteration. It recreates by noisy
     ratio insertion and runs :func:`local_search` from the touched nodes. The result
     replaces the current route when it is better, or within ``threshold`` (relative) of
-    the best; after ``max_stale`` iterations without a new best the search restarts from
-    the best. Returns ``(cur_k, best_k, stale)``; the arrays are updated in place.
+    the best; after ``max_stale`` iterations without a new best the search restarts from a
+    new construction (:func:`restart`), the best kept. Returns ``(cur_k, best_k, stale)``;
+    the arrays are updated in place.
     """
     load_route(D, st, best, best_k)
     best_val, best_len = st.fmeta[VAL], st.fmeta[LEN]
@@ -785,8 +803,13 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
             cur[:k] = st.route[:k]
             cur_k, cur_val, cur_len = k, value, length
         if stale >= max_stale and stale % max_stale == 0:
-            cur[:best_k] = best[:best_k]
-            cur_k, cur_val, cur_len = best_k, best_val, best_len
+            k = restart(D, st, cap)
+            cur[:k] = st.route[:k]
+            cur_k, cur_val, cur_len = k, st.fmeta[VAL], st.fmeta[LEN]
+            if _better(cur_val, cur_len, best_val, best_len):
+                best[:k] = cur[:k]
+                best_k, best_val, best_len = k, cur_val, cur_len
+                stale = 0
     return cur_k, best_k, stale
 
 

@@ -30,6 +30,11 @@ from .greedy import greedy2_route
 NEIGHBOURS = 40
 #: Rows of the distance matrix ranked at a time when the neighbour lists are built.
 _ROW_BLOCK = 256
+#: Restart after this many iterations per node without a new best (500 at 100 nodes: the
+#: 2 s runs below 400 nodes converge and gain from restarts; at 400-1002 nodes a restart
+#: after 500 iterations cost 0.3 points in 10 s runs, after 5 n 0.05, within the noise;
+#: see docs/deviations.md).
+STALE_PER_NODE = 5
 
 
 def nearest(dist: np.ndarray, k: int) -> np.ndarray:
@@ -104,7 +109,7 @@ def local_optimum(instance: Instance, problem: Problem, budget: float,
 
 def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
               iterations: int = 2000, time_limit: float | None = None,
-              start: Sequence[int] | None = None, max_stale: int = 2000,
+              start: Sequence[int] | None = None, max_stale: int | None = None,
               threshold: float = 0.05, accept_stops: float = 1.5,
               tabu: float = 0.5) -> list[int]:
     """Best route (indices, start to end) found by the iterated local search.
@@ -117,12 +122,16 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     insertion into the freed budget, 1-1 exchanges). The copy becomes the current route
     when it is better or within ``min(threshold, accept_stops / stops)`` of the best
     (about ``accept_stops`` stops' worth of packets); after ``max_stale`` iterations
-    without a new best the search restarts from the best. The result is never worse than
+    without a new best (default ``STALE_PER_NODE = 5`` per node) the search restarts from a
+    new noisy construction, keeping the best. The result is never worse than
     ``start``. Kernels: :mod:`.granular_kernels` (numba).
     """
     iterations = check_int("iterations", iterations, low=0)
     seed = check_seed(seed)
     time_limit = check_time_limit(time_limit)
+    if max_stale is None:
+        max_stale = STALE_PER_NODE * instance.size
+    max_stale = check_int("max_stale", max_stale, low=1)
     t_end = None if time_limit is None else time.perf_counter() + time_limit
     cap = budget_cap(budget)
     if start is None:

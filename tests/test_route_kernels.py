@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from dcr_opt import generate, solve
+from dcr_opt.errors import DcrError
 from dcr_opt.heuristics import granular_kernels as gk
 from dcr_opt.heuristics.common import collects
 from dcr_opt.heuristics.ils import ils_route, kernel_data, local_optimum, nearest
@@ -100,6 +101,39 @@ def test_granular_moves_keep_the_state_exact(problem, seed):
     for arr, kk in ((cur, k_cur), (best, k_best)):
         r = [int(v) for v in arr[:kk]]
         assert len(set(r[1:-1])) == kk - 2 and route_length(inst, r) <= cap + 1e-9
+
+
+@pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
+@pytest.mark.parametrize("seed", range(3))
+def test_restart_builds_a_new_route_within_the_budget(problem, seed):
+    """A restart empties the route, builds one by noisy insertion and polishes it: the
+    state stays exact, the route fits and collects something whenever a stop fits."""
+    inst = generate(60, 1000, 1000, seed=seed, transmission_range=120)
+    route = _random_route(inst, np.random.default_rng(seed), 30)
+    data, st = _state(inst, problem, route)
+    cap = 0.5 * route_length(inst, list(route))
+    gk.seed_rng(seed)
+    k = gk.restart(data, st, cap)
+    _check_state(inst, problem, data, st)
+    assert k == st.meta[gk.K] and k > 2
+    assert st.fmeta[gk.LEN] <= cap + 1e-9 and st.fmeta[gk.VAL] > 0
+
+
+@pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
+def test_ils_with_a_restart_every_iteration_keeps_its_best(problem):
+    """``max_stale=1`` restarts after every iteration without a new best: the result is
+    still never worse than the start, within the budget, and the same for the same seed."""
+    inst = generate(50, 1000, 1000, seed=4, transmission_range=120)
+    budget = 2500.0
+    start = solve(inst, problem, budget, "greedy2")
+    start_idx = inst.to_indices(start.route)
+    runs = [ils_route(inst, problem, budget, seed=3, iterations=200, max_stale=1,
+                      start=start_idx) for _ in range(2)]
+    assert runs[0] == runs[1]
+    assert route_value(inst, problem, runs[0]) >= start.objective
+    assert route_length(inst, runs[0]) <= budget + 1e-6
+    with pytest.raises(DcrError, match="max_stale"):
+        ils_route(inst, problem, budget, max_stale=0)
 
 
 @pytest.mark.parametrize("seed", range(4))
