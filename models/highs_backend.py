@@ -146,7 +146,7 @@ class HighsBackend:
         """Drop HiGHS's solver state (basis, solution), keeping the model and its rows.
 
         A MIP solved right after an LP relaxation on the same HiGHS object has reported
-        the optimal objective with the values of another solution (highspy 1.16); a
+        the optimal objective with the values of another solution (seen with highspy 1.16); a
         cleared solver does not.
         """
         self._highs.clearSolver()

@@ -94,15 +94,44 @@ def test_stops_early_field_is_solved_to_optimality(tmp_path):
         assert r.status is Status.OPTIMAL and r.objective == opt, r.summary()
 
 
-def test_solver_objective_disagreeing_with_its_values_is_an_error(tmp_path, monkeypatch):
-    """Without the cleared-solver retry the HiGHS disagreement must surface as an error."""
+def _lying_highs(monkeypatch, lies: int) -> list:
+    """Make HiGHS report its MIP objective plus 119 on its first ``lies`` solves."""
+    from dataclasses import replace
+
     from dcr_opt.models.highs_backend import HighsBackend
 
+    real, seen = HighsBackend.solve_mip, []
+
+    def lying(self, *args, **kwargs):
+        out = real(self, *args, **kwargs)
+        seen.append(out.objective)
+        if out.objective is None or len(seen) > lies:
+            return out
+        return replace(out, objective=out.objective + 119)
+
+    monkeypatch.setattr(HighsBackend, "solve_mip", lying)
+    return seen
+
+
+def test_solver_objective_disagreeing_with_its_values_is_an_error(tmp_path, monkeypatch):
+    """A MIP objective that disagrees with its solution's values (HiGHS once reported 211
+    with the values of a 92-packet solution after an LP solve on the same object) is solved
+    again on a cleared solver; a second disagreement is an error, never a result. The fault
+    is injected (newer HiGHS releases no longer show it on this field)."""
     inst = _stops_early(tmp_path)
-    monkeypatch.setattr(HighsBackend, "reset", lambda self: None)
+    _lying_highs(monkeypatch, lies=10**6)
     r = solve(inst, "csp", "1258.667m", "mtz-dl", solver="highs", warm_start="none")
     assert r.status is Status.ERROR and r.route is None
-    assert any("reported objective 211" in n and "give 92" in n for n in r.notes), r.notes
+    assert any("reported objective" in n and "twice" in n for n in r.notes), r.notes
+
+
+def test_one_disagreement_is_solved_again_on_a_cleared_solver(tmp_path, monkeypatch):
+    inst = _stops_early(tmp_path)
+    seen = _lying_highs(monkeypatch, lies=1)
+    r = solve(inst, "csp", "1258.667m", "mtz-dl", solver="highs", warm_start="none")
+    assert len(seen) >= 2
+    assert r.status is Status.OPTIMAL and r.objective == 211, r.summary()
+    assert any("solved again on a cleared solver" in n for n in r.notes), r.notes
 
 
 def _with_bound_shift(monkeypatch, shift):
