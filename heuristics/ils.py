@@ -208,7 +208,7 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     seed
         Seed of the (numba) generator; the same seed gives the same route.
     iterations
-        Ruin-and-recreate iterations (default 2000, about half a second at 100 sensors).
+        Ruin-and-recreate iterations (default 2000, about a second at 100 sensors).
     time_limit
         Optional cap in seconds on the whole run (wall clock, Greedy 2's start included),
         checked between chunks of iterations sized to about 0.05 s; with it the result
