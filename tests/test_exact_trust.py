@@ -119,10 +119,11 @@ def test_solver_objective_disagreeing_with_its_values_is_an_error(tmp_path, monk
     again on a cleared solver; a second disagreement is an error, never a result. The fault
     is injected (newer HiGHS releases no longer show it on this field)."""
     inst = _stops_early(tmp_path)
-    _lying_highs(monkeypatch, lies=10**6)
+    seen = _lying_highs(monkeypatch, lies=10**6)
     r = solve(inst, "csp", "1258.667m", "mtz-dl", solver="highs", warm_start="none")
     assert r.status is Status.ERROR and r.route is None
-    assert any("reported objective" in n and "twice" in n for n in r.notes), r.notes
+    told, true = f"reported objective {seen[-1] + 119:g}", f"give {seen[-1]:g}"
+    assert any(told in n and true in n and "twice" in n for n in r.notes), r.notes
 
 
 def test_one_disagreement_is_solved_again_on_a_cleared_solver(tmp_path, monkeypatch):
