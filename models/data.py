@@ -12,7 +12,7 @@ import numpy as np
 from scipy.sparse.csgraph import csgraph_from_dense, floyd_warshall
 
 from dcr_opt.instance import Instance
-from dcr_opt.solution import Problem, budget_cap
+from dcr_opt.solution import Problem, budget_cap, within_budget
 
 
 @dataclass(frozen=True, eq=False)
@@ -101,6 +101,23 @@ class FormulationData:
             if who.size:
                 out[int(j)] = tuple(int(i) for i in who)
         return out
+
+    @cached_property
+    def reach_bound(self) -> int:
+        """An upper bound with no LP: every packet some route within the budget could collect.
+
+        A sensor counts when a route through it fits the budget by the validator's own rule
+        (shortest-path distances, so never too few) or, in BC-CSP, when such a sensor or the
+        start or end covers it. Valid for every route the validator accepts; the driver uses
+        it when a time limit ends a run before any relaxation is solved.
+        """
+        inst, d = self.instance, self.sp
+        via = d[self.s, :] + d[:, self.t]
+        ok = np.array([within_budget(float(x), self.budget) for x in via])
+        ok[[self.s, self.t]] = True
+        if self.csp:
+            ok = inst.covers[ok].any(axis=0) | self._fixed_collected
+        return int(inst.packets[ok].sum())
 
     def prize(self, v: int) -> int:
         return int(self.instance.packets[v])

@@ -61,6 +61,7 @@ from .backend import (
     SolverOptions,
     ValueOf,
 )
+from .data import FormulationData
 
 #: The warm start of every exact method unless the caller says otherwise (``"none"``): a
 #: short ILS run, :data:`DEFAULT_WARM_ITERATIONS` iterations from Greedy 2's route, given at
@@ -221,7 +222,7 @@ class _Loop:
     problem: Problem
     budget: float
     model: pyo.ConcreteModel
-    backend: Backend
+    loaded: Backend | None  # None until the model is loaded into the solver
     best: _Best
     deadline: float | None
     stats: ExactStats
@@ -231,6 +232,12 @@ class _Loop:
     last_lp: tuple[float | None, ValueOf | None, ValueOf | None] = (None, None, None)
     hit_limit: bool = False
     _objective: Any = None
+
+    @property
+    def backend(self) -> Backend:
+        if self.loaded is None:
+            raise AssertionError("the solver is used before the model is loaded")
+        return self.loaded
 
     def remaining(self) -> float | None:
         return None if self.deadline is None else self.deadline - time.perf_counter()
@@ -544,9 +551,17 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
     stats.build_s = time.perf_counter() - tb
     stats.variables = m.nvariables()
     stats.constraints = m.nconstraints()
-    opts = SolverOptions(time_limit, mip_gap, threads, seed, verbose)
-    run = _Loop(form, instance, problem, budget, m, spec.factory(m, opts), best,
-                None if time_limit is None else t0 + time_limit, stats)
+    data = getattr(m, "dcr", None)
+    if not isinstance(data, FormulationData):
+        data = FormulationData(instance, problem, budget)
+    best.tighten(data.reach_bound, "the packets within reach of the budget")
+    deadline = None if time_limit is None else t0 + time_limit
+    run = _Loop(form, instance, problem, budget, m, None, best, deadline, stats)
+    if _out_of_time(run, "building the model") or best.closed:
+        return _finish(run, mip_gap, solver)
+    run.loaded = spec.factory(m, SolverOptions(time_limit, mip_gap, threads, seed, verbose))
+    if _out_of_time(run, f"loading the model into {solver}"):
+        return _finish(run, mip_gap, solver)
     if form.separate is not None:
         if isinstance(run.backend, SeparatingBackend):
             run.backend.set_separation(_separation(run))
@@ -557,6 +572,17 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
     _root_cutting_planes(run, root_rounds, time_limit)
     _resolve_loop(run)
     return _finish(run, mip_gap, solver)
+
+
+def _out_of_time(run: _Loop, step: str) -> bool:
+    """True (and noted) when the time limit ran out during ``step``: no solve is started."""
+    left = run.remaining()
+    if left is None or left > 0.05:
+        return False
+    run.hit_limit = True
+    run.notes.append(f"the time limit ran out while {step} ({run.best.now():.2f} s); "
+                     f"the bound counts the packets within reach of the budget")
+    return True
 
 
 def register_formulation(form: Formulation, summary: str) -> None:

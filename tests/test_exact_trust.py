@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from dcr_opt import Instance, Status, generate, solve
+from dcr_opt import Instance, Problem, Status, generate, solve
 from dcr_opt.cli import main
 from dcr_opt.formats import read_instance
 from dcr_opt.sources import load_instance
@@ -321,8 +321,8 @@ def test_a_crashing_solver_keeps_the_best_route(tmp_path, monkeypatch, method):
 
 
 def test_a_run_that_runs_out_of_time_says_time_limit(monkeypatch):
-    """An interrupted MIP that ends at the deadline without values (appsi leaves HiGHS's
-    kInterrupt unmapped) is still a time-limited run, never 'feasible'."""
+    """An interrupted MIP that ends at the deadline without values is still a time-limited
+    run, never 'feasible'."""
     import time
 
     from dcr_opt.models.backend import MipOutcome, MipStatus
@@ -336,3 +336,32 @@ def test_a_run_that_runs_out_of_time_says_time_limit(monkeypatch):
     inst = generate(12, 1000, 1000, seed=0, transmission_range=150)
     r = solve(inst, "tsp", 1800.0, "lazy", solver="highs", time_limit=1.0)
     assert r.status is Status.TIME_LIMIT and r.objective is not None, r.notes
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+@pytest.mark.parametrize("case", ["n12-s0", "n12-path"])
+def test_reach_bound_is_valid_and_exact_when_everything_fits(grid_cases, optimum, problem, case):
+    """The bound with no LP: never below the brute-force optimum; with a budget that lets a
+    route through every sensor fit, every packet is counted; a tight budget counts fewer."""
+    from dcr_opt.models.data import FormulationData
+
+    inst, budget = grid_cases[case]
+    data = FormulationData(inst, Problem.parse(problem), budget)
+    assert data.reach_bound >= optimum(inst, problem, budget)
+    assert FormulationData(inst, Problem.parse(problem), 1e9).reach_bound == inst.packets.sum()
+    tight = 0.3 * budget
+    small = FormulationData(inst, Problem.parse(problem), tight).reach_bound
+    assert optimum(inst, problem, tight) <= small < inst.packets.sum()
+
+
+@pytest.mark.parametrize("method", ["mtz", "lazy"])
+def test_a_limit_spent_building_the_model_still_reports_a_bound(method):
+    """A limit used up before the solver starts (building and loading a 100-sensor model
+    takes about a second) returns the warm start with the packets-within-reach bound, not
+    a bound of None, and starts no solve."""
+    inst = generate(100, 10_000, 10_000, seed=3)
+    start = solve(inst, "tsp", 40_000.0, "greedy2")
+    r = solve(inst, "tsp", 40_000.0, method, time_limit=0.001, warm_start=start.solution)
+    assert r.status is Status.TIME_LIMIT and r.objective == start.objective
+    assert r.bound is not None and start.objective < r.bound <= inst.packets.sum()
+    assert r.stats.mip_solves == 0 and any("ran out while" in n for n in r.notes), r.notes
