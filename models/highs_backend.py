@@ -1,26 +1,28 @@
-"""The ``highs`` back end: persistent HiGHS through Pyomo's ``appsi_highs`` interface.
+"""The ``highs`` back end: one persistent ``highspy.Highs`` object per run.
 
-Rows added to the model between solves are sent to the live HiGHS model; the LP relaxation
-is HiGHS's ``solve_relaxation`` option (always switched back off: HiGHS options persist);
-the MIP start is appsi's ``warmstart`` (HiGHS ``setSolution``). Improving incumbents are
-read with highspy's ``cbMipImprovingSolution`` callback on appsi's HiGHS object.
+The Pyomo model is compiled once into sparse matrices (:func:`.linear.compile_model`) and
+passed to HiGHS column- and row-wise; rows added to the model later (cuts) are sent one by
+one. The LP relaxation is HiGHS's ``solve_relaxation`` option (always switched back off:
+HiGHS options persist); the MIP start is ``setSolution``; improving incumbents come from the
+``cbMipImprovingSolution`` callback and ``stop_when`` acts through ``cbMipInterrupt``. With
+``verbose``, the log goes to standard error through ``cbLogging``.
 """
 
 from __future__ import annotations
 
-import logging
 import math
+import sys
 import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 import pyomo.environ as pyo
-from pyomo.contrib.appsi.base import TerminationCondition as TC
-from pyomo.contrib.appsi.solvers import Highs
 
 from dcr_opt.errors import SolverUnavailableError
 
-from .backend import Incumbent, MipOutcome, MipStatus, SolverOptions, ValueOf, log_to_stderr
+from . import linear
+from .backend import Incumbent, MipOutcome, MipStatus, SolverOptions, ValueOf
 
 
 def _highs_scheduler() -> None:
@@ -34,38 +36,58 @@ def _highs_scheduler() -> None:
     highspy.Highs.resetGlobalScheduler(True)
 
 
+def _load(h: Any, compiled: linear.CompiledModel) -> None:
+    """Columns (bounds, costs, integrality), the objective's sense and offset, and rows."""
+    import highspy
+
+    n = len(compiled.columns)
+    idx = np.arange(n, dtype=np.int32)
+    h.addVars(n, compiled.lb, compiled.ub)
+    if n:
+        h.changeColsCost(n, idx, compiled.cost)
+        kinds = np.where(compiled.integer, highspy.HighsVarType.kInteger,
+                         highspy.HighsVarType.kContinuous)
+        h.changeColsIntegrality(n, idx, kinds)
+    h.changeObjectiveSense(highspy.ObjSense.kMaximize if compiled.maximise
+                           else highspy.ObjSense.kMinimize)
+    h.changeObjectiveOffset(compiled.offset)
+    a = compiled.A
+    if a.shape[0]:
+        h.addRows(a.shape[0], compiled.row_lo, compiled.row_up, a.nnz,
+                  a.indptr.astype(np.int32), a.indices.astype(np.int32),
+                  a.data.astype(float))
+
+
 class HighsBackend:
-    """Persistent HiGHS through ``pyomo.contrib.appsi.solvers.Highs``."""
+    """Persistent HiGHS through ``highspy``, on the compiled Pyomo model."""
 
     name = "highs"
 
     def __init__(self, model: pyo.ConcreteModel, options: SolverOptions) -> None:
-        if not Highs().available():
-            raise SolverUnavailableError("solver 'highs' is not available: highspy is "
-                                         "installed but appsi_highs reports it unavailable")
+        try:
+            import highspy
+        except ImportError as exc:  # pragma: no cover - highspy is a dependency
+            raise SolverUnavailableError(f"solver 'highs' is not available: {exc}") from exc
         _highs_scheduler()
         self.model = model
         self.options = options
-        self.opt = Highs()
-        self.opt.config.load_solution = False
-        self.opt.config.stream_solver = options.verbose
-        self.opt.highs_options.update({
-            "threads": int(options.threads),
-            "random_seed": int(options.seed),
-            # Objectives are integer packet counts: any gap below 1 proves optimality.
-            "mip_abs_gap": 1.0 - 1e-4,
-            "mip_rel_gap": float(options.mip_gap),
-            "solve_relaxation": False,
-        })
-        with log_to_stderr(options.verbose):
-            self.opt.set_instance(model)
-        # The driver tells the back end about every new row (add_rows): no model scans.
-        uc = self.opt.update_config
-        for flag in ("check_for_new_or_removed_constraints", "check_for_new_or_removed_vars",
-                     "check_for_new_or_removed_params", "check_for_new_objective",
-                     "update_constraints", "update_vars", "update_params",
-                     "update_named_expressions", "update_objective"):
-            setattr(uc, flag, False)
+        self._status = highspy.HighsModelStatus
+        self._h = h = highspy.Highs()
+        h.setOptionValue("output_flag", bool(options.verbose))
+        h.setOptionValue("log_to_console", False)
+        if options.verbose:
+            h.cbLogging.subscribe(lambda e: sys.stderr.write(e.message))
+        for key, val in {"threads": int(options.threads),
+                         "random_seed": int(options.seed),
+                         # Objectives are integer packet counts: any gap below 1 proves
+                         # optimality.
+                         "mip_abs_gap": 1.0 - 1e-4,
+                         "mip_rel_gap": float(options.mip_gap)}.items():
+            h.setOptionValue(key, val)
+        compiled = linear.compile_model(model)
+        self._columns = list(compiled.columns)
+        self._col = compiled.column_of()
+        _load(h, compiled)
         self._incumbents: list[Incumbent] = []
         self._reduced: ValueOf | None = None
         self._t0 = 0.0
@@ -73,36 +95,46 @@ class HighsBackend:
         self._min_time = 0.0
         self._interrupt = False
         self._after_lp = False
-        self._highs.cbMipImprovingSolution.subscribe(self._on_incumbent)
-        self._highs.cbMipInterrupt.subscribe(self._on_interrupt_check)
+        h.cbMipImprovingSolution.subscribe(self._on_incumbent)
+        h.cbMipInterrupt.subscribe(self._on_interrupt_check)
 
-    @property
-    def _highs(self) -> Any:
-        # The one private reach into appsi: it has no public handle on its highspy object,
-        # and the callbacks (incumbents, interrupt), clearSolver and getInfo (node count,
-        # dual bound of an interrupted solve) exist only there.
-        return self.opt._solver_model
+    def _column(self, v: Any) -> int:
+        """The column of ``v``, added (with its bounds and type) if no row had it yet."""
+        j = self._col.get(id(v))
+        if j is None:
+            import highspy
+
+            j = len(self._columns)
+            self._h.addVar(-math.inf if v.lb is None else float(v.lb),
+                           math.inf if v.ub is None else float(v.ub))
+            if v.is_integer():
+                self._h.changeColIntegrality(j, highspy.HighsVarType.kInteger)
+            self._columns.append(v)
+            self._col[id(v)] = j
+        return j
 
     def add_rows(self, rows: list[Any]) -> None:
         """Send rows just added to the Pyomo model to the live HiGHS model."""
-        if rows:
-            self.opt.add_constraints(rows)
+        for c in rows:
+            terms, lo, up = linear.row_bounds(c)
+            idx = np.array([self._column(v) for _, v in terms], dtype=np.int32)
+            vals = np.array([coef for coef, _ in terms], dtype=float)
+            self._h.addRow(-math.inf if lo is None else lo, math.inf if up is None else up,
+                           len(idx), idx, vals)
 
-    def _column_values(self, sol: Any) -> ValueOf:
-        """Values of a raw HiGHS column array (an incumbent in a callback, where appsi's
-        getters cannot reach; appsi's column map is private for the same reason)."""
-        values = list(sol)
-        colmap = self.opt._pyomo_var_to_solver_var_map
+    def _values(self, array: Any) -> ValueOf:
+        """A ValueOf over a column array: a variable with no column is a fixed one (its
+        value) or in no row (0)."""
+        values = np.array(array, dtype=float)
+        col = self._col
 
         def value(v: Any) -> float:
-            return float(values[colmap[id(v)]])
+            j = col.get(id(v))
+            if j is None:
+                return float(v.value) if v.fixed and v.value is not None else 0.0
+            return float(values[j])
 
         return value
-
-    @staticmethod
-    def _mapped(values: Any) -> ValueOf:
-        """A ValueOf over one of appsi's ComponentMaps (0 for a variable in no row)."""
-        return lambda v: float(values.get(v, 0.0))
 
     def _on_incumbent(self, event: Any) -> None:
         out = event.data_out
@@ -110,7 +142,7 @@ class HighsBackend:
         dual = float(out.mip_dual_bound)
         inc = Incumbent(time.perf_counter() - self._t0, primal,
                         dual if math.isfinite(dual) and dual >= primal - 1e-6 else None,
-                        self._column_values(out.mip_solution))
+                        self._values(out.mip_solution))
         self._incumbents.append(inc)
         if (self._stop_when is not None and inc.time_s >= self._min_time
                 and self._stop_when(inc.value)):
@@ -120,23 +152,27 @@ class HighsBackend:
         # Always written: HiGHS keeps user_interrupt set from one run to the next.
         event.data_in.user_interrupt = self._interrupt
 
+    def _set_time_limit(self, time_limit: float | None) -> None:
+        self._h.setOptionValue("time_limit",
+                               math.inf if time_limit is None else max(0.01, time_limit))
+
     def solve_lp(self, time_limit: float | None = None
                  ) -> tuple[float | None, ValueOf | None]:
         """Solve the LP relaxation of the current model; (objective, values) or (None, None)."""
-        self.opt.highs_options["solve_relaxation"] = True
-        self.opt.config.warmstart = False
-        self.opt.config.time_limit = None if time_limit is None else max(0.01, time_limit)
+        h = self._h
+        h.setOptionValue("solve_relaxation", True)
+        self._set_time_limit(time_limit)
         self._after_lp = True
         try:
-            with log_to_stderr(self.options.verbose):
-                res = self.opt.solve(self.model)
+            h.run()
         finally:
-            self.opt.highs_options["solve_relaxation"] = False
-        if res.best_feasible_objective is None or res.termination_condition != TC.optimal:
+            h.setOptionValue("solve_relaxation", False)
+        sol = h.getSolution()
+        if h.getModelStatus() != self._status.kOptimal or not sol.value_valid:
             self._reduced = None
             return None, None
-        self._reduced = self._mapped(self.opt.get_reduced_costs())
-        return float(res.best_feasible_objective), self._mapped(self.opt.get_primals())
+        self._reduced = self._values(sol.col_dual) if sol.dual_valid else None
+        return float(h.getInfo().objective_function_value), self._values(sol.col_value)
 
     def reduced_costs(self) -> ValueOf | None:
         """Reduced costs of the last LP relaxation solved (None without one)."""
@@ -149,56 +185,72 @@ class HighsBackend:
         the optimal objective with the values of another solution (seen with highspy 1.16); a
         cleared solver does not.
         """
-        self._highs.clearSolver()
+        self._h.clearSolver()
         self._after_lp = False
 
     def fix_to_zero(self, variables: list[Any]) -> None:
         """Set the upper bound of ``variables`` to 0 in the model and in HiGHS."""
         for v in variables:
             v.setub(0)
-        if variables:
-            self.opt.update_variables(variables)
+            j = self._col.get(id(v))
+            if j is not None:
+                self._h.changeColBounds(j, -math.inf if v.lb is None else float(v.lb), 0.0)
+
+    def _set_start(self) -> None:
+        """The variables' current values as HiGHS's MIP start (unset ones left open)."""
+        import highspy
+
+        undefined = getattr(highspy, "kHighsUndefined", math.inf)
+        vals = np.array([undefined if v.value is None else float(v.value)
+                         for v in self._columns], dtype=float)
+        sol = highspy.HighsSolution()
+        sol.col_value = vals
+        sol.value_valid = True
+        sol.dual_valid = False
+        self._h.setSolution(sol)
+
+    def _status_of(self, interrupted: bool) -> MipStatus:
+        st, s = self._h.getModelStatus(), self._status
+        limits = {s.kTimeLimit, s.kIterationLimit, s.kObjectiveBound, s.kObjectiveTarget,
+                  getattr(s, "kSolutionLimit", s.kTimeLimit)}
+        status = (MipStatus.OPTIMAL if st == s.kOptimal else
+                  MipStatus.LIMIT if st in limits else
+                  MipStatus.INFEASIBLE if st == s.kInfeasible else MipStatus.ERROR)
+        if interrupted and status is not MipStatus.OPTIMAL:
+            status = MipStatus.INTERRUPTED
+        return status
 
     def solve_mip(self, time_limit: float | None, warm_start: bool,
                   stop_when: Callable[[ValueOf], bool] | None = None,
                   min_time: float = 0.0) -> MipOutcome:
         """Solve the MIP; with ``stop_when``, interrupt once an improving incumbent found
         after ``min_time`` seconds satisfies it (the cut loop's lazy-constraint stand-in)."""
+        h = self._h
         if self._after_lp:
             self.reset()
-        self.opt.highs_options["solve_relaxation"] = False
-        self.opt.config.warmstart = warm_start
-        self.opt.config.time_limit = None if time_limit is None else max(0.01, time_limit)
+        self._set_time_limit(time_limit)
+        if warm_start:
+            self._set_start()
         self._incumbents = []
         self._stop_when, self._min_time, self._interrupt = stop_when, min_time, False
         self._t0 = time.perf_counter()
-        quiet = logging.getLogger("pyomo.contrib.appsi.solvers.highs")
-        level = quiet.level
-        quiet.setLevel(logging.ERROR)  # appsi warns on HiGHS's kInterrupt status
         try:
-            with log_to_stderr(self.options.verbose):
-                res = self.opt.solve(self.model)
+            h.run()
         finally:
             interrupted = self._interrupt
             self._stop_when, self._interrupt = None, False
-            quiet.setLevel(level)
-        info = self._highs.getInfo()
-        tc = res.termination_condition
-        status = {TC.optimal: MipStatus.OPTIMAL, TC.maxTimeLimit: MipStatus.LIMIT,
-                  TC.infeasible: MipStatus.INFEASIBLE, TC.maxIterations: MipStatus.LIMIT,
-                  TC.objectiveLimit: MipStatus.LIMIT,
-                  TC.interrupted: MipStatus.LIMIT}.get(tc, MipStatus.ERROR)
-        if interrupted and status is not MipStatus.OPTIMAL:
-            status = MipStatus.INTERRUPTED
-        has_sol = res.best_feasible_objective is not None
-        value = self._mapped(self.opt.get_primals()) if has_sol else None
-        bound = res.best_objective_bound
-        if bound is None and status is MipStatus.INTERRUPTED:
-            bound = float(info.mip_dual_bound)
-        bound = None if bound is None or not math.isfinite(bound) else float(bound)
-        obj = float(res.best_feasible_objective) if has_sol else None
+        status = self._status_of(interrupted)
+        info, sol = h.getInfo(), h.getSolution()
+        has_sol = status is MipStatus.OPTIMAL or (status is MipStatus.LIMIT
+                                                   and sol.value_valid)
+        obj = float(info.objective_function_value) if has_sol else None
+        # No branch-and-bound run (node count -1): the solution's value is the bound.
+        bound = (obj if info.mip_node_count == -1 and obj is not None
+                 else float(info.mip_dual_bound))
+        bound = None if bound is None or not math.isfinite(bound) else bound
         if bound is not None and obj is not None and bound < obj - 1e-6 * max(1, abs(obj)):
             bound = -bound if -bound >= obj - 1e-6 else None  # a sign slip, never trusted
         nodes = int(info.mip_node_count) if info.mip_node_count >= 0 else None
-        return MipOutcome(status, obj, bound, nodes, value, list(self._incumbents),
-                          message=str(tc))
+        return MipOutcome(status, obj, bound, nodes,
+                          self._values(sol.col_value) if has_sol else None,
+                          list(self._incumbents), message=str(h.getModelStatus()))

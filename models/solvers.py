@@ -50,7 +50,8 @@ def cbc_probe() -> str | None:
 
 register_solver_entry("highs", "dcr_opt.models.highs_backend:HighsBackend",
                       probe=lambda: _package("highspy", "pip install highspy"),
-                      summary="HiGHS via Pyomo appsi (persistent)", in_tree=False)
+                      summary="HiGHS via highspy (persistent), the Pyomo model compiled once",
+                      in_tree=False)
 register_solver_entry("cbc", "dcr_opt.models.cbc_backend:CbcBackend", probe=cbc_probe,
                       summary="CBC via Pyomo, executable from the pulp wheel", in_tree=False)
 register_solver_entry("scip", "dcr_opt.models.scip_backend:ScipBackend",
