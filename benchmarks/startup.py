@@ -6,8 +6,11 @@ Usage::
 
 Each command runs ``--repeat`` times in a new process (after one untimed run that fills the
 numba cache: "warm cache"); min and median wall-clock seconds go to
-``benchmarks/results/startup.csv``. The MARL row also gives the ratio to the thesis's Java
-simulator on Network1 at 1 kWh (123 s, quoted in issue 14), for the whole process.
+``benchmarks/results/startup.csv``. The ``first call`` rows run once each on an empty numba
+cache (a new ``$DCR_OPT_CACHE_DIR``): what the first use of a compiled heuristic costs
+after installing, compilation included (``--no-cold`` skips them). The MARL row also gives
+the ratio to the thesis's Java simulator on Network1 at 1 kWh (123 s, quoted in issue 14),
+for the whole process.
 """
 
 from __future__ import annotations
@@ -36,19 +39,40 @@ COMMANDS = {
 }
 TARGETS = {"--help": 0.5, "methods": 0.5, "solve greedy2 @example": 0.8,
            "solve ils 1 s, 100 sensors": 2.5}
+#: First calls on an empty numba cache (each compiles the kernels its method uses).
+COLD = {f"first call, {m}": ["solve", "@example", "--budget", "30Wh", "--method", m]
+        for m in ("ils", "yang", "marl")}
+COLD_TARGET_S = 60.0
 
 
-def timed(args: list[str]) -> float:
+def timed(args: list[str], env: dict[str, str] | None = None) -> float:
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "dcr_opt.cli", *args], check=True,
+    subprocess.run([sys.executable, "-m", "dcr_opt.cli", *args], check=True, env=env,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return time.perf_counter() - t
+
+
+def cold_rows() -> list[dict]:
+    """One run per command with a new, empty numba cache."""
+    import os
+    import tempfile
+
+    rows = []
+    for name, cmd in COLD.items():
+        with tempfile.TemporaryDirectory() as cache:
+            s = timed(cmd, env=dict(os.environ, DCR_OPT_CACHE_DIR=cache))
+        rows.append({"command": "dcr-opt " + " ".join(cmd), "label": name, "min_s": round(s, 3),
+                     "median_s": round(s, 3), "target_s": COLD_TARGET_S,
+                     "meets_target": s <= COLD_TARGET_S})
+        print(rows[-1], flush=True)
+    return rows
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    ap.add_argument("--no-cold", action="store_true", help="skip the empty-cache first calls")
     args = ap.parse_args()
     rows = []
     for name, cmd in COMMANDS.items():
@@ -62,6 +86,8 @@ def main() -> None:
             row["java_over_whole_process"] = round(JAVA_MARL_1KWH_S / row["median_s"], 1)
         rows.append(row)
         print(row, flush=True)
+    if not args.no_cold:
+        rows += cold_rows()
     args.out.mkdir(parents=True, exist_ok=True)
     write_rows(rows, args.out / "startup.csv")
 

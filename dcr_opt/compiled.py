@@ -74,9 +74,8 @@ class LazyKernel:
     calls another must see a dispatcher in its globals, not this wrapper.
     """
 
-    def __init__(self, func: Callable[..., Any], options: dict[str, Any]) -> None:
+    def __init__(self, func: Callable[..., Any]) -> None:
         self.py_func = func
-        self.options = options
         self.dispatcher: Any = None
         functools.update_wrapper(self, func)
 
@@ -101,7 +100,7 @@ def _materialize_locked() -> None:
     import numba
 
     for k in _PENDING:
-        k.dispatcher = numba.njit(cache=True, **k.options)(k.py_func)
+        k.dispatcher = numba.njit(cache=True)(k.py_func)
     _PENDING.clear()
     for name, module in list(sys.modules.items()):
         if not name.startswith("dcr_opt") or module is None:
@@ -111,21 +110,19 @@ def _materialize_locked() -> None:
                 setattr(module, attr, value.dispatcher)
 
 
-def jit(func: Callable[..., Any] | None = None, *, inline: bool = False) -> Any:
+def jit(func: Callable[..., Any]) -> Any:
     """``numba.njit(cache=True)`` with the cache in :func:`cache_dir`, compiled on first use
     (:class:`LazyKernel`); once numba is loaded, a new kernel is a dispatcher at once.
 
-    ``@jit(inline=True)`` inlines a small kernel into its callers (numba's
-    ``inline="always"``): a call that passes the search state's many arrays otherwise
-    costs more than the few distance look-ups it does.
+    No kernel asks numba to inline (``inline="always"``) or takes a slice assignment: both
+    multiplied the time to compile the kernels on a fresh cache (about 2.5 minutes before
+    they were removed, with the state passed as structrefs; 30 s after), and neither made
+    the search faster.
     """
-    options = {"inline": "always"} if inline else {}
-    if func is None:
-        return functools.partial(jit, inline=inline)
     if "numba" in sys.modules and _configured is not None and not _PENDING:
         import numba
 
-        return numba.njit(cache=True, **options)(func)
-    kernel = LazyKernel(func, options)
+        return numba.njit(cache=True)(func)
+    kernel = LazyKernel(func)
     _PENDING.append(kernel)
     return kernel

@@ -30,12 +30,19 @@ is a :data:`State`. With ``K >= n - 1`` the neighbourhoods are the full ones.
 from __future__ import annotations
 
 from collections import namedtuple
+from typing import Any
 
 import numpy as np
 
 from dcr_opt.compiled import jit
 
 EPS = 1e-9
+#: "No position / no node", the two flags and :func:`add_cover`'s two signs as numpy
+#: scalars: numba types a Python literal argument (``-1``, ``True``) as a constant and
+#: compiles the callee once more for it.
+NONE = np.int64(-1)
+YES, NO = np.bool_(True), np.bool_(False)
+IN, OUT = np.int64(1), np.int64(-1)  # add_cover's sign
 
 #: Local search rounds at most (moves to a local optimum, then insertion), while value grows.
 POLISH_ROUNDS = 50
@@ -74,24 +81,58 @@ K, NT, QH, QN = 0, 1, 2, 3  # meta: route size, touched count, queue head, queue
 LEN, VAL = 0, 1  # fmeta: route length, route value
 
 
-def new_state(data: Data, start: int, end: int) -> State:
-    """A state holding the route ``start -> end`` (what the two ends collect counted)."""
+# The kernels take the instance and the state as numba structrefs (one pointer each, made
+# by :mod:`.kernel_refs`, imported with numba on first use), not as the namedtuples: a kernel
+# with 31 array arguments took about 1 s to compile, and the whole set 2-2.5 minutes on a
+# fresh cache. Python reads the fields from the namedtuple a structref was made of (the
+# same arrays, no copies).
+
+
+def make_data(data: Data) -> Any:
+    """The kernels' form of ``data`` (a :class:`.kernel_refs.DataRef`)."""
+    from .kernel_refs import make_data as make
+
+    return make(data)
+
+
+def new_state(data: Any, start: int, end: int) -> Any:
+    """A state holding the route ``start -> end`` (what the two ends collect counted), as
+    the kernels take it (a :class:`.kernel_refs.StateRef`)."""
+    from .kernel_refs import make_state
+
     n = data.dist.shape[0]
-    st = State(route=np.zeros(n + 2, dtype=np.int64), meta=np.zeros(4, dtype=np.int64),
-               fmeta=np.zeros(2), pos=np.full(n, -1, dtype=np.int64),
-               inroute=np.zeros(n, dtype=np.bool_), cnt=np.zeros(n, dtype=np.int64),
-               gain=np.zeros(n), ext=np.zeros(n), ea=np.zeros(n, dtype=np.int64),
-               eb=np.zeros(n, dtype=np.int64), dirty=np.ones(n, dtype=np.bool_),
-               touched=np.zeros(n, dtype=np.int64), tmark=np.zeros(n, dtype=np.bool_),
-               queue=np.zeros(n, dtype=np.int64), inq=np.zeros(n, dtype=np.bool_),
-               blocked=np.zeros(n, dtype=np.bool_), noise=np.ones(n),
-               mark=np.zeros(n, dtype=np.bool_),
-               buf=np.zeros(max(OR_OPT_SEGMENT, n + 2), dtype=np.int64))
+    arrays = State(route=np.zeros(n + 2, dtype=np.int64), meta=np.zeros(4, dtype=np.int64),
+                   fmeta=np.zeros(2), pos=np.full(n, -1, dtype=np.int64),
+                   inroute=np.zeros(n, dtype=np.bool_), cnt=np.zeros(n, dtype=np.int64),
+                   gain=np.zeros(n), ext=np.zeros(n), ea=np.zeros(n, dtype=np.int64),
+                   eb=np.zeros(n, dtype=np.int64), dirty=np.ones(n, dtype=np.bool_),
+                   touched=np.zeros(n, dtype=np.int64), tmark=np.zeros(n, dtype=np.bool_),
+                   queue=np.zeros(n, dtype=np.int64), inq=np.zeros(n, dtype=np.bool_),
+                   blocked=np.zeros(n, dtype=np.bool_), noise=np.ones(n),
+                   mark=np.zeros(n, dtype=np.bool_),
+                   buf=np.zeros(max(OR_OPT_SEGMENT, n + 2), dtype=np.int64))
+    st = make_state(arrays)
     init_state(data, st, start, end)
     return st
 
 
 # ---------------------------------------------------------------- state bookkeeping
+# (No slice assignments in the kernels: numba compiles a generic broadcasting helper for
+# each one, about a second apiece on a fresh cache.)
+
+
+@jit
+def copy_prefix(dst, src, k):
+    """``dst[:k] = src[:k]``."""
+    for i in range(k):
+        dst[i] = src[i]
+
+
+@jit
+def clear(mask):
+    """``mask[:] = False``."""
+    for i in range(mask.shape[0]):
+        mask[i] = False
 
 
 @jit
@@ -105,17 +146,18 @@ def init_state(D, st, start, end):
         st.gain[u] = g
     st.route[0] = start
     st.route[1] = end
-    st.meta[:] = 0
+    for i in range(st.meta.shape[0]):
+        st.meta[i] = 0
     st.meta[K] = 2
     st.inroute[start] = True
     st.inroute[end] = True
     st.fmeta[LEN] = D.dist[start, end]
-    st.fmeta[VAL] = add_cover(D, st, start, 1)
+    st.fmeta[VAL] = add_cover(D, st, start, IN)
     if end != start:
-        st.fmeta[VAL] += add_cover(D, st, end, 1)
+        st.fmeta[VAL] += add_cover(D, st, end, IN)
 
 
-@jit(inline=True)
+@jit
 def add_cover(D, st, u, sign):
     """Count stop ``u`` in (``sign = 1``) or out (``-1``); keep ``gain`` exact; return the
     change in value."""
@@ -137,7 +179,7 @@ def add_cover(D, st, u, sign):
     return delta
 
 
-@jit(inline=True)
+@jit
 def loss_of(cov_ptr, cov_idx, packets, cnt, v):
     """What removing stop ``v`` would lose (its locations only it collects)."""
     g = 0.0
@@ -148,7 +190,7 @@ def loss_of(cov_ptr, cov_idx, packets, cnt, v):
     return g
 
 
-@jit(inline=True)
+@jit
 def touch(st, v):
     """Note that an edge at ``v`` changed: its reverse neighbours' insertion caches go stale
     (at the next :func:`flush`) and ``v`` is queued for the local search."""
@@ -163,7 +205,7 @@ def touch(st, v):
         st.meta[QN] += 1
 
 
-@jit(inline=True)
+@jit
 def pop(st):
     """Next queued node, or -1."""
     if st.meta[QN] == 0:
@@ -192,11 +234,11 @@ def flush(D, st):
     st.meta[NT] = 0
 
 
-# Hot helpers take arrays, not the Data / State tuples: numba reference-counts every array
-# of a tuple on each call, which cost 40x in the move loops.
+# Hot helpers take arrays, not the Data / State structrefs: an array read through a
+# structref is loaded again at every access, which the move loops cannot afford.
 
 
-@jit(inline=True)
+@jit
 def position(route, pos, k, v):
     """Position of ``v`` in the route: a stop's, 0 for the start, ``k - 1`` for a distinct
     end, -1 when it is not in the route."""
@@ -207,7 +249,7 @@ def position(route, pos, k, v):
     return pos[v]
 
 
-@jit(inline=True)
+@jit
 def other_end(route, k, v):
     """``k - 1`` when ``v`` is the depot of a closed tour (it is also at the end), else -1."""
     if v == route[0] and v == route[k - 1]:
@@ -242,7 +284,7 @@ def insert(D, st, p, u):
     for s in range(p + 1, k - 1):
         st.pos[r[s]] = s
     st.inroute[u] = True
-    st.fmeta[VAL] += add_cover(D, st, u, 1)
+    st.fmeta[VAL] += add_cover(D, st, u, IN)
     touch(st, a)
     touch(st, u)
     touch(st, b)
@@ -264,7 +306,7 @@ def remove(D, st, p):
     st.pos[v] = -1
     st.inroute[v] = False
     st.dirty[v] = True
-    st.fmeta[VAL] += add_cover(D, st, v, -1)
+    st.fmeta[VAL] += add_cover(D, st, v, OUT)
     touch(st, a)
     touch(st, v)
     touch(st, b)
@@ -318,7 +360,7 @@ def move_segment(st, i, seg, j, flip):
 # ---------------------------------------------------------------- insertion costs
 
 
-@jit(inline=True)
+@jit
 def edge_extra(dist, route, u, p):
     """Extra length of ``u`` between ``route[p]`` and ``route[p + 1]``."""
     a, b = route[p], route[p + 1]
@@ -331,7 +373,7 @@ def best_insertion(D, st, u, skip):
     that are stops; edges at stop ``skip`` (or none, -1) are left out. ``(extra, p)``."""
     r, pos, dist, near = st.route, st.pos, D.dist, D.near
     k = st.meta[K]
-    best, bp = np.inf, -1
+    best, bp = np.inf, NONE
     for p in (0, k - 2):
         if r[p] == skip or r[p + 1] == skip:
             continue
@@ -352,7 +394,7 @@ def best_insertion(D, st, u, skip):
     return best, bp
 
 
-@jit(inline=True)
+@jit
 def cached_insertion(dist, route, pos, k, ext, ea, eb, dirty, u):
     """The cached cheapest insertion of ``u`` (the end edges looked at afresh), or
     ``(inf, -1)`` when the cache is stale: its edge is gone or a neighbour was touched."""
@@ -378,7 +420,7 @@ def insertion(D, st, u):
                                 st.dirty, u)
     if bp >= 0:
         return best, bp
-    best, bp = best_insertion(D, st, u, -1)
+    best, bp = best_insertion(D, st, u, NONE)
     st.dirty[u] = False
     st.ext[u] = best
     st.ea[u] = r[bp]
@@ -395,7 +437,7 @@ def two_opt_node(D, st, a):
     it shortens the route. Returns whether it did."""
     r, pos = st.route, st.pos
     k = st.meta[K]
-    best, bi, bj = -EPS, -1, -1
+    best, bi, bj = -EPS, NONE, NONE
     for pa in (position(r, st.pos, k, a), other_end(r, k, a)):
         if pa < 0:
             continue
@@ -434,7 +476,7 @@ def or_opt_node(D, st, a):
     i = pos[a]
     if i < 1:
         return False
-    best, bl, bj, bflip = -EPS, 0, -1, False
+    best, bl, bj, bflip = -EPS, NONE, NONE, NO
     for seg in range(1, OR_OPT_SEGMENT + 1):
         if i + seg - 1 > k - 2:
             break
@@ -487,7 +529,7 @@ def exchange_node(D, st, v, cap):
         st.mark[j] = st.cnt[j] == 1
     flush(D, st)
     base = st.fmeta[LEN] - saving
-    best_g, best_len, best_u, best_p = loss + EPS, np.inf, -1, -1
+    best_g, best_len, best_u, best_p = loss + EPS, np.inf, NONE, NONE
     for t in range(D.near.shape[1]):
         u = D.near[v, t]
         if not D.is_cand[u] or st.inroute[u] or st.blocked[u]:
@@ -506,7 +548,7 @@ def exchange_node(D, st, v, cap):
         if r[q] == v or r[q + 1] == v:
             extra, q = best_insertion(D, st, u, v)
         if here <= extra:
-            extra, q = here, -1
+            extra, q = here, NONE
         if base + extra > cap:
             continue
         if g > best_g or base + extra < best_len:
@@ -524,7 +566,7 @@ def exchange_node(D, st, v, cap):
 
 
 @jit
-def improve(D, st, cap, exchanges, relocate=True):
+def improve(D, st, cap, exchanges, relocate):
     """Granular local search from the queued nodes until none of them has an improving
     2-opt, (``relocate``) Or-opt or (``exchanges``) exchange move. Returns the value added."""
     added = 0.0
@@ -553,7 +595,7 @@ def fill(D, st, cap, noise, power):
     added = 0.0
     while True:
         flush(D, st)
-        best_r, best_u, best_p = -1.0, -1, -1
+        best_r, best_u, best_p = -1.0, NONE, NONE
         length = st.fmeta[LEN]
         dist, r, pos, k = D.dist, st.route, st.pos, st.meta[K]
         inroute, blocked, gain = st.inroute, st.blocked, st.gain
@@ -588,7 +630,7 @@ def drop_to(D, st, cap):
     r = st.route
     while st.fmeta[LEN] > cap and st.meta[K] > 2:
         k = st.meta[K]
-        best_r, best_p = np.inf, -1
+        best_r, best_p = np.inf, NONE
         for p in range(1, k - 1):
             v = r[p]
             saving = D.dist[r[p - 1], v] + D.dist[v, r[p + 1]] - D.dist[r[p - 1], r[p + 1]]
@@ -603,10 +645,10 @@ def local_search(D, st, cap):
     """:func:`improve` to a local optimum, fill the freed budget, repeat while value grows;
     then the exact length."""
     for _ in range(POLISH_ROUNDS):
-        improve(D, st, cap, True)
+        improve(D, st, cap, YES, YES)
         if fill(D, st, cap, 0.0, 1.0) <= 0.0:
             break
-    improve(D, st, cap, False)
+    improve(D, st, cap, NO, YES)
     st.fmeta[LEN] = route_length_of(D, st)
 
 
@@ -629,7 +671,7 @@ def load_route(D, st, src, ks):
     for p in range(1, k - 1):  # stops that go
         v = r[p]
         if not st.mark[v]:
-            st.fmeta[VAL] += add_cover(D, st, v, -1)
+            st.fmeta[VAL] += add_cover(D, st, v, OUT)
             st.inroute[v] = False
             st.pos[v] = -1
             st.dirty[v] = True
@@ -638,9 +680,9 @@ def load_route(D, st, src, ks):
         v = src[p]
         st.mark[v] = False
         if not st.inroute[v]:
-            st.fmeta[VAL] += add_cover(D, st, v, 1)
+            st.fmeta[VAL] += add_cover(D, st, v, IN)
             st.inroute[v] = True
-    r[:ks] = src[:ks]
+    copy_prefix(r, src, ks)
     st.meta[K] = ks
     for p in range(1, ks - 1):
         st.pos[r[p]] = p
@@ -664,7 +706,7 @@ def polish(D, st, route, k, cap):
     queue_all(st)
     local_search(D, st, cap)
     k = st.meta[K]
-    route[:k] = st.route[:k]
+    copy_prefix(route, st.route, k)
     return k
 
 
@@ -742,7 +784,7 @@ def ruin(D, st, cap, tabu, ruin_max):
         flush(D, st)
         _, p = insertion(D, st, u)
         insert(D, st, p, u)
-    improve(D, st, cap, False)
+    improve(D, st, cap, NO, YES)
     drop_to(D, st, cap)
 
 
@@ -751,7 +793,7 @@ def restart(D, st, cap):
     """Replace the state's route by a new noisy construction from the bare start-end trip,
     polished. Returns its ``k``."""
     clear_queue(st)
-    st.blocked[:] = False
+    clear(st.blocked)
     while st.meta[K] > 2:
         remove(D, st, st.meta[K] - 2)
     power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
@@ -784,7 +826,7 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
     for _ in range(iters):
         load_route(D, st, cur, cur_k)
         clear_queue(st)
-        st.blocked[:] = False
+        clear(st.blocked)
         ruin(D, st, cap, tabu, ruin_max)
         power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
         fill(D, st, cap, RECREATE_NOISE, power)
@@ -793,21 +835,21 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
         if length > cap:  # only if even the direct start-end trip breaks the budget
             continue
         if _better(value, length, best_val, best_len):
-            best[:k] = st.route[:k]
+            copy_prefix(best, st.route, k)
             best_k, best_val, best_len = k, value, length
             stale = 0
         else:
             stale += 1
         slack = min(threshold, accept_stops / max(best_k - 2, 1))
         if _better(value, length, cur_val, cur_len) or value >= best_val * (1.0 - slack):
-            cur[:k] = st.route[:k]
+            copy_prefix(cur, st.route, k)
             cur_k, cur_val, cur_len = k, value, length
         if stale >= max_stale and stale % max_stale == 0:
             k = restart(D, st, cap)
-            cur[:k] = st.route[:k]
+            copy_prefix(cur, st.route, k)
             cur_k, cur_val, cur_len = k, st.fmeta[VAL], st.fmeta[LEN]
             if _better(cur_val, cur_len, best_val, best_len):
-                best[:k] = cur[:k]
+                copy_prefix(best, cur, k)
                 best_k, best_val, best_len = k, cur_val, cur_len
                 stale = 0
     return cur_k, best_k, stale
@@ -834,4 +876,4 @@ def insertions(D, st, cand):
 def two_opt_all(D, st):
     """2-opt from every node of the route until no reversal at a neighbour shortens it."""
     queue_all(st)
-    improve(D, st, np.inf, False, False)
+    improve(D, st, np.inf, NO, NO)

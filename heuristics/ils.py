@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -67,7 +68,7 @@ def _transpose(ptr: np.ndarray, idx: np.ndarray, n: int) -> tuple[np.ndarray, np
 
 
 def kernel_data(instance: Instance, problem: Problem, neighbours: int | None = None
-                ) -> gk.Data:
+                ) -> Any:
     """What the granular kernels need of ``instance`` (:data:`granular_kernels.Data`)."""
     n = instance.size
     if problem is Problem.CSP:
@@ -87,8 +88,8 @@ def kernel_data(instance: Instance, problem: Problem, neighbours: int | None = N
     near = nearest(dist, NEIGHBOURS if neighbours is None else neighbours)
     near_ptr = np.arange(n + 1, dtype=np.int64) * near.shape[1]
     rev_ptr, rev_idx = _transpose(near_ptr, near.ravel(), n)
-    return gk.Data(dist, sym, cand, is_cand, near, rev_ptr, rev_idx, cov_ptr, cov_idx,
-                   by_ptr, by_idx, packets)
+    return gk.make_data(gk.Data(dist, sym, cand, is_cand, near, rev_ptr, rev_idx, cov_ptr,
+                                cov_idx, by_ptr, by_idx, packets))
 
 
 def local_optimum(instance: Instance, problem: Problem, budget: float,

@@ -101,7 +101,6 @@ def _learn_setup(dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensor
     for i in range(n):
         for a in range(cov_ptr[i], cov_ptr[i + 1]):
             gain0[i] += packets[cov_idx[a]]
-    covered0[:] = False
     base = _visit(s, gain0, covered0, cov_ptr, cov_idx, rev_ptr, rev_idx, packets)
     if t != s:
         base += _visit(t, gain0, covered0, cov_ptr, cov_idx, rev_ptr, rev_idx, packets)
@@ -207,7 +206,8 @@ def _learn(q, eta, gain0, covered0, base, q_init, total, reward, best_route, bes
         if prize[jb] > best_prize:
             best_prize = prize[jb]
             best_len = lens[jb]
-            best_route[:best_len] = routes[jb, :best_len]
+            for i in range(best_len):  # a loop: numba compiles a slice assignment slowly
+                best_route[i] = routes[jb, i]
         if prize[jb] - base > 0.0 and total > 0.0:
             if thesis_reward:
                 delta_r = w_reward / prize[jb]

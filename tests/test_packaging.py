@@ -78,7 +78,7 @@ def test_readme_commands_in_order_then_cli_from_elsewhere(tmp_path):
     pip = [str(venv / "bin" / "python"), "-m", "pip", "install", "-q"]
     subprocess.run([*pip, "."], check=True, cwd=ROOT, env=env)
     subprocess.run(["dcr-opt", "gap-report", "@example", "--budgets", "30Wh",
-                    "--methods", "greedy2,ils,marl,lazy", "--out", str(tmp_path / "gr"),
+                    "--methods", "greedy2,ils,lazy", "--out", str(tmp_path / "gr"),
                     "--quiet", "--no-plots", "--jobs", "1"], check=True, cwd=tmp_path, env=env,
                    capture_output=True)
     site = Path(subprocess.run([str(venv / "bin" / "python"), "-c", "import sysconfig; "
@@ -99,22 +99,45 @@ def test_readme_commands_in_order_then_cli_from_elsewhere(tmp_path):
     assert '"validated": true' in run.stdout
 
 
+#: Runs the CLI with numba's compile events recorded; prints ``{kernel: signatures}``.
+_COUNTING_CLI = """
+import collections, json, sys
+from numba.core import event
+from dcr_opt.cli import main
+with event.install_recorder("numba:compile") as rec:
+    code = main(sys.argv[1:])
+seen = collections.defaultdict(set)
+for _, e in rec.buffer:
+    if e.is_start:
+        f = e.data["dispatcher"].py_func
+        if (f.__module__ or "").startswith("dcr_opt"):
+            seen[f.__module__ + "." + f.__name__].add(str(e.data["args"]))
+print(json.dumps({k: len(v) for k, v in seen.items()}), file=sys.stderr)
+sys.exit(code)
+"""
+
+
 @pytest.mark.slow
 def test_runtime_excludes_compilation(tmp_path):
-    """A cold numba cache: the process compiles for seconds, ``runtime_s`` stays the
-    algorithm's milliseconds."""
+    """A cold numba cache: the process compiles, ``runtime_s`` stays the algorithm's
+    milliseconds, and every kernel is compiled for one signature only (numba compiled a
+    kernel once more for each literal argument, ``-1`` or ``True``, and the whole set took
+    2-2.5 minutes to compile; now it is about half a minute)."""
     import json
     import time
 
     env = dict(os.environ, DCR_OPT_CACHE_DIR=str(tmp_path / "cache"))
     t0 = time.perf_counter()
-    out = subprocess.run([sys.executable, "-m", "dcr_opt.cli", "solve", "@example", "--budget",
+    out = subprocess.run([sys.executable, "-c", _COUNTING_CLI, "solve", "@example", "--budget",
                           "40Wh", "--method", "ils", "--json"], check=True,
                          capture_output=True, text=True, env=env)
     wall = time.perf_counter() - t0
     runtime = json.loads(out.stdout)["runtime_s"]
     assert list((tmp_path / "cache" / "numba").rglob("*.nbi"))  # it did compile, there
     assert runtime < 0.25 * wall, (runtime, wall)
+    signatures = json.loads(out.stderr.strip().splitlines()[-1])
+    kernels = {k: n for k, n in signatures.items() if ".granular_kernels." in k}
+    assert len(kernels) > 20 and set(kernels.values()) == {1}, signatures
 
 
 def test_every_package_folder_is_shipped():

@@ -76,14 +76,14 @@ def test_granular_moves_keep_the_state_exact(problem, seed):
     _check_state(inst, problem, data, st)
     cap = 0.8 * route_length(inst, list(route))
     gk.queue_all(st)
-    gk.improve(data, st, 1e12, False)  # 2-opt and Or-opt only
+    gk.improve(data, st, 1e12, False, True)  # 2-opt and Or-opt only
     _check_state(inst, problem, data, st)
     assert st.fmeta[gk.LEN] <= route_length(inst, list(route)) + 1e-9
     gk.drop_to(data, st, cap)
     _check_state(inst, problem, data, st)
     assert st.fmeta[gk.LEN] <= cap
     gk.queue_all(st)
-    gk.improve(data, st, cap, True)  # with exchanges
+    gk.improve(data, st, cap, True, True)  # with exchanges
     _check_state(inst, problem, data, st)
     gk.fill(data, st, cap, 0.3, 2.0)
     _check_state(inst, problem, data, st)
@@ -144,7 +144,7 @@ def test_granular_local_optimum_has_no_improving_move_in_the_full_neighbourhood(
     route = _random_route(inst, np.random.default_rng(seed), 30)
     data, st = _state(inst, Problem.TSP, route)
     gk.queue_all(st)
-    gk.improve(data, st, 1e12, False)
+    gk.improve(data, st, 1e12, False, True)
     k = int(st.meta[gk.K])
     r = st.route[:k].copy()
     d = inst.dist

@@ -1,0 +1,94 @@
+"""The granular kernels' instance and state as numba structrefs (imported on first use).
+
+A structref passes to a compiled kernel as one pointer, where the namedtuples of
+:mod:`.granular_kernels` passed 12 and 19 arrays: compiling a kernel with 31 array
+arguments took about a second, the whole set 2-2.5 minutes on a fresh cache. A structref
+here holds the namedtuple's own arrays (no copies); Python reads the fields from that
+namedtuple, kept on the proxy, so no compiled getter runs outside the kernels.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from numba.core import types
+from numba.experimental import structref
+
+from dcr_opt.compiled import jit
+
+
+class _Unliteral(types.StructRef):
+    def preprocess_fields(self, fields: Any) -> tuple:
+        return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+
+@structref.register
+class DataType(_Unliteral):
+    """numba type of a :class:`DataRef`."""
+
+
+@structref.register
+class StateType(_Unliteral):
+    """numba type of a :class:`StateRef`."""
+
+
+class _Fields(structref.StructRefProxy):
+    """A structref whose fields Python reads from the namedtuple it was made of."""
+
+    __slots__ = ("fields",)
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            fields = object.__getattribute__(self, "fields")
+        except AttributeError:
+            raise AttributeError(name) from None
+        return getattr(fields, name)
+
+
+class DataRef(_Fields):
+    """The kernels' :data:`.granular_kernels.Data`."""
+
+
+class StateRef(_Fields):
+    """The kernels' :data:`.granular_kernels.State`."""
+
+
+DATA_FIELDS = ("dist", "sym", "cand", "is_cand", "near", "rev_ptr", "rev_idx", "cov_ptr",
+               "cov_idx", "by_ptr", "by_idx", "packets")
+STATE_FIELDS = ("route", "meta", "fmeta", "pos", "inroute", "cnt", "gain", "ext", "ea", "eb",
+                "dirty", "touched", "tmark", "queue", "inq", "blocked", "noise", "mark", "buf")
+structref.define_proxy(DataRef, DataType, list(DATA_FIELDS))
+structref.define_proxy(StateRef, StateType, list(STATE_FIELDS))
+
+
+@jit
+def _data_ref(dist, sym, cand, is_cand, near, rev_ptr, rev_idx, cov_ptr, cov_idx, by_ptr,
+              by_idx, packets):
+    return DataRef(dist, sym, cand, is_cand, near, rev_ptr, rev_idx, cov_ptr, cov_idx, by_ptr,
+                   by_idx, packets)
+
+
+@jit
+def _state_ref(route, meta, fmeta, pos, inroute, cnt, gain, ext, ea, eb, dirty, touched, tmark,
+               queue, inq, blocked, noise, mark, buf):
+    return StateRef(route, meta, fmeta, pos, inroute, cnt, gain, ext, ea, eb, dirty, touched,
+                    tmark, queue, inq, blocked, noise, mark, buf)
+
+
+def _made(ctor: Any, names: tuple[str, ...], arrays: Any) -> Any:
+    """``ctor(*arrays)``, the namedtuple kept on the proxy for Python to read."""
+    if tuple(arrays._fields) != names:
+        raise AssertionError(f"{type(arrays).__name__} fields differ from {names}")
+    ref = ctor(*arrays)
+    ref.fields = arrays
+    return ref
+
+
+def make_data(data: Any) -> DataRef:
+    """The structref of a :data:`.granular_kernels.Data` (its arrays shared, not copied)."""
+    return _made(_data_ref, DATA_FIELDS, data)
+
+
+def make_state(state: Any) -> StateRef:
+    """The structref of a :data:`.granular_kernels.State` (its arrays shared, not copied)."""
+    return _made(_state_ref, STATE_FIELDS, state)
