@@ -108,8 +108,9 @@ class FormulationData:
 
         A sensor counts when a route through it fits the budget by the validator's own rule
         (shortest-path distances, so never too few) or, in BC-CSP, when such a sensor or the
-        start or end covers it. Valid for every route the validator accepts; the driver uses
-        it when a time limit ends a run before any relaxation is solved.
+        start or end covers it. Valid for every route the validator accepts; every exact run
+        starts with it as its bound (the only one when a time limit ends the run before a
+        relaxation is solved).
         """
         inst, d = self.instance, self.sp
         via = d[self.s, :] + d[:, self.t]

@@ -9,7 +9,9 @@ lazy-constraint callback does not fire today (``../shared/notes/solver-facts.md`
 Pyomo gives CBC none:
 
 1. Warm start: a heuristic's route (by default a short ILS run; ``"none"`` for none),
-   validated; its time counts in the run.
+   validated; its time counts in the run. The packets within reach of the budget
+   (:attr:`.FormulationData.reach_bound`) bound the run before any LP; a time limit that
+   runs out while the model is built or loaded ends the run there (no solve is started).
 2. LP relaxation without subtour cuts: ``root_lp_bound``.
 3. Root cutting planes: GSECs separated from fractional LP solutions by minimum
    ``s``-``k`` cuts (max-flow), LP re-solved, until none is violated (``root_bound``).
