@@ -88,13 +88,6 @@ LEN, VAL = 0, 1  # fmeta: route length, route value
 # same arrays, no copies).
 
 
-def make_data(data: Data) -> Any:
-    """The kernels' form of ``data`` (a :class:`.kernel_refs.DataRef`)."""
-    from .kernel_refs import make_data as make
-
-    return make(data)
-
-
 def new_state(data: Any, start: int, end: int) -> Any:
     """A state holding the route ``start -> end`` (what the two ends collect counted), as
     the kernels take it (a :class:`.kernel_refs.StateRef`)."""

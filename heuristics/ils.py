@@ -88,8 +88,10 @@ def kernel_data(instance: Instance, problem: Problem, neighbours: int | None = N
     near = nearest(dist, NEIGHBOURS if neighbours is None else neighbours)
     near_ptr = np.arange(n + 1, dtype=np.int64) * near.shape[1]
     rev_ptr, rev_idx = _transpose(near_ptr, near.ravel(), n)
-    return gk.make_data(gk.Data(dist, sym, cand, is_cand, near, rev_ptr, rev_idx, cov_ptr,
-                                cov_idx, by_ptr, by_idx, packets))
+    from .kernel_refs import make_data  # imports numba
+
+    return make_data(gk.Data(dist, sym, cand, is_cand, near, rev_ptr, rev_idx, cov_ptr,
+                             cov_idx, by_ptr, by_idx, packets))
 
 
 def local_optimum(instance: Instance, problem: Problem, budget: float,

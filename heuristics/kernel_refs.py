@@ -16,6 +16,8 @@ from numba.experimental import structref
 
 from dcr_opt.compiled import jit
 
+from .granular_kernels import Data, State
+
 
 class _Unliteral(types.StructRef):
     def preprocess_fields(self, fields: Any) -> tuple:
@@ -53,12 +55,8 @@ class StateRef(_Fields):
     """The kernels' :data:`.granular_kernels.State`."""
 
 
-DATA_FIELDS = ("dist", "sym", "cand", "is_cand", "near", "rev_ptr", "rev_idx", "cov_ptr",
-               "cov_idx", "by_ptr", "by_idx", "packets")
-STATE_FIELDS = ("route", "meta", "fmeta", "pos", "inroute", "cnt", "gain", "ext", "ea", "eb",
-                "dirty", "touched", "tmark", "queue", "inq", "blocked", "noise", "mark", "buf")
-structref.define_proxy(DataRef, DataType, list(DATA_FIELDS))
-structref.define_proxy(StateRef, StateType, list(STATE_FIELDS))
+structref.define_proxy(DataRef, DataType, list(Data._fields))
+structref.define_proxy(StateRef, StateType, list(State._fields))
 
 
 @jit
@@ -75,20 +73,18 @@ def _state_ref(route, meta, fmeta, pos, inroute, cnt, gain, ext, ea, eb, dirty, 
                     tmark, queue, inq, blocked, noise, mark, buf)
 
 
-def _made(ctor: Any, names: tuple[str, ...], arrays: Any) -> Any:
+def _made(ctor: Any, arrays: Any) -> Any:
     """``ctor(*arrays)``, the namedtuple kept on the proxy for Python to read."""
-    if tuple(arrays._fields) != names:
-        raise AssertionError(f"{type(arrays).__name__} fields differ from {names}")
     ref = ctor(*arrays)
     ref.fields = arrays
     return ref
 
 
-def make_data(data: Any) -> DataRef:
+def make_data(data: Data) -> DataRef:
     """The structref of a :data:`.granular_kernels.Data` (its arrays shared, not copied)."""
-    return _made(_data_ref, DATA_FIELDS, data)
+    return _made(_data_ref, data)
 
 
-def make_state(state: Any) -> StateRef:
+def make_state(state: State) -> StateRef:
     """The structref of a :data:`.granular_kernels.State` (its arrays shared, not copied)."""
-    return _made(_state_ref, STATE_FIELDS, state)
+    return _made(_state_ref, state)

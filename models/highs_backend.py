@@ -16,10 +16,9 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import highspy
 import numpy as np
 import pyomo.environ as pyo
-
-from dcr_opt.errors import SolverUnavailableError
 
 from . import linear
 from .backend import Incumbent, MipOutcome, MipStatus, SolverOptions, ValueOf
@@ -31,15 +30,11 @@ def _highs_scheduler() -> None:
     solve may not be ours: cvxpy's HiGHS (the LP cross-checks of ``lp_bounds``) starts it
     with its own count, and the next run here ended with status ``error``. So every back
     end restarts it (runs in one process are sequential)."""
-    import highspy
-
     highspy.Highs.resetGlobalScheduler(True)
 
 
 def _load(h: Any, compiled: linear.CompiledModel) -> None:
     """Columns (bounds, costs, integrality), the objective's sense and offset, and rows."""
-    import highspy
-
     n = len(compiled.columns)
     idx = np.arange(n, dtype=np.int32)
     h.addVars(n, compiled.lb, compiled.ub)
@@ -64,14 +59,7 @@ class HighsBackend:
     name = "highs"
 
     def __init__(self, model: pyo.ConcreteModel, options: SolverOptions) -> None:
-        try:
-            import highspy
-        except ImportError as exc:  # pragma: no cover - highspy is a dependency
-            raise SolverUnavailableError(f"solver 'highs' is not available: {exc}") from exc
         _highs_scheduler()
-        self.model = model
-        self.options = options
-        self._status = highspy.HighsModelStatus
         self._h = h = highspy.Highs()
         h.setOptionValue("output_flag", bool(options.verbose))
         h.setOptionValue("log_to_console", False)
@@ -102,11 +90,8 @@ class HighsBackend:
         """The column of ``v``, added (with its bounds and type) if no row had it yet."""
         j = self._col.get(id(v))
         if j is None:
-            import highspy
-
             j = len(self._columns)
-            self._h.addVar(-math.inf if v.lb is None else float(v.lb),
-                           math.inf if v.ub is None else float(v.ub))
+            self._h.addVar(*linear.var_bounds(v))
             if v.is_integer():
                 self._h.changeColIntegrality(j, highspy.HighsVarType.kInteger)
             self._columns.append(v)
@@ -168,7 +153,7 @@ class HighsBackend:
         finally:
             h.setOptionValue("solve_relaxation", False)
         sol = h.getSolution()
-        if h.getModelStatus() != self._status.kOptimal or not sol.value_valid:
+        if h.getModelStatus() != highspy.HighsModelStatus.kOptimal or not sol.value_valid:
             self._reduced = None
             return None, None
         self._reduced = self._values(sol.col_dual) if sol.dual_valid else None
@@ -194,12 +179,10 @@ class HighsBackend:
             v.setub(0)
             j = self._col.get(id(v))
             if j is not None:
-                self._h.changeColBounds(j, -math.inf if v.lb is None else float(v.lb), 0.0)
+                self._h.changeColBounds(j, linear.var_bounds(v)[0], 0.0)
 
     def _set_start(self) -> None:
         """The variables' current values as HiGHS's MIP start (unset ones left open)."""
-        import highspy
-
         undefined = getattr(highspy, "kHighsUndefined", math.inf)
         vals = np.array([undefined if v.value is None else float(v.value)
                          for v in self._columns], dtype=float)
@@ -210,7 +193,7 @@ class HighsBackend:
         self._h.setSolution(sol)
 
     def _status_of(self, interrupted: bool) -> MipStatus:
-        st, s = self._h.getModelStatus(), self._status
+        st, s = self._h.getModelStatus(), highspy.HighsModelStatus
         limits = {s.kTimeLimit, s.kIterationLimit, s.kObjectiveBound, s.kObjectiveTarget,
                   getattr(s, "kSolutionLimit", s.kTimeLimit)}
         status = (MipStatus.OPTIMAL if st == s.kOptimal else

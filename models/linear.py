@@ -61,8 +61,8 @@ def compile_model(model: pyo.ConcreteModel) -> CompiledModel:
     if len(info.objectives) != 1:
         raise ValueError(f"a model needs one active objective, it has {len(info.objectives)}")
     cols = list(info.columns)
-    lb = np.array([-math.inf if v.lb is None else float(v.lb) for v in cols])
-    ub = np.array([math.inf if v.ub is None else float(v.ub) for v in cols])
+    bounds = np.array([var_bounds(v) for v in cols], dtype=float).reshape(-1, 2)
+    lb, ub = np.ascontiguousarray(bounds[:, 0]), np.ascontiguousarray(bounds[:, 1])
     sense = np.array([int(kind) for _, kind in info.rows], dtype=int)
     rhs = np.asarray(info.rhs, dtype=float)
     # BoundType: -1 lower (>=), 0 equality, 1 upper (<=)
@@ -73,6 +73,12 @@ def compile_model(model: pyo.ConcreteModel) -> CompiledModel:
                          cost, float(np.asarray(info.c_offset).reshape(-1)[0]),
                          info.objectives[0].sense == pyo.maximize, info.A.tocsr(),
                          row_lo, row_up)
+
+
+def var_bounds(v: Any) -> tuple[float, float]:
+    """(lower, upper) of a Pyomo variable, a missing bound as an infinity."""
+    return (-math.inf if v.lb is None else float(v.lb),
+            math.inf if v.ub is None else float(v.ub))
 
 
 def linear(expr: Any) -> tuple[float, list[tuple[float, Any]]]:
