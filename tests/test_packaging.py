@@ -1,6 +1,8 @@
-"""Build a wheel and install it into a fresh virtual environment (slow: ~15 s)."""
+"""The wheel, the README's commands in a fresh virtual environment, and what a CLI call imports
+and compiles (slow: real venvs and processes)."""
 
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -14,7 +16,14 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.mark.slow
 def test_wheel_ships_namespaced_packages(tmp_path):
-    subprocess.run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q",
+    """The wheel holds ``dcr_opt.models``/``dcr_opt.heuristics`` and the packaged data, and
+    installs on its own. (The README test runs the CLI and the main job from ``pip install
+    .``, which installs this same wheel.) It is built from a copy of the sources: pip builds
+    in the source tree, where the README test may build at the same time (``pytest -n``)."""
+    src = tmp_path / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(
+        ".git", "build", "dist", "site", "*.egg-info", "__pycache__", ".*cache", ".venv"))
+    subprocess.run([sys.executable, "-m", "pip", "wheel", str(src), "--no-deps", "-q",
                     "-w", str(tmp_path / "dist")], check=True)
     wheel = next((tmp_path / "dist").glob("dcr_opt-*.whl"))
     names = zipfile.ZipFile(wheel).namelist()
@@ -37,11 +46,6 @@ def test_wheel_ships_namespaced_packages(tmp_path):
     out = subprocess.run([str(venv / "bin" / "dcr-opt"), "solve", "@example", "--json"],
                          check=True, capture_output=True, text=True, cwd=tmp_path)
     assert '"validated": true' in out.stdout
-    # the main job's machinery (store, report, packaged known values) from the wheel alone
-    subprocess.run([str(venv / "bin" / "dcr-opt"), "gap-report", "@example", "--budgets", "30Wh",
-                    "--methods", "greedy2,lazy", "--out", str(tmp_path / "gr"), "--quiet",
-                    "--no-plots", "--jobs", "1"], check=True, capture_output=True, cwd=tmp_path)
-    assert (tmp_path / "gr" / "report.md").exists()
 
 
 def _venv_with_parent_deps(tmp_path: Path) -> Path:
