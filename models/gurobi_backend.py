@@ -3,11 +3,11 @@
 Registered only where gurobipy imports (``models/solvers.py``); the pip wheel runs models
 of up to 2,000 variables and rows without a licence file (a larger model ends the run with
 Gurobi's "size-limited license" message as a solver failure). Like ``scip``, the Pyomo
-model is translated once (:mod:`.linear`), and with a formulation that separates (``lazy``)
-the driver's :class:`.Separation` runs in Gurobi's callback: at ``MIPSOL`` the subtours of
-the candidate become lazy constraints (``cbLazy``); at ``MIPNODE`` fractional GSECs become
-user cuts (``cbCut``) and the LP-rounding route is offered (``cbSetSolution``). Gurobi's
-``TimeLimit`` is wall clock.
+model is compiled once into matrices (:func:`.linear.compile_model`), and with a
+formulation that separates (``lazy``) the driver's :class:`.Separation` runs in Gurobi's
+callback: at ``MIPSOL`` the subtours of the candidate become lazy constraints
+(``cbLazy``); at ``MIPNODE`` fractional GSECs become user cuts (``cbCut``) and the
+LP-rounding route is offered (``cbSetSolution``). Gurobi's ``TimeLimit`` is wall clock.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 import gurobipy as gp
+import numpy as np
 import pyomo.environ as pyo
 from gurobipy import GRB
 
@@ -66,16 +67,7 @@ class GurobiBackend:
         self.gm = gp.Model(env=self.env)
         self.vars: dict[int, Any] = {}
         self.pyomo_vars: list[Any] = []
-        for v, vtype, lb, ub in linear.variables(model):
-            self.vars[id(v)] = self.gm.addVar(
-                lb=-GRB.INFINITY if lb is None else lb, ub=GRB.INFINITY if ub is None else ub,
-                vtype={"B": GRB.BINARY, "I": GRB.INTEGER, "C": GRB.CONTINUOUS}[vtype])
-            self.pyomo_vars.append(v)
-        const, terms, maximise = linear.objective(model)
-        self.gm.setObjective(self._expr(terms) + const, GRB.MAXIMIZE if maximise
-                             else GRB.MINIMIZE)
-        for c in model.component_data_objects(pyo.Constraint, active=True, descend_into=True):
-            self._add(c)
+        self._load(linear.compile_model(model))
         p = self.gm.Params
         p.MIPGapAbs, p.MIPGap = 1.0 - 1e-4, float(options.mip_gap)  # integer objectives
         p.Threads, p.Seed = int(options.threads), int(options.seed)
@@ -85,13 +77,44 @@ class GurobiBackend:
         self._reduced: ValueOf | None = None
         self.t0 = 0.0
 
-    def _expr(self, terms: list[tuple[float, Any]]) -> Any:
-        return gp.LinExpr([c for c, _ in terms], [self.vars[id(v)] for _, v in terms])
+    def _load(self, compiled: linear.CompiledModel) -> None:
+        """Columns, objective and rows of the compiled model, as matrices."""
+        n, gm = len(compiled.columns), self.gm
+        binary = compiled.integer & (compiled.lb >= 0) & (compiled.ub <= 1)
+        x = gm.addMVar(n, lb=compiled.lb, ub=compiled.ub,
+                       vtype=np.where(binary, GRB.BINARY, np.where(
+                           compiled.integer, GRB.INTEGER, GRB.CONTINUOUS)))
+        for v, g in zip(compiled.columns, x.tolist(), strict=True):
+            self.vars[id(v)] = g
+            self.pyomo_vars.append(v)
+        gm.setObjective(compiled.cost @ x + compiled.offset,
+                        GRB.MAXIMIZE if compiled.maximise else GRB.MINIMIZE)
+        lo, up = compiled.row_lo, compiled.row_up
+        eq = lo == up
+        for rows, sense, rhs in ((eq, GRB.EQUAL, lo), (np.isfinite(lo) & ~eq, GRB.GREATER_EQUAL,
+                                 lo), (np.isfinite(up) & ~eq, GRB.LESS_EQUAL, up)):
+            if rows.any():
+                gm.addMConstr(compiled.A[rows], x, sense, rhs[rows])
+
+    def _var(self, v: Any) -> Any:
+        """The Gurobi column of ``v``, added for a cut's variable that no row had yet."""
+        g = self.vars.get(id(v))
+        if g is None:
+            lb, ub = linear.var_bounds(v)
+            g = self.vars[id(v)] = self.gm.addVar(
+                lb=lb, ub=ub, vtype=(GRB.BINARY if v.is_binary() else GRB.INTEGER)
+                if v.is_integer() else GRB.CONTINUOUS)
+            self.pyomo_vars.append(v)
+        return g
 
     def _constraint(self, c: Any) -> list[Any]:
-        """A Pyomo row as gurobipy temporary constraints (two for a ranged row)."""
+        """A Pyomo row as gurobipy temporary constraints (two for a ranged row); a fixed
+        variable is a constant."""
         terms, lo, up = linear.row_bounds(c)
-        e = self._expr(terms)
+        fixed = [(coef, v) for coef, v in terms if id(v) not in self.vars and v.fixed]
+        const = sum(coef * linear.without_column(v) for coef, v in fixed)
+        live = [(coef, v) for coef, v in terms if id(v) in self.vars or not v.fixed]
+        e = gp.LinExpr([coef for coef, _ in live], [self._var(v) for _, v in live]) + const
         if lo is not None and up is not None and lo == up:
             return [e == lo]
         return [*([e >= lo] if lo is not None else []), *([e <= up] if up is not None else [])]
@@ -123,7 +146,7 @@ class GurobiBackend:
 
     def _values(self, xs: list[float]) -> ValueOf:
         vals = {id(v): x for v, x in zip(self.pyomo_vars, xs, strict=True)}
-        return lambda v: float(vals[id(v)])
+        return lambda v: float(vals[id(v)]) if id(v) in vals else linear.without_column(v)
 
     def solve_lp(self, time_limit: float | None = None
                  ) -> tuple[float | None, ValueOf | None]:

@@ -116,7 +116,7 @@ class HighsBackend:
         def value(v: Any) -> float:
             j = col.get(id(v))
             if j is None:
-                return float(v.value) if v.fixed and v.value is not None else 0.0
+                return linear.without_column(v)
             return float(values[j])
 
         return value

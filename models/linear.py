@@ -3,14 +3,13 @@
 ``highs``, ``scip`` and ``gurobi`` take the Pyomo model as the one statement of a
 formulation and rebuild it in their own API: variables with types and bounds, linear rows,
 the objective. :func:`compile_model` reads the whole model at once as sparse matrices
-(Pyomo's standard-form compiler: 2-5x faster than a row-by-row translation, which is what
-a time limit at 100+ sensors needs); the row functions serve the cuts added later.
+(Pyomo's standard-form compiler: faster than reading it row by row, which is what a time
+limit at 100+ sensors needs); the row functions serve the cuts added later.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Any
 
@@ -25,10 +24,10 @@ from .backend import ValueOf
 class CompiledModel:
     """A built Pyomo model as arrays: ``row_lo <= A x <= row_up``, ``lb <= x <= ub``.
 
-    ``columns[j]`` is the Pyomo variable of column ``j``; ``integer[j]`` says whether it is
-    integer. Fixed variables are constants of the rows, not columns (``value`` of a
-    variable with no column is its fixed value, or 0). ``A`` is a ``scipy.sparse`` CSR
-    matrix.
+    ``columns[j]`` is the Pyomo variable of column ``j``, ``rows[i]`` the Pyomo row of row
+    ``i``; ``integer[j]`` says whether column ``j`` is integer. Fixed variables are
+    constants of the rows, not columns (``value`` of a variable with no column is its fixed
+    value, or 0). ``A`` is a ``scipy.sparse`` CSR matrix.
     """
 
     columns: list[Any]
@@ -41,6 +40,7 @@ class CompiledModel:
     A: Any
     row_lo: np.ndarray
     row_up: np.ndarray
+    rows: list[Any]
 
     def column_of(self) -> dict[int, int]:
         """``id(variable) -> column``."""
@@ -72,7 +72,13 @@ def compile_model(model: pyo.ConcreteModel) -> CompiledModel:
     return CompiledModel(cols, lb, ub, np.array([v.is_integer() for v in cols], dtype=bool),
                          cost, float(np.asarray(info.c_offset).reshape(-1)[0]),
                          info.objectives[0].sense == pyo.maximize, info.A.tocsr(),
-                         row_lo, row_up)
+                         row_lo, row_up, [c for c, _ in info.rows])
+
+
+def without_column(v: Any) -> float:
+    """The value of a variable a compiled model has no column for: a fixed variable's value,
+    else 0 (it is in no row or objective)."""
+    return float(v.value) if v.fixed and v.value is not None else 0.0
 
 
 def var_bounds(v: Any) -> tuple[float, float]:
@@ -104,19 +110,3 @@ def violation(c: Any, val: ValueOf) -> float:
     act = sum(coef * val(v) for coef, v in terms)
     return max(0.0, (-math.inf if lo is None else lo) - act,
                act - (math.inf if up is None else up))
-
-
-def variables(model: pyo.ConcreteModel) -> Iterator[tuple[Any, str, float | None, float | None]]:
-    """(variable, ``"B"``/``"I"``/``"C"``, lower, upper) of every active variable; a fixed
-    variable has both bounds at its value."""
-    for v in model.component_data_objects(pyo.Var, active=True, descend_into=True):
-        vtype = ("B" if v.is_binary() else "I") if v.is_integer() else "C"
-        lb, ub = (v.value, v.value) if v.fixed else (v.lb, v.ub)
-        yield v, vtype, lb, ub
-
-
-def objective(model: pyo.ConcreteModel) -> tuple[float, list[tuple[float, Any]], bool]:
-    """(constant, terms, maximise) of the model's active objective."""
-    obj = next(model.component_data_objects(pyo.Objective, active=True))
-    const, terms = linear(obj.expr)
-    return const, terms, obj.sense == pyo.maximize

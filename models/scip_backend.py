@@ -1,7 +1,8 @@
 """The ``scip`` back end: branch-and-cut in SCIP through PySCIPOpt, cuts separated in the tree.
 
-The built Pyomo model is translated once (its variables, linear rows and objective; the
-formulation is never written a second time) into a PySCIPOpt model. For a formulation with
+The built Pyomo model is compiled once (:func:`.linear.compile_model`: its variables,
+linear rows and objective; the formulation is never written a second time) into a
+PySCIPOpt model. For a formulation with
 separation (``lazy``), a constraint handler calls the driver's :class:`.Separation`:
 
 - on every fractional LP solution (``conssepalp``, at every node of the tree, with a
@@ -58,7 +59,9 @@ TAILING_OFF = 1e-3
 
 
 class _Translation:
-    """One PySCIPOpt model of the Pyomo model: its variables, rows and objective."""
+    """One PySCIPOpt model of the Pyomo model: its variables, rows and objective, read at
+    once by :func:`.linear.compile_model` (a fixed variable is a constant there, not a
+    SCIP variable)."""
 
     def __init__(self, model: pyo.ConcreteModel, quiet: bool) -> None:
         self.scip = Model()
@@ -66,48 +69,85 @@ class _Translation:
             self.scip.hideOutput()
         else:  # through Python's sys.stdout, which log_to_stderr points at standard error
             self.scip.redirectOutput()
+        compiled = linear.compile_model(model)
         self.vars: dict[int, Any] = {}
         self.pyomo_vars: list[Any] = []
         self.types: list[str] = []
-        for v, vtype, lb, ub in linear.variables(model):
-            self.vars[id(v)] = self.scip.addVar(name=v.name, vtype=vtype, lb=lb, ub=ub)
-            self.pyomo_vars.append(v)
-            self.types.append(vtype)
-        const, terms, maximise = linear.objective(model)
-        self.objective = (const, terms)
-        self.scip.setObjective(self.expression(terms) + const,
-                               "maximize" if maximise else "minimize")
-        late = {id(comp) for name in getattr(model, "late_rows", ())
-                for comp in [model.component(name)] if comp is not None}
-        for comp in model.component_objects(pyo.Constraint, active=True, descend_into=True):
-            flags = {"initial": False} if id(comp) in late else {}
-            for c in comp.values():
-                self.add_row(c, **flags)
+        for j, v in enumerate(compiled.columns):
+            self.add_var(v, compiled.lb[j], compiled.ub[j])
+        columns = [self.vars[id(v)] for v in compiled.columns]
+        self.offset, self.cost = compiled.offset, compiled.cost
+        self.scip.setObjective(
+            quicksum(float(c) * columns[j] for j, c in enumerate(self.cost) if c)
+            + self.offset, "maximize" if compiled.maximise else "minimize")
+        a = compiled.A
+        # SCIP's own names (x1.., c1..): Pyomo's names cost more than the rest of the
+        # translation at 100 sensors
+        for i in range(len(compiled.rows)):
+            lo, hi = a.indptr[i], a.indptr[i + 1]
+            expr = quicksum(float(k) * columns[j]
+                            for j, k in zip(a.indices[lo:hi], a.data[lo:hi], strict=True))
+            self.scip.addCons(_bounded(expr, compiled.row_lo[i], compiled.row_up[i]))
 
-    def expression(self, terms: list[tuple[float, Any]]) -> Any:
-        return quicksum(c * self.vars[id(v)] for c, v in terms)
+    def add_var(self, v: Any, lb: float, ub: float) -> Any:
+        """A SCIP column for the Pyomo variable ``v`` (infinite bounds as ``None``)."""
+        vtype = ("B" if v.is_binary() else "I") if v.is_integer() else "C"
+        var = self.scip.addVar(vtype=vtype,
+                               lb=lb if math.isfinite(lb) else None,
+                               ub=ub if math.isfinite(ub) else None)
+        self.vars[id(v)] = var
+        self.pyomo_vars.append(v)
+        self.types.append(vtype)
+        return var
 
     def row(self, c: Any) -> Any:
-        """The SCIP expression constraint of a Pyomo row."""
+        """The SCIP expression constraint of a Pyomo row (a cut added after the build)."""
         terms, lo, up = linear.row_bounds(c)
-        expr = self.expression(terms)
-        if lo is not None and up is not None:
-            return (expr == lo) if lo == up else (lo <= (expr <= up))
-        return expr >= lo if lo is not None else expr <= up
+        const, live = 0.0, []
+        for coef, v in terms:
+            if id(v) in self.vars:
+                live.append((coef, self.vars[id(v)]))
+            elif v.fixed:  # a constant of the compiled model
+                const += coef * float(v.value or 0.0)
+            else:  # in no row so far
+                live.append((coef, self.add_var(v, *linear.var_bounds(v))))
+        return _bounded(quicksum(coef * var for coef, var in live),
+                        -math.inf if lo is None else lo - const,
+                        math.inf if up is None else up - const)
 
     def add_row(self, c: Any, **flags: Any) -> None:
-        self.scip.addCons(self.row(c), name=c.name, **flags)
+        self.scip.addCons(self.row(c), **flags)
 
     def objective_at(self, val: ValueOf) -> float:
         """The model's objective at the values ``val``."""
-        const, terms = self.objective
-        return const + sum(c * val(v) for c, v in terms)
+        n = len(self.cost)  # columns added for cuts later have no cost
+        return self.offset + sum(float(c) * val(v)
+                                 for c, v in zip(self.cost, self.pyomo_vars[:n], strict=True)
+                                 if c)
 
     def values(self, sol: Any = None) -> ValueOf:
-        """A ValueOf of a SCIP solution (``None``: the current LP or pseudo solution)."""
+        """A ValueOf of a SCIP solution (``None``: the current LP or pseudo solution); a
+        variable with no column is a fixed one (its value) or in no row (0)."""
         get = self.scip.getSolVal
         vals = {id(v): get(sol, self.vars[id(v)]) for v in self.pyomo_vars}
-        return lambda v: float(vals[id(v)])
+
+        def value(v: Any) -> float:
+            x = vals.get(id(v))
+            if x is None:
+                return linear.without_column(v)
+            return float(x)
+
+        return value
+
+
+def _bounded(expr: Any, lo: float, up: float) -> Any:
+    """``lo <= expr <= up`` as a SCIP constraint expression (an infinite side is left out;
+    a row has at least one finite side)."""
+    if math.isfinite(lo) and math.isfinite(up):
+        return (expr == lo) if lo == up else (lo <= (expr <= up))
+    if math.isfinite(lo):
+        return expr >= lo
+    return expr <= up
 
 
 def _guarded(fallback: str) -> Callable:

@@ -90,3 +90,45 @@ def test_the_shipped_backends_satisfy_the_protocol():
 def test_a_solver_name_is_registered_once():
     with pytest.raises(ValueError, match="already registered"):
         registry.register_solver("highs", probe=lambda: None, summary="again")(object)
+
+
+def _translating_backends():
+    """The back ends that compile the Pyomo model themselves (``cbc`` goes through Pyomo's
+    own CBC interface)."""
+    import importlib.util
+
+    from dcr_opt.models.highs_backend import HighsBackend
+    from dcr_opt.models.scip_backend import ScipBackend
+
+    classes = [HighsBackend, ScipBackend]
+    if importlib.util.find_spec("gurobipy") is not None:
+        from dcr_opt.models.gurobi_backend import GurobiBackend
+
+        classes.append(GurobiBackend)
+    return classes
+
+
+@pytest.mark.parametrize("cls", _translating_backends(), ids=lambda c: c.name)
+def test_a_fixed_variable_is_a_constant_in_rows_and_in_later_cuts(cls):
+    """The translating back ends compile the model (a fixed variable is a constant, not a
+    column); a row added later that names it, or a variable no row had, still counts."""
+    import pyomo.environ as pyo
+
+    m = pyo.ConcreteModel()
+    m.x = pyo.Var(range(3), domain=pyo.Binary)
+    m.y = pyo.Var(domain=pyo.Binary)
+    m.w = pyo.Var(domain=pyo.Binary)  # in the objective only, until the cut
+    m.z = pyo.Var(domain=pyo.Binary)  # in nothing, until the cut
+    m.y.fix(1)
+    m.obj = pyo.Objective(expr=sum(m.x.values()) + 2 * m.y + m.w, sense=pyo.maximize)
+    m.pair = pyo.Constraint(expr=m.x[0] + m.x[1] + m.y <= 2)
+    backend = cls(m, SolverOptions())
+    first = backend.solve_mip(None, warm_start=False)
+    assert round(first.objective) == 5 and first.value(m.y) == 1.0  # x0 or x1, x2, y, w
+    m.cut = pyo.Constraint(expr=m.x[2] + m.w + m.y + m.z <= 2)
+    backend.reset()
+    backend.add_rows([m.cut])
+    second = backend.solve_mip(None, warm_start=False)
+    assert round(second.objective) == 4, second  # x2 and w no longer both
+    assert second.value(m.x[2]) + second.value(m.w) == pytest.approx(1.0)
+    assert second.value(m.z) == pytest.approx(0.0) and second.value(m.y) == 1.0
