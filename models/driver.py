@@ -89,8 +89,10 @@ class Formulation:
     set_start: Callable[[pyo.ConcreteModel, Sequence[int]], None]
     route_from_values: Callable[[pyo.ConcreteModel, ValueOf],
                                 tuple[list[int] | None, list[list[int]]]]
-    add_cut: Callable[[pyo.ConcreteModel, frozenset[int], int], Any] | None = None
-    separate: Callable[[pyo.ConcreteModel, ValueOf], list[tuple[frozenset[int], int]]] | None = None
+    #: ``add_cut(model, *key)`` adds the cut a key names (``(S, k)`` for the subtour cut
+    #: of a subtour ``S``; ``separate`` may return keys with more fields) and returns it.
+    add_cut: Callable[..., Any] | None = None
+    separate: Callable[[pyo.ConcreteModel, ValueOf], list[tuple[Any, ...]]] | None = None
 
 
 def int_bound(bound: float | None) -> float | None:
@@ -317,7 +319,7 @@ def _root_cutting_planes(run: _Loop, root_rounds: int, time_limit: float | None)
             cuts = form.separate(run.model, values)
             if not cuts:
                 break
-            run.backend.add_rows([form.add_cut(run.model, subset, k) for subset, k in cuts])
+            run.backend.add_rows([form.add_cut(run.model, *cut) for cut in cuts])
             run.stats.cuts += len(cuts)
             run.stats.rounds += 1
             lp, values = _solve_lp(run)
@@ -345,9 +347,9 @@ def _separation(run: _Loop) -> Separation:
     def subtours(val: ValueOf) -> list[list[int]]:
         return form.route_from_values(m, val)[1]
 
-    def rows(cuts: list[tuple[frozenset[int], int]]) -> list[Any]:
+    def rows(cuts: list[tuple[Any, ...]]) -> list[Any]:
         run.stats.cuts += len(cuts)
-        return [form.add_cut(m, subset, k) for subset, k in cuts]
+        return [form.add_cut(m, *cut) for cut in cuts]
 
     def primal(val: ValueOf) -> bool:
         route = _repair(run.instance, run.problem, run.budget, _lp_route(run, val))
@@ -477,7 +479,7 @@ def _resolve_loop(run: _Loop) -> None:
         if form.add_cut is None or not new_cuts:
             break
         ordered = sorted(new_cuts, key=lambda c: (len(c[0]), sorted(c[0])))
-        run.backend.add_rows([form.add_cut(m, subset, k) for subset, k in ordered])
+        run.backend.add_rows([form.add_cut(m, *cut) for cut in ordered])
         run.stats.cuts += len(new_cuts)
 
 

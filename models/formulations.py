@@ -39,11 +39,11 @@ def builtin(name: str) -> Formulation:
 
     from . import flow, lazy, mtz
     from .driver import Formulation
-    from .separation import fractional_gsecs
+    from .separation import separate_lazy
 
     if name == "lazy":
         return Formulation("lazy", lazy.build_model, lazy.set_start, lazy.route_from_values,
-                           add_cut=lazy.add_gsec, separate=fractional_gsecs)
+                           add_cut=lazy.add_gsec, separate=separate_lazy)
     if name == "scf":
         return Formulation("scf", flow.build_scf, flow.set_scf_start, flow.route_from_values)
     if name == "mcf":

@@ -18,6 +18,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import networkx as nx
+import numpy as np
 import pyomo.environ as pyo
 
 from dcr_opt.errors import DcrError
@@ -120,27 +121,44 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
     return m
 
 
-def add_gsec(m: pyo.ConcreteModel, subset: frozenset[int], k: int) -> Any:
-    """Add the GSEC of a set ``S`` of sensors and ``k`` in ``S``; return it.
+def add_gsec(m: pyo.ConcreteModel, subset: frozenset[int], k: int,
+             covered: bool = False) -> Any:
+    """Add the GSEC of a set ``S`` of stops and ``k`` in ``S``; return it.
 
     ``x(delta(S)) >= 2 y[k]`` or, when it has fewer terms, the equivalent (by the degree
     equations) ``x(E(S)) <= y(S) - y[k]``: a small ``S`` in a large graph has far fewer
-    inner edges than cut edges, and sparse rows keep every LP of the cut loop fast.
+    inner edges than cut edges, and sparse rows keep every LP of the cut loop fast
+    (the form is chosen on the edge counts before fixed edges are dropped). With
+    ``covered`` (BC-CSP), ``k`` is a sensor whose covering stops are all in ``S`` and the
+    row is the covering cut ``x(delta(S)) >= 2 z[k]`` (or ``x(E(S)) <= y(S) - z[k]``).
     Edges fixed to 0 are left out of the row.
     """
-    cut, inner = [], []
-    for e in m.E:
-        if m.x[e].ub == 0:  # fixed to 0 (reduced-cost fixing): the term is 0
-            continue
-        a, b = e[0] in subset, e[1] in subset
-        if a != b:
-            cut.append(e)
-        elif a:
-            inner.append(e)
-    if len(inner) + len(subset) < len(cut):
-        return m.gsec.add(sum(m.x[e] for e in inner)
-                          <= sum(m.y[v] for v in sorted(subset) if v != k))
-    return m.gsec.add(sum(m.x[e] for e in cut) >= 2 * m.y[k])
+    ends = _edge_ends(m)
+    member = np.zeros(int(ends.max(initial=0)) + 1, dtype=bool)
+    member[[v for v in subset if v < member.size]] = True
+    a, b = member[ends[:, 0]], member[ends[:, 1]]
+    cut, inner = a != b, a & b
+    need = m.z[k] if covered else m.y[k]
+    if np.count_nonzero(inner) + len(subset) < np.count_nonzero(cut):
+        return m.gsec.add(sum(m.x[e] for e in _unfixed(m, inner))
+                          <= sum(m.y[v] for v in sorted(subset) if covered or v != k)
+                          - (need if covered else 0))
+    return m.gsec.add(sum(m.x[e] for e in _unfixed(m, cut)) >= 2 * need)
+
+
+def _unfixed(m: pyo.ConcreteModel, mask: np.ndarray) -> list[tuple[int, int]]:
+    """The edges of ``mask`` not fixed to 0 (reduced-cost fixing: their term is 0)."""
+    edges = m.edge_list
+    return [e for e in (edges[i] for i in np.flatnonzero(mask)) if m.x[e].ub != 0]
+
+
+def _edge_ends(m: pyo.ConcreteModel) -> np.ndarray:
+    """``m.E`` as an ``(|E|, 2)`` array (kept on the model with the list ``m.edge_list``)."""
+    ends = getattr(m, "edge_ends", None)
+    if ends is None:
+        m.edge_list = list(m.E)
+        ends = m.edge_ends = np.array(m.edge_list, dtype=np.int64).reshape(-1, 2)
+    return ends
 
 
 def support_graph(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float],

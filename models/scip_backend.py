@@ -57,6 +57,12 @@ from .backend import (
 NODE_ROUNDS = 5
 TAILING_OFF = 1e-3
 
+#: SCIP parameters with in-tree separation. Gomory cuts on ``lazy``'s 10,000-row LPs took
+#: 3 s a round at the root (21 s of a 40 s run on T1 at 200 Wh, SCIP's statistics); without
+#: them the 90 s bound was lower on pr144-gen3, gr137-gen3 and T3 at 200 Wh (by 7%, 1.7%,
+#: 1.6%) and 0.8% higher on T1 (one-off, both settings side by side).
+SEPARATION_PARAMS: dict[str, Any] = {"separating/gomory/freq": -1}
+
 
 class _Translation:
     """One PySCIPOpt model of the Pyomo model: its variables, rows and objective, read at
@@ -315,6 +321,8 @@ class ScipBackend:
         s = self.translation.scip
         s.setParam("misc/allowstrongdualreds", False)
         s.setParam("misc/allowweakdualreds", False)
+        for key, value in SEPARATION_PARAMS.items():
+            s.setParam(key, value)
         s.includeConshdlr(GsecHandler(self), "dcr_gsec",
                           "separates the formulation's cuts", sepapriority=1000,
                           enfopriority=-1000, chckpriority=-1000, sepafreq=1,

@@ -1,4 +1,5 @@
-"""Separation of generalized subtour elimination constraints from fractional solutions."""
+"""Separation of generalized subtour elimination constraints from fractional solutions, and
+of their covering counterparts in BC-CSP."""
 
 from __future__ import annotations
 
@@ -103,6 +104,80 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
                 seen.add(subset)
                 found.append((subset, k))
     return found
+
+
+def fractional_cover_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
+                          max_cuts: int = 200) -> list[tuple[frozenset[int], int, bool]]:
+    """BC-CSP: violated covering cuts ``x(delta(S)) >= 2 z[j]``, ``S`` holding every stop that
+    covers sensor ``j`` and neither the start nor the end.
+
+    A route that covers ``j`` visits a stop of ``C(j)`` (the stops within ``Tr``), so it
+    crosses the boundary of any such ``S`` twice. The GSECs only ask ``2 y[k]`` of one stop
+    ``k``; an LP that covers ``j`` with several stops at ``y = 0.2`` each satisfies those
+    and not this. A sensor is tried when ``z[j]`` exceeds every ``y[k]``, ``k`` in ``C(j)``
+    (otherwise a GSEC of that ``k`` is at least as strong): a maximum flow from the start
+    (merged with the end) to ``C(j)``, merged into one sink, gives the minimum such ``S``;
+    it is a cut when its value, recomputed exactly, is below ``2 z[j] - eps``. Returned as
+    ``(S, j, True)`` for :func:`.lazy.add_gsec`.
+
+    Notes
+    -----
+    One max-flow per candidate sensor on the support graph plus one sink, as in
+    :func:`fractional_gsecs`.
+    """
+    data = m.dcr
+    if not data.csp or not hasattr(m, "z"):
+        return []
+    cands = []
+    for j in m.J:
+        zj = val(m.z[j])
+        gain = zj - max(val(m.y[k]) for k in data.cover[j])
+        if zj > eps and gain > eps:
+            cands.append((gain, zj, j))
+    if not cands:
+        return []
+    cands.sort(reverse=True)
+    g = SupportGraph(m, val)
+    n = len(g.nodes)
+    s, t = g.pos[data.s], g.pos[data.t]
+    base = g.matrix(np.maximum(1, np.round(g.x * FLOW_SCALE)), np.int32).tocoo()
+    rows, cols, caps = [base.row], [base.col], [base.data]
+    if not data.closed:  # merge the end into the start
+        rows.append(np.array([s, t])), cols.append(np.array([t, s]))
+        caps.append(np.array([2 ** 30, 2 ** 30], dtype=np.int32))
+    inner = np.ones(n + 1, dtype=bool)
+    inner[[s, t, n]] = False
+    found: list[tuple[frozenset[int], int, bool]] = []
+    seen: set[frozenset[int]] = set()
+    for _, zj, j in cands:
+        if len(found) >= max_cuts:
+            break
+        members = np.array([g.pos[k] for k in data.cover[j]], dtype=np.int64)
+        sink = np.full(members.size, n, dtype=np.int64)
+        big = np.full(members.size, 2 ** 30, dtype=np.int32)
+        mat = csr_matrix((np.concatenate([*caps, big, big]),
+                          (np.concatenate([*rows, members, sink]),
+                           np.concatenate([*cols, sink, members]))), shape=(n + 1, n + 1))
+        flow = maximum_flow(mat, s, n, method="dinic").flow
+        residual = (mat - flow).tocsr()
+        residual.data[residual.data < 0] = 0
+        residual.eliminate_zeros()
+        reach = breadth_first_order(residual, s, directed=True, return_predecessors=False)
+        side = np.ones(n + 1, dtype=bool)
+        side[reach] = False
+        side &= inner
+        side = side[:n]
+        if g.cut_value(side) < 2 * zj - eps:
+            subset = frozenset(g.nodes[i] for i in np.flatnonzero(side))
+            if subset not in seen:
+                seen.add(subset)
+                found.append((subset, j, True))
+    return found
+
+
+def separate_lazy(m: pyo.ConcreteModel, val: ValueOf) -> list[tuple]:
+    """``lazy``'s fractional separation: GSECs, then (BC-CSP) covering cuts."""
+    return [*fractional_gsecs(m, val), *fractional_cover_cuts(m, val)]
 
 
 def _restricted(g: SupportGraph, keep: np.ndarray) -> csr_matrix:
