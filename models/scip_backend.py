@@ -60,7 +60,8 @@ TAILING_OFF = 1e-3
 #: SCIP parameters with in-tree separation. Gomory cuts on ``lazy``'s 10,000-row LPs took
 #: 3 s a round at the root (21 s of a 40 s run on T1 at 200 Wh, SCIP's statistics); without
 #: them the 90 s bound was lower on pr144-gen3, gr137-gen3 and T3 at 200 Wh (by 7%, 1.7%,
-#: 1.6%) and 0.8% higher on T1 (one-off, both settings side by side).
+#: 1.6%) and 0.8% higher on T1; rat99-gen3's 180 s bound 2989 against 3029 (one-off, both
+#: settings side by side).
 SEPARATION_PARAMS: dict[str, Any] = {"separating/gomory/freq": -1}
 
 

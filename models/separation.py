@@ -41,14 +41,14 @@ class SupportGraph:
         return float(self.x[inside[self.a] != inside[self.b]].sum())
 
 
-def _sink_side(g: SupportGraph, caps: csr_matrix, source: int, sink: int) -> np.ndarray:
+def _sink_side(caps: csr_matrix, source: int, sink: int) -> np.ndarray:
     """Boolean mask of the sink side of a minimum ``source``-``sink`` cut."""
     flow = maximum_flow(caps, source, sink, method="dinic").flow
     residual = (caps - flow).tocsr()
     residual.data[residual.data < 0] = 0
     residual.eliminate_zeros()
     reach = breadth_first_order(residual, source, directed=True, return_predecessors=False)
-    mask = np.ones(len(g.nodes), dtype=bool)
+    mask = np.ones(caps.shape[0], dtype=bool)
     mask[reach] = False
     return mask
 
@@ -96,7 +96,7 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
         kp = g.pos[k]
         if not (np.any(g.a == kp) or np.any(g.b == kp)):
             continue
-        side = _sink_side(g, caps, s, kp) & inner
+        side = _sink_side(caps, s, kp) & inner
         side &= label == label[kp]  # k's component of the sink side: a sparser row
         if g.cut_value(side) < 2 * yk - eps:
             subset = frozenset(g.nodes[i] for i in np.flatnonzero(side))
@@ -158,15 +158,7 @@ def fractional_cover_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
         mat = csr_matrix((np.concatenate([*caps, big, big]),
                           (np.concatenate([*rows, members, sink]),
                            np.concatenate([*cols, sink, members]))), shape=(n + 1, n + 1))
-        flow = maximum_flow(mat, s, n, method="dinic").flow
-        residual = (mat - flow).tocsr()
-        residual.data[residual.data < 0] = 0
-        residual.eliminate_zeros()
-        reach = breadth_first_order(residual, s, directed=True, return_predecessors=False)
-        side = np.ones(n + 1, dtype=bool)
-        side[reach] = False
-        side &= inner
-        side = side[:n]
+        side = (_sink_side(mat, s, n) & inner)[:n]
         if g.cut_value(side) < 2 * zj - eps:
             subset = frozenset(g.nodes[i] for i in np.flatnonzero(side))
             if subset not in seen:
