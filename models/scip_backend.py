@@ -2,8 +2,8 @@
 
 The built Pyomo model is compiled once (:func:`.linear.compile_model`: its variables,
 linear rows and objective; the formulation is never written a second time) into a
-PySCIPOpt model. For a formulation with
-separation (``lazy``), a constraint handler calls the driver's :class:`.Separation`:
+PySCIPOpt model. For a formulation with separation (``lazy``), a constraint handler calls
+the driver's :class:`.Separation`:
 
 - on every fractional LP solution (``conssepalp``, at every node of the tree, with a
   tailing-off rule), GSECs found by max-flow become globally valid rows;
@@ -58,10 +58,10 @@ NODE_ROUNDS = 5
 TAILING_OFF = 1e-3
 
 #: SCIP parameters with in-tree separation. Gomory cuts on ``lazy``'s 10,000-row LPs took
-#: 3 s a round at the root (21 s of a 40 s run on T1 at 200 Wh, SCIP's statistics); without
-#: them the 90 s bound was lower on pr144-gen3, gr137-gen3 and T3 at 200 Wh (by 7%, 1.7%,
-#: 1.6%) and 0.8% higher on T1; rat99-gen3's 180 s bound 2989 against 3029 (one-off, both
-#: settings side by side).
+#: 3 s a round at the root (21 s of a 40 s run on T1 at 200 Wh, SCIP's statistics). Without
+#: them (one-off, both settings side by side, 90-180 s limits; docs/models.md has the list)
+#: kroA100-gen3 was proved in 32 s instead of 86 s, lin105-gen3 and bier127-gen3 were
+#: proved where they were not, and the final bound was lower on 5 of the other 8 cases.
 SEPARATION_PARAMS: dict[str, Any] = {"separating/gomory/freq": -1}
 
 
@@ -115,7 +115,7 @@ class _Translation:
             if id(v) in self.vars:
                 live.append((coef, self.vars[id(v)]))
             elif v.fixed:  # a constant of the compiled model
-                const += coef * float(v.value or 0.0)
+                const += coef * linear.without_column(v)
             else:  # in no row so far
                 live.append((coef, self.add_var(v, *linear.var_bounds(v))))
         return _bounded(quicksum(coef * var for coef, var in live),
