@@ -38,6 +38,8 @@ from .backend import (
     model_value,
 )
 
+_VTYPE = {"B": GRB.BINARY, "I": GRB.INTEGER, "C": GRB.CONTINUOUS}
+
 
 @contextlib.contextmanager
 def _gurobi_errors() -> Iterator[None]:
@@ -101,20 +103,15 @@ class GurobiBackend:
         g = self.vars.get(id(v))
         if g is None:
             lb, ub = linear.var_bounds(v)
-            g = self.vars[id(v)] = self.gm.addVar(
-                lb=lb, ub=ub, vtype=(GRB.BINARY if v.is_binary() else GRB.INTEGER)
-                if v.is_integer() else GRB.CONTINUOUS)
+            g = self.vars[id(v)] = self.gm.addVar(lb=lb, ub=ub,
+                                                  vtype=_VTYPE[linear.var_type(v)])
             self.pyomo_vars.append(v)
         return g
 
     def _constraint(self, c: Any) -> list[Any]:
-        """A Pyomo row as gurobipy temporary constraints (two for a ranged row); a fixed
-        variable is a constant."""
-        terms, lo, up = linear.row_bounds(c)
-        fixed = [(coef, v) for coef, v in terms if id(v) not in self.vars and v.fixed]
-        const = sum(coef * linear.without_column(v) for coef, v in fixed)
-        live = [(coef, v) for coef, v in terms if id(v) in self.vars or not v.fixed]
-        e = gp.LinExpr([coef for coef, _ in live], [self._var(v) for _, v in live]) + const
+        """A Pyomo row as gurobipy temporary constraints (two for a ranged row)."""
+        terms, lo, up = linear.row_bounds(c)  # fixed variables already in the bounds
+        e = gp.LinExpr([coef for coef, _ in terms], [self._var(v) for _, v in terms])
         if lo is not None and up is not None and lo == up:
             return [e == lo]
         return [*([e >= lo] if lo is not None else []), *([e <= up] if up is not None else [])]

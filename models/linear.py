@@ -81,6 +81,11 @@ def without_column(v: Any) -> float:
     return float(v.value) if v.fixed and v.value is not None else 0.0
 
 
+def var_type(v: Any) -> str:
+    """``"B"`` (binary), ``"I"`` (integer) or ``"C"`` (continuous) of a Pyomo variable."""
+    return ("B" if v.is_binary() else "I") if v.is_integer() else "C"
+
+
 def var_bounds(v: Any) -> tuple[float, float]:
     """(lower, upper) of a Pyomo variable, a missing bound as an infinity."""
     return (-math.inf if v.lb is None else float(v.lb),
@@ -97,7 +102,8 @@ def linear(expr: Any) -> tuple[float, list[tuple[float, Any]]]:
 
 
 def row_bounds(c: Any) -> tuple[list[tuple[float, Any]], float | None, float | None]:
-    """A Pyomo row as (terms, lower, upper), the body's constant moved to the sides."""
+    """A Pyomo row as (terms, lower, upper), the body's constant moved to the sides (a fixed
+    variable is part of that constant, not a term)."""
     const, terms = linear(c.body)
     lo = None if c.lower is None else pyo.value(c.lower) - const
     up = None if c.upper is None else pyo.value(c.upper) - const

@@ -98,7 +98,7 @@ class _Translation:
 
     def add_var(self, v: Any, lb: float, ub: float) -> Any:
         """A SCIP column for the Pyomo variable ``v`` (infinite bounds as ``None``)."""
-        vtype = ("B" if v.is_binary() else "I") if v.is_integer() else "C"
+        vtype = linear.var_type(v)
         var = self.scip.addVar(vtype=vtype,
                                lb=lb if math.isfinite(lb) else None,
                                ub=ub if math.isfinite(ub) else None)
@@ -107,20 +107,16 @@ class _Translation:
         self.types.append(vtype)
         return var
 
+    def column(self, v: Any) -> Any:
+        """The SCIP column of ``v``, added for a cut's variable that no row had yet."""
+        var = self.vars.get(id(v))
+        return self.add_var(v, *linear.var_bounds(v)) if var is None else var
+
     def row(self, c: Any) -> Any:
         """The SCIP expression constraint of a Pyomo row (a cut added after the build)."""
-        terms, lo, up = linear.row_bounds(c)
-        const, live = 0.0, []
-        for coef, v in terms:
-            if id(v) in self.vars:
-                live.append((coef, self.vars[id(v)]))
-            elif v.fixed:  # a constant of the compiled model
-                const += coef * linear.without_column(v)
-            else:  # in no row so far
-                live.append((coef, self.add_var(v, *linear.var_bounds(v))))
-        return _bounded(quicksum(coef * var for coef, var in live),
-                        -math.inf if lo is None else lo - const,
-                        math.inf if up is None else up - const)
+        terms, lo, up = linear.row_bounds(c)  # fixed variables already in the bounds
+        return _bounded(quicksum(coef * self.column(v) for coef, v in terms),
+                        -math.inf if lo is None else lo, math.inf if up is None else up)
 
     def add_row(self, c: Any, **flags: Any) -> None:
         self.scip.addCons(self.row(c), **flags)
