@@ -34,23 +34,32 @@ ROW_BLOCK = 256
 
 
 def _squares(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    diff = a[:, None, :] - b[None, :, :]
-    return np.einsum("ijk,ijk->ij", diff, diff)
+    """Squared distances, ``dx * dx + dy * dy`` in place (no ``(m, n, 2)`` array)."""
+    dx = a[:, None, 0] - b[None, :, 0]
+    dy = a[:, None, 1] - b[None, :, 1]
+    dx *= dx
+    dy *= dy
+    dx += dy
+    return dx
 
 
 def euclidean(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Real (unrounded) Euclidean distances."""
-    return np.sqrt(_squares(a, b))
+    d = _squares(a, b)
+    return np.sqrt(d, out=d)
 
 
 def euc_2d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """TSPLIB ``EUC_2D``: Euclidean distance rounded to the nearest integer."""
-    return _nint(euclidean(a, b))
+    d = euclidean(a, b)
+    d += 0.5
+    return np.floor(d, out=d)  # _nint in place
 
 
 def ceil_2d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """TSPLIB ``CEIL_2D``: Euclidean distance rounded up."""
-    return np.ceil(euclidean(a, b))
+    d = euclidean(a, b)
+    return np.ceil(d, out=d)
 
 
 def att(a: np.ndarray, b: np.ndarray) -> np.ndarray:

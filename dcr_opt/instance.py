@@ -22,7 +22,13 @@ MAX_TOTAL_PACKETS = 2**53
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, copy=True)
+    """A read-only copy of ``a`` (the caller may still hold and change ``a``)."""
+    return _sealed(np.array(a, copy=True))
+
+
+def _sealed(a: np.ndarray) -> np.ndarray:
+    """``a`` itself made read-only: for arrays computed here that no one else holds (a
+    copy of the distance matrix costs 0.6 s at 7397 nodes)."""
     a.setflags(write=False)
     return a
 
@@ -150,7 +156,7 @@ class Instance:
         """Indices of the sensor nodes (every location but start and end)."""
         idx = np.arange(self.size)
         mask = (idx != self.start) & (idx != self.end)
-        return _frozen(idx[mask])
+        return _sealed(idx[mask])
 
     @property
     def n_sensors(self) -> int:
@@ -167,12 +173,12 @@ class Instance:
         """``(N, N)`` distance matrix, computed once."""
         if self.distance_rule == "EXPLICIT":
             return self.explicit  # type: ignore[return-value]
-        return _frozen(distances.matrix(self.distance_rule, self.xy))
+        return _sealed(distances.matrix(self.distance_rule, self.xy))
 
     @cached_property
     def covers(self) -> np.ndarray:
         """``covers[i, j]``: a stop at ``i`` collects sensor ``j`` in BC-CSP (``d <= Tr``)."""
-        return _frozen(self.dist <= self.transmission_range + COVER_TOL)
+        return _sealed(self.dist <= self.transmission_range + COVER_TOL)
 
     @property
     def total_packets(self) -> int:

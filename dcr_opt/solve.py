@@ -68,6 +68,7 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
     improve = bool(options.pop("improve", False))
     check_common(options)
     improve_seed = int(options.get("seed", 0) or 0)
+    limit = options.get("time_limit")  # checked by check_common
     if "seed" in options and "seed" not in spec.options:
         options.pop("seed")  # deterministic: the seed changes nothing (or goes to --improve)
     if options.get("time_limit") is not None and "time_limit" not in spec.options and (
@@ -80,24 +81,29 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
         accepted = ", ".join(sorted(spec.options)) or "none"
         raise DcrError(f"method {method!r} does not take option(s) {', '.join(unknown)} "
                        f"(accepted: {accepted})")
+    if spec.prepare is not None:
+        spec.prepare(options)  # imports, compiles kernels: not part of runtime_s
+    if improve:
+        get_method("ils").prepare({})
+    # The clock starts here: the distance matrix (seconds at 7397 nodes, computed on first
+    # use) and the validation count against the limit and in runtime_s.
+    t0 = time.perf_counter()
     s, t = instance.start, instance.end
     if not within_budget(float(instance.dist[s, t]), dist_budget):
         return Result.without_route(
             instance, problem, dist_budget, method=method, status=Status.INFEASIBLE,
             notes=(f"budget {dist_budget:g} is shorter than the start-end distance "
                    f"{instance.dist[s, t]:g}",))
-    if spec.prepare is not None:
-        spec.prepare(options)  # compiles kernels: not part of runtime_s
-    if improve:
-        get_method("ils").prepare({})
-    t0 = time.perf_counter()
+    if options.get("time_limit") is not None:
+        options["time_limit"] = remaining(limit, t0)
     result = spec.func(instance, problem, dist_budget, **options)
     if improve:
         from .heuristics.ils import improve as ils_improve
 
-        result = ils_improve(instance, problem, dist_budget, result, seed=improve_seed)
-    elapsed = time.perf_counter() - t0
+        result = ils_improve(instance, problem, dist_budget, result, seed=improve_seed,
+                             time_limit=None if limit is None else remaining(limit, t0))
     result.revalidate(instance)
+    elapsed = time.perf_counter() - t0
     notes = result.notes
     if result.route is not None and len(result.route) == 2:
         if instance.n_sensors == 0:
@@ -105,6 +111,17 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
         elif not any_sensor_reachable(instance, dist_budget):
             notes = notes + ("budget too small to visit any sensor: empty tour",)
     return dataclasses.replace(result, runtime_s=elapsed, notes=notes)
+
+
+#: What is left of a time limit is never less than this (a method's limit must be > 0); a
+#: method given it returns its first route at once.
+MIN_REMAINING_S = 1e-3
+
+
+def remaining(limit: float, t0: float) -> float:
+    """Seconds left of ``limit`` counted from ``t0`` (``time.perf_counter``), at least
+    :data:`MIN_REMAINING_S`."""
+    return max(float(limit) - (time.perf_counter() - t0), MIN_REMAINING_S)
 
 
 def any_sensor_reachable(instance: Instance, budget: float) -> bool:

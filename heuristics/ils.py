@@ -259,12 +259,14 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
 
 
 def improve(instance: Instance, problem: Problem, budget: float, result: Result, *,
-            seed: int = 0, iterations: int = 2000) -> Result:
-    """Run the ILS from ``result``'s route; the returned route is never worse."""
+            seed: int = 0, iterations: int = 2000, time_limit: float | None = None) -> Result:
+    """Run the ILS from ``result``'s route (for at most ``time_limit`` seconds); the
+    returned route is never worse."""
     if result.route is None:
         return result
     start = instance.to_indices(result.route)
-    route = ils_route(instance, problem, budget, seed=seed, iterations=iterations, start=start)
+    route = ils_route(instance, problem, budget, seed=seed, iterations=iterations, start=start,
+                      time_limit=time_limit)
     stats = dataclasses.replace(result.stats, improved_from=result.objective)
     ids = instance.to_ids(route)
     value = evaluate(instance, problem, budget, ids).objective

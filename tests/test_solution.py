@@ -1,6 +1,20 @@
+import time
+
 import pytest
 
-from dcr_opt import Instance, Problem, Result, Solution, Status, evaluate, relative_gap, solve
+from dcr_opt import (
+    Instance,
+    Problem,
+    Result,
+    Solution,
+    Status,
+    distances,
+    evaluate,
+    generate,
+    registry,
+    relative_gap,
+    solve,
+)
 from dcr_opt.errors import DcrError, InvalidRouteError
 
 
@@ -79,3 +93,55 @@ def test_solve_refuses_unknown_options_and_methods(line):
         solve(line, "tsp", 4, "nope")
     with pytest.raises(DcrError, match="no budget"):
         solve(line, "tsp", None, "greedy2")
+
+
+def _sleeper(instance, problem, budget, *, time_limit=None):
+    """A method that sleeps for its whole time limit, then returns the empty tour."""
+    _sleeper.given.append(time_limit)
+    time.sleep(time_limit)
+    return Result.from_route(instance, problem, budget,
+                             instance.to_ids([instance.start, instance.end]),
+                             method="test-sleeper")
+
+
+@pytest.fixture
+def sleeper(monkeypatch):
+    """``test-sleeper`` registered for one test (other tests list every method)."""
+    monkeypatch.setitem(registry._METHODS, "test-sleeper", None)  # removed after the test
+    registry._METHODS.pop("test-sleeper")
+    registry.register_method("test-sleeper", kind="heuristic", options=("time_limit",),
+                             summary="sleeps for its time limit")(_sleeper)
+    _sleeper.given = []
+    return _sleeper.given
+
+
+def test_the_time_limit_counts_the_distance_matrix(monkeypatch, sleeper):
+    """The clock starts when ``solve`` does, not after the distance matrix: computing it
+    takes seconds at 7397 nodes, and ``dcr-opt solve --time-limit 1`` took 3.5 s there."""
+    slow = distances.matrix
+
+    def matrix(rule, xy):
+        time.sleep(0.8)
+        return slow(rule, xy)
+
+    monkeypatch.setattr(distances, "matrix", matrix)
+    inst = Instance.from_points("fresh", (0, 0), [(1, 3, 4, 10), (2, 6, 8, 5)])
+    t0 = time.perf_counter()
+    r = solve(inst, "tsp", 20, "test-sleeper", time_limit=1.0)
+    wall = time.perf_counter() - t0
+    assert sleeper and sleeper[0] <= 1.0 - 0.7  # the method gets what the matrix left
+    assert wall < 1.0 + 0.5
+    assert 0.8 <= r.runtime_s <= wall  # runtime_s includes the matrix
+
+
+def test_improve_is_held_to_the_time_limit():
+    """``improve=True`` runs the ILS within what the method left of the limit (it ran 2000
+    iterations after any limit before)."""
+    inst = generate(200, 5000, 5000, seed=4)
+    free = solve(inst, "tsp", 20_000.0, "greedy2", improve=True)  # kernels loaded here
+    assert free.runtime_s > 0.5, "the test needs an unlimited improve that takes longer"
+    t0 = time.perf_counter()
+    r = solve(inst, "tsp", 20_000.0, "greedy2", improve=True, time_limit=0.2)
+    wall = time.perf_counter() - t0
+    assert r.runtime_s < 0.2 + 0.3 and wall < 0.2 + 0.3
+    assert r.objective >= solve(inst, "tsp", 20_000.0, "greedy2").objective
