@@ -26,8 +26,8 @@ Parts (each row of ``heuristics_quality.csv`` says which):
    limit when it imports: ``--jobs 2`` runs ours and the peer side by side;
 7. ``scale-csp`` (not in the default set): BC-CSP with ``ils`` (``--csp-seconds``, default
    10) on the thesis's T1-T5 (Tr 200 m, 200 and 600 Wh) and Network1 (Tr 500 m, 1 kWh),
-   against the exact values and bounds of ``exact_scale.csv`` where a run proved or bounded
-   them, and on OPLib geometry with a transmission range about the mean node spacing
+   against the exact values and bounds of the ``exact_scale.csv`` files where a run proved
+   or bounded them, and on OPLib geometry with a transmission range about the mean node spacing
    (rd400 Tr 50, pr1002 Tr 400, pcb3038 Tr 60, pla7397 Tr 700, the files' budgets), next
    to Greedy 2; each run a fresh ``dcr-opt solve`` process (peak RSS reported);
 8. ``scale-time-limit``: ``ils`` with a 1 s limit on the ``--large`` instances (wall clock
@@ -132,18 +132,18 @@ def _run_cli(argv: list[str]) -> dict:
 
 
 def _exact_reference() -> dict[str, tuple[int, float]]:
-    """Best objective and smallest bound per BC-CSP case of ``exact_scale.csv``."""
+    """Best objective and smallest bound per BC-CSP case over every ``exact_scale.csv``
+    under ``benchmarks/results`` (its folders hold later runs, such as ``csp-cover-cuts``;
+    every bound is valid, so the smallest is the best)."""
     ref: dict[str, tuple[int, float]] = {}
-    path = ROOT / "benchmarks" / "results" / "exact_scale.csv"
-    if not path.exists():
-        return ref
-    with open(path, encoding="utf-8") as fh:
-        for row in csv.DictReader(fh):
-            if row["part"] != "csp" or not row["objective"]:
-                continue
-            obj, bound = int(float(row["objective"])), float(row["bound"] or "inf")
-            old = ref.get(row["case"], (0, float("inf")))
-            ref[row["case"]] = (max(old[0], obj), min(old[1], bound))
+    for path in sorted((ROOT / "benchmarks" / "results").rglob("exact_scale.csv")):
+        with open(path, encoding="utf-8") as fh:
+            for row in csv.DictReader(fh):
+                if row["part"] != "csp" or not row["objective"]:
+                    continue
+                obj, bound = int(float(row["objective"])), float(row["bound"] or "inf")
+                old = ref.get(row["case"], (0, float("inf")))
+                ref[row["case"]] = (max(old[0], obj), min(old[1], bound))
     return ref
 
 
