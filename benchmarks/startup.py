@@ -5,7 +5,7 @@ Usage::
     python benchmarks/startup.py [--repeat 5] [--out benchmarks/results]
 
 Each command runs ``--repeat`` times in a new process (after one untimed run that fills the
-numba cache: "warm cache"); min and median wall-clock seconds go to
+numba cache and Python's bytecode caches: "warm cache"); min and median wall-clock seconds go to
 ``benchmarks/results/startup.csv``. The ``first call`` rows run once each on an empty numba
 cache (a new ``$DCR_OPT_CACHE_DIR``): what the first use of a compiled heuristic costs
 after installing, compilation included (``--no-cold`` skips them). The MARL row also gives
@@ -16,6 +16,7 @@ for the whole process.
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import subprocess
 import sys
@@ -45,22 +46,29 @@ COLD = {f"first call, {m}": ["solve", "@example", "--budget", "30Wh", "--method"
 COLD_TARGET_S = 60.0
 
 
+def user_env(**extra: str) -> dict[str, str]:
+    """This environment as a user's shell has it: Python writes and reads its bytecode
+    caches (``PYTHONDONTWRITEBYTECODE``, set on some build machines, is dropped; with it
+    every call compiled the package's sources again, 0.1 s more per call here)."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    return {**env, **extra}
+
+
 def timed(args: list[str], env: dict[str, str] | None = None) -> float:
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "dcr_opt.cli", *args], check=True, env=env,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    subprocess.run([sys.executable, "-m", "dcr_opt.cli", *args], check=True,
+                   env=env or user_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     return time.perf_counter() - t
 
 
 def cold_rows() -> list[dict]:
     """One run per command with a new, empty numba cache."""
-    import os
     import tempfile
 
     rows = []
     for name, cmd in COLD.items():
         with tempfile.TemporaryDirectory() as cache:
-            s = timed(cmd, env=dict(os.environ, DCR_OPT_CACHE_DIR=cache))
+            s = timed(cmd, env=user_env(DCR_OPT_CACHE_DIR=cache))
         rows.append({"command": "dcr-opt " + " ".join(cmd), "label": name, "min_s": round(s, 3),
                      "median_s": round(s, 3), "target_s": COLD_TARGET_S,
                      "meets_target": s <= COLD_TARGET_S})

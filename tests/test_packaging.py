@@ -33,6 +33,12 @@ def test_wheel_ships_namespaced_packages(tmp_path):
     assert "dcr_opt/data/example.json" in names and "dcr_opt/data/networks/N1.txt" in names
     assert "dcr_opt/data/oplib/ea4op/eil51-gen1-50.sol" in names  # the tests' EA4OP routes
     assert "dcr_opt/data/tsiligirides/tsiligirides_problem_1_budget_05.txt" in names
+    # setup.py finds the packages: every folder with an __init__.py ships, under dcr_opt/
+    for top, inside in (("dcr_opt", "dcr_opt"), ("models", "dcr_opt/models"),
+                        ("heuristics", "dcr_opt/heuristics")):
+        for init in (ROOT / top).rglob("__init__.py"):
+            shipped = f"{inside}/{init.relative_to(ROOT / top).as_posix()}"
+            assert shipped in names, shipped
 
     venv = _venv_with_parent_deps(tmp_path)
     py = venv / "bin" / "python"
@@ -144,25 +150,6 @@ def test_runtime_excludes_compilation(tmp_path):
     signatures = json.loads(out.stderr.strip().splitlines()[-1])
     kernels = {k: n for k, n in signatures.items() if ".granular_kernels." in k}
     assert len(kernels) > 20 and set(kernels.values()) == {1}, signatures
-
-
-def test_every_package_folder_is_shipped():
-    """pyproject lists packages by hand (two live outside ``dcr_opt/``): a new subpackage that
-    is not listed would silently leave the wheel."""
-    try:
-        import tomllib
-    except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-        import tomli as tomllib
-
-    conf = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
-    listed = set(conf["packages"])
-    found = set()
-    for top, name in (("dcr_opt", "dcr_opt"), ("models", "dcr_opt.models"),
-                      ("heuristics", "dcr_opt.heuristics")):
-        for init in (ROOT / top).rglob("__init__.py"):
-            rel = init.parent.relative_to(ROOT / top).parts
-            found.add(".".join((name, *rel)))
-    assert found == listed, (found - listed, listed - found)
 
 
 def test_importing_a_folder_under_its_bare_name_is_a_clear_error():
