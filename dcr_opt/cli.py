@@ -362,7 +362,8 @@ def _add_solve(sub: Any) -> None:
     p.add_argument("--solver", help="MIP solver of exact methods (default highs; `dcr-opt "
                    "methods` lists the solvers)")
     p.add_argument("--time-limit", type=float, metavar="S",
-                   help="wall-clock limit in seconds (methods that take one; default: none)")
+                   help="wall-clock limit in seconds from the solve's start, distance matrix "
+                   "included (methods that take one; default: none)")
     p.add_argument("--mip-gap", type=float, metavar="G",
                    help="relative MIP gap to stop at (default 0: prove optimality)")
     p.add_argument("--threads", type=int, metavar="N", help="solver threads (default 1)")
