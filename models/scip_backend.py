@@ -59,9 +59,9 @@ TAILING_OFF = 1e-3
 
 #: SCIP parameters with in-tree separation. Gomory cuts on ``lazy``'s 10,000-row LPs took
 #: 3 s a round at the root (21 s of a 40 s run on T1 at 200 Wh, SCIP's statistics). Without
-#: them (one-off, both settings side by side, 90-180 s limits; docs/models.md has the list)
-#: kroA100-gen3 was proved in 32 s instead of 86 s, lin105-gen3 and bier127-gen3 were
-#: proved where they were not, and the final bound was lower on 5 of the other 8 cases.
+#: them (benchmarks/scip_gomory.py, 11 cases at 180 s side by side; docs/models.md has the
+#: table) 6 cases were proved against 4, each faster, and 3 of the others ended with a
+#: higher bound (at most 1.5%).
 SEPARATION_PARAMS: dict[str, Any] = {"separating/gomory/freq": -1}
 
 
