@@ -81,12 +81,8 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
         accepted = ", ".join(sorted(spec.options)) or "none"
         raise DcrError(f"method {method!r} does not take option(s) {', '.join(unknown)} "
                        f"(accepted: {accepted})")
-    if spec.prepare is not None:
-        spec.prepare(options)  # imports, compiles kernels: not part of runtime_s
-    if improve:
-        get_method("ils").prepare({})
-    # The clock starts here: the distance matrix (seconds at 7397 nodes, computed on first
-    # use) and the validation count against the limit and in runtime_s.
+    # The clock starts here: the distance matrix (computed on first use, 0.6-1 s at 7397
+    # nodes), the method and the validation count against the limit and in runtime_s.
     t0 = time.perf_counter()
     s, t = instance.start, instance.end
     if not within_budget(float(instance.dist[s, t]), dist_budget):
@@ -94,6 +90,12 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
             instance, problem, dist_budget, method=method, status=Status.INFEASIBLE,
             notes=(f"budget {dist_budget:g} is shorter than the start-end distance "
                    f"{instance.dist[s, t]:g}",))
+    t_prepare = time.perf_counter()
+    if spec.prepare is not None:
+        spec.prepare(options)  # imports, compiles kernels: off the clock
+    if improve:
+        get_method("ils").prepare({})
+    t0 += time.perf_counter() - t_prepare
     if options.get("time_limit") is not None:
         options["time_limit"] = remaining(limit, t0)
     result = spec.func(instance, problem, dist_budget, **options)
