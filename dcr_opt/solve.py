@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from typing import Any
 
 import numpy as np
 
@@ -11,7 +12,7 @@ from .energy import DEFAULT_ROBOT, Budget, RobotModel, budget_distance
 from .errors import BudgetError, DcrError
 from .instance import Instance
 from .options import check_common
-from .registry import MethodKind, get_method
+from .registry import MethodKind, MethodSpec, get_method
 from .solution import Problem, Result, Status, within_budget
 
 
@@ -69,18 +70,7 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
     check_common(options)
     improve_seed = int(options.get("seed", 0) or 0)
     limit = options.get("time_limit")  # checked by check_common
-    if "seed" in options and "seed" not in spec.options:
-        options.pop("seed")  # deterministic: the seed changes nothing (or goes to --improve)
-    if options.get("time_limit") is not None and "time_limit" not in spec.options and (
-            spec.kind is MethodKind.HEURISTIC):
-        # A constructive heuristic is one pass (milliseconds at the thesis's sizes): nothing
-        # to cut short, so one command line can give every method the same limit.
-        options.pop("time_limit")
-    unknown = sorted(set(options) - spec.options)
-    if unknown:
-        accepted = ", ".join(sorted(spec.options)) or "none"
-        raise DcrError(f"method {method!r} does not take option(s) {', '.join(unknown)} "
-                       f"(accepted: {accepted})")
+    options = _method_options(spec, options)
     # The clock starts here: the distance matrix (computed on first use, 0.6-1 s at 7397
     # nodes), the method and the validation count against the limit and in runtime_s.
     t0 = time.perf_counter()
@@ -113,6 +103,25 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
         elif not any_sensor_reachable(instance, dist_budget):
             notes = notes + ("budget too small to visit any sensor: empty tour",)
     return dataclasses.replace(result, runtime_s=elapsed, notes=notes)
+
+
+def _method_options(spec: MethodSpec, options: dict[str, Any]) -> dict[str, Any]:
+    """``options`` as ``spec``'s method takes them; an option it does not take is refused,
+    except a seed or a time limit that would change nothing."""
+    options = dict(options)
+    if "seed" in options and "seed" not in spec.options:
+        options.pop("seed")  # deterministic: the seed changes nothing (or goes to --improve)
+    if options.get("time_limit") is not None and "time_limit" not in spec.options and (
+            spec.kind is MethodKind.HEURISTIC):
+        # A constructive heuristic is one pass (milliseconds at the thesis's sizes): nothing
+        # to cut short, so one command line can give every method the same limit.
+        options.pop("time_limit")
+    unknown = sorted(set(options) - spec.options)
+    if unknown:
+        accepted = ", ".join(sorted(spec.options)) or "none"
+        raise DcrError(f"method {spec.name!r} does not take option(s) {', '.join(unknown)} "
+                       f"(accepted: {accepted})")
+    return options
 
 
 #: What is left of a time limit is never less than this (a method's limit must be > 0); a
