@@ -51,9 +51,7 @@ def euclidean(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def euc_2d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """TSPLIB ``EUC_2D``: Euclidean distance rounded to the nearest integer."""
-    d = euclidean(a, b)
-    d += 0.5
-    return np.floor(d, out=d)  # _nint in place
+    return _nint(euclidean(a, b))
 
 
 def ceil_2d(a: np.ndarray, b: np.ndarray) -> np.ndarray:
