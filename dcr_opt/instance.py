@@ -28,7 +28,7 @@ def _frozen(a: np.ndarray) -> np.ndarray:
 
 def _sealed(a: np.ndarray) -> np.ndarray:
     """``a`` itself made read-only: for arrays computed here that no one else holds (a
-    copy of the distance matrix costs 0.6 s at 7397 nodes)."""
+    copy of the distance matrix is 438 MB at 7397 nodes)."""
     a.setflags(write=False)
     return a
 

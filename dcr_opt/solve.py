@@ -71,7 +71,7 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
     improve_seed = int(options.get("seed", 0) or 0)
     limit = options.get("time_limit")  # checked by check_common
     options = _method_options(spec, options)
-    # The clock starts here: the distance matrix (computed on first use, 0.6-1 s at 7397
+    # The clock starts here: the distance matrix (computed on first use, most of a second at 7397
     # nodes), the method and the validation count against the limit and in runtime_s.
     t0 = time.perf_counter()
     s, t = instance.start, instance.end
