@@ -6,7 +6,7 @@ import csv
 from pathlib import Path
 
 
-def write_rows(rows: list[dict], path: Path) -> None:
+def write_rows(rows: list[dict], path: Path, quiet: bool = False) -> None:
     """Write ``rows`` with the union of their keys as columns (``part`` first)."""
     keys = sorted({k for r in rows for k in r}, key=lambda k: (k != "part", k))
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -14,4 +14,5 @@ def write_rows(rows: list[dict], path: Path) -> None:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
-    print(f"wrote {path}")
+    if not quiet:
+        print(f"wrote {path}")

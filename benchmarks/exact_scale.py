@@ -166,7 +166,8 @@ def main(argv: list[str] | None = None) -> None:
         for row in pool.map(lambda cs: run(*cs), todo):
             rows.append(row)
             print(json.dumps(row), flush=True)
-    args.out.mkdir(parents=True, exist_ok=True)
+            # rewritten after every run, so a stopped benchmark keeps the runs it finished
+            write_rows(rows, args.out / "exact_scale.csv", quiet=True)
     write_rows(rows, args.out / "exact_scale.csv")
     text = summary(rows, solvers)
     (args.out / "exact_scale.md").write_text(

@@ -48,10 +48,18 @@ print(json.dumps({"status": r.status.value, "objective": r.objective, "bound": r
 """
 
 
+def case_label(case: str) -> str:
+    """``pr107-gen3-50`` for an OPLib file at its own budget, ``@T1@200Wh`` for a field (the
+    budget is part of the label: one field at two budgets is two cases)."""
+    spec, _tr, budget, _problem = case.split(",")
+    name = Path(spec).stem if not spec.startswith("@") else spec
+    return name if budget == "-" else f"{name}@{budget}"
+
+
 def run(case: str, limit: float, gomory: str) -> dict:
     out = subprocess.run([sys.executable, "-c", _RUN, *case.split(","), str(limit), gomory],
                          capture_output=True, text=True)
-    row = {"case": Path(case.split(",")[0]).stem, "gomory": gomory, "time_limit": limit}
+    row = {"case": case_label(case), "gomory": gomory, "time_limit": limit}
     try:
         row.update(json.loads(out.stdout.strip().splitlines()[-1]))
     except (IndexError, json.JSONDecodeError):
