@@ -3,7 +3,7 @@
 Usage (``exact_speed.py --scale`` runs this with its defaults)::
 
     python benchmarks/exact_scale.py [--parts gen3,kroA150,csp] [--solvers scip,highs]
-        [--time-limit 180] [--jobs 2] [--out benchmarks/results]
+        [--time-limit 180] [--jobs 2] [--out benchmarks/results] [--cases A,B]
 
 Parts (instances from ``../shared/benchmarks`` or ``$DCR_OPT_SHARED/benchmarks``, known
 values from its ``known_values.csv``):
@@ -156,11 +156,16 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--time-limit", type=float, default=180.0)
     ap.add_argument("--large-limit", type=float, default=600.0)
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--cases", default="",
+                    help="comma-separated case names: only these of the parts (a re-run)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
     args = ap.parse_args(argv)
     solvers = args.solvers.split(",")
+    only = set(filter(None, args.cases.split(",")))
     todo = [(c, s) for c in cases(args.parts.split(","), args.time_limit, args.large_limit)
-            for s in solvers]
+            if not only or c["case"] in only for s in solvers]
+    if missing := only - {c["case"] for c, _ in todo}:
+        ap.error(f"no such case in the parts: {', '.join(sorted(missing))}")
     rows: list[dict] = []
     with ThreadPoolExecutor(args.jobs) as pool:
         for row in pool.map(lambda cs: run(*cs), todo):
@@ -172,7 +177,8 @@ def main(argv: list[str] | None = None) -> None:
     text = summary(rows, solvers)
     (args.out / "exact_scale.md").write_text(
         f"# exact_scale.py --parts {args.parts} --solvers {args.solvers} --time-limit "
-        f"{args.time_limit:g} --jobs {args.jobs}\n\n{text}\n", encoding="utf-8")
+        f"{args.time_limit:g} --jobs {args.jobs}"
+        f"{f' --cases {args.cases}' if only else ''}\n\n{text}\n", encoding="utf-8")
     print(text)
 
 

@@ -226,9 +226,16 @@ class GsecHandler(Conshdlr):
         if not self.backend.separation.primal(val):
             return
         m, tr = self.model, self.backend.translation
+        values = [(tr.vars[id(v)], model_value(v)) for v in tr.pyomo_vars]
+        if not all(_settable(m, var, x) for var, x in values):
+            return  # no solution of SCIP's presolved problem, so no better one for SCIP
         sol = m.createSol(None)
-        for v in tr.pyomo_vars:
-            m.setSolVal(sol, tr.vars[id(v)], model_value(v))
+        try:
+            for var, x in values:
+                m.setSolVal(sol, var, x)
+        except Exception:  # noqa: BLE001 - SCIP refused a value ("error in input data")
+            m.freeSol(sol)
+            return
         m.trySol(sol)
 
     @_guarded("INFEASIBLE")
@@ -262,6 +269,22 @@ class GsecHandler(Conshdlr):
 
     def conslock(self, constraint, locktype, nlockspos, nlocksneg):
         pass
+
+
+def _settable(m: Model, var: Any, x: float) -> bool:
+    """Whether a solution of SCIP's transformed problem can give ``var`` the value ``x``.
+
+    Presolve or the tree may have fixed a variable globally (reduced-cost fixing against
+    SCIP's incumbent) or multi-aggregated it; ``setSolVal`` then fails for another value
+    (an aggregated variable's failures are caught where the values are set).
+    """
+    t = m.getTransformedVar(var)
+    status = t.getStatus()
+    if status == "MULTAGGR":
+        return False
+    if status == "FIXED":
+        return abs(t.getLbGlobal() - x) <= 1e-9
+    return True
 
 
 class IncumbentRecorder(Eventhdlr):

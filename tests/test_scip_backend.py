@@ -59,6 +59,41 @@ def test_the_primal_heuristic_offers_only_validated_better_routes(grid_cases, op
     assert r.objective >= start.objective
 
 
+def test_a_route_that_scip_has_fixed_out_is_not_offered(monkeypatch, grid_cases):
+    """kroB150-gen2: the LP-rounding route used an edge SCIP had fixed to 0, setSolVal
+    failed ("error in input data") and the run ended at 168 s of 300 with 0 nodes. Such a
+    route is no solution of SCIP's presolved problem: it is skipped, and the solve goes on."""
+    import dcr_opt.models.driver as driver
+    from dcr_opt.models import scip_backend
+
+    inst, budget = grid_cases["n12-s0"]
+    route = list(solve(inst, "tsp", budget, "greedy2").solution.route)
+    first = tuple(sorted(route[:2]))
+    offered = []
+    real = driver._separation
+
+    def offering(run):
+        def primal(val):  # offers `route` every time, as if it were better
+            run.form.set_start(run.model, route)
+            offered.append(1)
+            return True
+
+        return dataclasses.replace(real(run), primal=primal)
+
+    shipped = scip_backend.ScipBackend.set_separation
+
+    def set_separation(self, separation):
+        shipped(self, separation)  # the route's first edge fixed to 0 before presolve
+        self.translation.scip.chgVarUb(self.translation.vars[id(self.model.x[first])], 0.0)
+
+    monkeypatch.setattr(driver, "_separation", offering)
+    monkeypatch.setattr(scip_backend.ScipBackend, "set_separation", set_separation)
+    r = solve(inst, "tsp", budget, "lazy", solver="scip", warm_start="none")
+    assert offered
+    assert not any("callback failed" in n for n in r.notes), r.notes
+    assert r.status is Status.OPTIMAL
+
+
 def test_methods_lists_where_each_solver_separates(capsys):
     assert main(["methods"]) == 0
     out = capsys.readouterr().out

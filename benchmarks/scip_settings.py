@@ -1,0 +1,123 @@
+"""SCIP search settings under ``lazy``'s in-tree separation, compared side by side.
+
+Usage::
+
+    python benchmarks/scip_settings.py [--settings shipped,y-priority] [--time-limit 180]
+        [--out benchmarks/results] [CASE ...]
+
+A case is ``spec,tr,budget,problem`` (``-`` for an OPLib file's own range and budget), for
+example ``@T1,200,200Wh,csp``; the default list is the 9 Gen3 instances and 2 fields of
+``docs/models.md``'s Gomory table. Each setting changes what ``models.scip_backend`` ships,
+in its own child process only:
+
+- ``shipped``: as shipped;
+- ``gomory-on``: SCIP's Gomory separator back on (``SEPARATION_PARAMS`` empty);
+- ``y-priority``: branching priority 10 on the node variables ``y`` (``z`` in BC-CSP), so
+  SCIP branches on a stop before an edge whenever one is fractional;
+- ``pscost``: SCIP's pseudo-cost branching instead of reliability branching, so no strong
+  branching (``branching/pscost/priority`` above every other rule);
+- ``y-priority+pscost``: both.
+
+For each case the settings run two at a time (two processes at once on the 2-core machine),
+so the two of a pair are comparable with each other. Rows go to
+``scip_settings_<settings>.csv`` (``scip_settings_shipped_y-priority.csv`` for the default).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+
+ROOT = Path(__file__).resolve().parents[1]
+GEN3 = ROOT.parent / "shared" / "benchmarks" / "oplib" / "instances" / "gen3"
+CASES = [f"{GEN3 / (name + '-gen3-50.oplib')},-,-,tsp" for name in (
+    "kroA100", "lin105", "bier127", "pr136", "rat99", "pr124", "pr107", "pr144", "gr137")] + [
+    "@T1,200,200Wh,csp", "@T3,200,200Wh,csp"]
+SETTINGS = ("shipped", "gomory-on", "y-priority", "pscost", "y-priority+pscost")
+
+#: One run in its own process; prints the Result's fields as JSON.
+_RUN = """
+import json, sys
+from dcr_opt import solve
+from dcr_opt.energy import budget_distance
+from dcr_opt.models import scip_backend
+from dcr_opt.sources import load_instance
+spec, tr, budget, problem, limit, setting = sys.argv[1:]
+parts = setting.split("+")
+if "gomory-on" in parts:
+    scip_backend.SEPARATION_PARAMS = {}
+if "pscost" in parts:
+    scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS,
+                                      "branching/pscost/priority": 100000}
+if "y-priority" in parts:
+    shipped = scip_backend.ScipBackend.set_separation
+    def set_separation(self, separation):
+        shipped(self, separation)
+        tr = self.translation
+        for v in tr.pyomo_vars:
+            if v.parent_component().local_name in ("y", "z"):
+                tr.scip.chgVarBranchPriority(tr.vars[id(v)], 10)
+    scip_backend.ScipBackend.set_separation = set_separation
+inst = load_instance(spec, tr=None if tr == "-" else float(tr))
+b = float(inst.budget) if budget == "-" else budget_distance(budget, inst.unit)
+r = solve(inst, problem, b, "lazy", solver="scip", time_limit=float(limit), threads=1)
+print(json.dumps({"status": r.status.value, "objective": r.objective, "bound": r.bound,
+                  "runtime_s": r.runtime_s, "nodes": r.stats.nodes, "cuts": r.stats.cuts}))
+"""
+
+
+def case_label(case: str) -> str:
+    """``pr107-gen3-50`` for an OPLib file at its own budget, ``@T1@200Wh`` for a field (the
+    budget is part of the label: one field at two budgets is two cases)."""
+    spec, _tr, budget, _problem = case.split(",")
+    name = Path(spec).stem if not spec.startswith("@") else spec
+    return name if budget == "-" else f"{name}@{budget}"
+
+
+def run(case: str, limit: float, setting: str) -> dict:
+    """One run of ``case`` under ``setting`` in a new process."""
+    out = subprocess.run([sys.executable, "-c", _RUN, *case.split(","), str(limit), setting],
+                         capture_output=True, text=True)
+    row = {"case": case_label(case), "setting": setting, "time_limit": limit}
+    try:
+        row.update(json.loads(out.stdout.strip().splitlines()[-1]))
+    except (IndexError, json.JSONDecodeError):
+        row["status"] = "crashed"
+    return row
+
+
+def compare(cases: list[str], settings: list[str], limit: float) -> list[dict]:
+    """Every case under every setting, two runs at a time (a case's settings together)."""
+    rows = []
+    with ThreadPoolExecutor(2) as pool:
+        for case in cases:
+            for row in pool.map(lambda s, c=case: run(c, limit, s), settings):
+                rows.append(row)
+                print(json.dumps(row), flush=True)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("cases", nargs="*", default=CASES)
+    ap.add_argument("--settings", default="shipped,y-priority",
+                    help=f"comma-separated, from {', '.join(SETTINGS)} (joined with +)")
+    ap.add_argument("--time-limit", type=float, default=180.0)
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    args = ap.parse_args(argv)
+    settings = args.settings.split(",")
+    for s in settings:
+        if any(p not in SETTINGS for p in s.split("+")):
+            ap.error(f"unknown setting {s!r}; known: {', '.join(SETTINGS)}")
+    rows = compare(args.cases, settings, args.time_limit)
+    write_rows(rows, args.out / f"scip_settings_{'_'.join(settings)}.csv")
+
+
+if __name__ == "__main__":
+    main()
