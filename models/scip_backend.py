@@ -226,8 +226,9 @@ class GsecHandler(Conshdlr):
         if not self.backend.separation.primal(val):
             return
         m, tr = self.model, self.backend.translation
-        values = [(tr.vars[id(v)], model_value(v)) for v in tr.pyomo_vars]
-        if not all(_settable(m, var, x) for var, x in values):
+        values = _transformed_values(m, [(tr.vars[id(v)], model_value(v))
+                                         for v in tr.pyomo_vars])
+        if values is None:
             return  # no solution of SCIP's presolved problem, so no better one for SCIP
         sol = m.createSol(None)
         try:
@@ -271,20 +272,27 @@ class GsecHandler(Conshdlr):
         pass
 
 
-def _settable(m: Model, var: Any, x: float) -> bool:
-    """Whether a solution of SCIP's transformed problem can give ``var`` the value ``x``.
+def _transformed_values(m: Model, values: list[tuple[Any, float]]
+                        ) -> list[tuple[Any, float]] | None:
+    """The ``(variable, value)`` pairs a solution of SCIP's transformed problem is set from,
+    or ``None`` when it cannot take these values.
 
     Presolve or the tree may have fixed a variable globally (reduced-cost fixing against
-    SCIP's incumbent) or multi-aggregated it; ``setSolVal`` then fails for another value
-    (an aggregated variable's failures are caught where the values are set).
+    SCIP's incumbent): ``setSolVal`` fails for another value, and the values are no solution
+    of SCIP's problem. A fixed variable at its value, and a multi-aggregated one (whose
+    value follows from the others), are left out. An aggregated variable's failures are
+    caught where the values are set.
     """
-    t = m.getTransformedVar(var)
-    status = t.getStatus()
-    if status == "MULTAGGR":
-        return False
-    if status == "FIXED":
-        return abs(t.getLbGlobal() - x) <= 1e-9
-    return True
+    out = []
+    for var, x in values:
+        t = m.getTransformedVar(var)
+        status = t.getStatus()
+        if status == "FIXED":
+            if abs(t.getLbGlobal() - x) > 1e-9:
+                return None
+        elif status != "MULTAGGR":
+            out.append((var, x))
+    return out
 
 
 class IncumbentRecorder(Eventhdlr):
