@@ -91,7 +91,7 @@ def test_a_route_that_scip_has_fixed_out_is_not_offered(monkeypatch, grid_cases)
     r = solve(inst, "tsp", budget, "lazy", solver="scip", warm_start="none")
     assert offered
     assert not any("callback failed" in n for n in r.notes), r.notes
-    assert r.status is Status.OPTIMAL
+    assert r.status is Status.OPTIMAL  # for SCIP's problem, which the test restricted
 
 
 def test_methods_lists_where_each_solver_separates(capsys):
