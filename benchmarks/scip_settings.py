@@ -16,7 +16,7 @@ in its own child process only:
   SCIP branches on a stop before an edge whenever one is fractional;
 - ``pscost``: SCIP's pseudo-cost branching instead of reliability branching, so no strong
   branching (``branching/pscost/priority`` above every other rule);
-- ``y-priority+pscost``: both.
+- settings joined with ``+`` combine, e.g. ``y-priority+pscost``.
 
 For each case the settings run two at a time (two processes at once on the 2-core machine),
 so the two of a pair are comparable with each other. Rows go to
@@ -39,7 +39,7 @@ GEN3 = ROOT.parent / "shared" / "benchmarks" / "oplib" / "instances" / "gen3"
 CASES = [f"{GEN3 / (name + '-gen3-50.oplib')},-,-,tsp" for name in (
     "kroA100", "lin105", "bier127", "pr136", "rat99", "pr124", "pr107", "pr144", "gr137")] + [
     "@T1,200,200Wh,csp", "@T3,200,200Wh,csp"]
-SETTINGS = ("shipped", "gomory-on", "y-priority", "pscost", "y-priority+pscost")
+SETTINGS = ("shipped", "gomory-on", "y-priority", "pscost")  # combined with "+"
 
 #: One run in its own process; prints the Result's fields as JSON.
 _RUN = """
@@ -107,7 +107,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("cases", nargs="*", default=CASES)
     ap.add_argument("--settings", default="shipped,y-priority",
-                    help=f"comma-separated, from {', '.join(SETTINGS)} (joined with +)")
+                    help=f"comma-separated, from {', '.join(SETTINGS)} (join with + to combine)")
     ap.add_argument("--time-limit", type=float, default=180.0)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
     args = ap.parse_args(argv)

@@ -71,8 +71,8 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
     improve_seed = int(options.get("seed", 0) or 0)
     limit = options.get("time_limit")  # checked by check_common
     options = _method_options(spec, options)
-    # The clock starts here: the distance matrix (computed on first use, most of a second at 7397
-    # nodes), the method and the validation count against the limit and in runtime_s.
+    # The clock starts here: the distance matrix (computed on first use, a 438 MB array at
+    # 7397 nodes), the method and the validation count against the limit and in runtime_s.
     t0 = time.perf_counter()
     s, t = instance.start, instance.end
     if not within_budget(float(instance.dist[s, t]), dist_budget):
