@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/scip_settings.py [--settings shipped,y-priority] [--time-limit 180]
+    python benchmarks/scip_settings.py [--settings shipped,no-priority] [--time-limit 180]
         [--out benchmarks/results] [CASE ...]
 
 A case is ``spec,tr,budget,problem`` (``-`` for an OPLib file's own range and budget), for
@@ -12,15 +12,17 @@ in its own child process only:
 
 - ``shipped``: as shipped;
 - ``gomory-on``: SCIP's Gomory separator back on (``SEPARATION_PARAMS`` empty);
-- ``y-priority``: branching priority 10 on the node variables ``y`` (``z`` in BC-CSP), so
-  SCIP branches on a stop before an edge whenever one is fractional;
+- ``no-priority``: the formulation's branching priorities (``lazy``'s stops ``y`` before
+  its edges, ``models.lazy.STOP_PRIORITY``) not passed to SCIP, as before they shipped;
+  the results named ``y-priority`` were run before then, when the priority was this
+  script's setting and ``shipped`` had none;
 - ``pscost``: SCIP's pseudo-cost branching instead of reliability branching, so no strong
   branching (``branching/pscost/priority`` above every other rule);
-- settings joined with ``+`` combine, e.g. ``y-priority+pscost``.
+- settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
 
 For each case the settings run two at a time (two processes at once on the 2-core machine),
 so the two of a pair are comparable with each other. Rows go to
-``scip_settings_<settings>.csv`` (``scip_settings_shipped_y-priority.csv`` for the default).
+``scip_settings_<settings>.csv`` (``scip_settings_shipped_no-priority.csv`` for the default).
 """
 
 from __future__ import annotations
@@ -39,7 +41,7 @@ GEN3 = ROOT.parent / "shared" / "benchmarks" / "oplib" / "instances" / "gen3"
 CASES = [f"{GEN3 / (name + '-gen3-50.oplib')},-,-,tsp" for name in (
     "kroA100", "lin105", "bier127", "pr136", "rat99", "pr124", "pr107", "pr144", "gr137")] + [
     "@T1,200,200Wh,csp", "@T3,200,200Wh,csp"]
-SETTINGS = ("shipped", "gomory-on", "y-priority", "pscost")  # combined with "+"
+SETTINGS = ("shipped", "gomory-on", "no-priority", "pscost")  # combined with "+"
 
 #: One run in its own process; prints the Result's fields as JSON.
 _RUN = """
@@ -55,15 +57,9 @@ if "gomory-on" in parts:
 if "pscost" in parts:
     scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS,
                                       "branching/pscost/priority": 100000}
-if "y-priority" in parts:
-    shipped = scip_backend.ScipBackend.set_separation
-    def set_separation(self, separation):
-        shipped(self, separation)
-        tr = self.translation
-        for v in tr.pyomo_vars:
-            if v.parent_component().local_name in ("y", "z"):
-                tr.scip.chgVarBranchPriority(tr.vars[id(v)], 10)
-    scip_backend.ScipBackend.set_separation = set_separation
+if "no-priority" in parts:
+    from dcr_opt.models import linear
+    linear.branch_priorities = lambda model: []
 inst = load_instance(spec, tr=None if tr == "-" else float(tr))
 b = float(inst.budget) if budget == "-" else budget_distance(budget, inst.unit)
 r = solve(inst, problem, b, "lazy", solver="scip", time_limit=float(limit), threads=1)
@@ -106,7 +102,7 @@ def compare(cases: list[str], settings: list[str], limit: float) -> list[dict]:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("cases", nargs="*", default=CASES)
-    ap.add_argument("--settings", default="shipped,y-priority",
+    ap.add_argument("--settings", default="shipped,no-priority",
                     help=f"comma-separated, from {', '.join(SETTINGS)} (join with + to combine)")
     ap.add_argument("--time-limit", type=float, default=180.0)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")

@@ -8,6 +8,7 @@ formulation that separates (``lazy``) the driver's :class:`.Separation` runs in 
 callback: at ``MIPSOL`` the subtours of the candidate become lazy constraints
 (``cbLazy``); at ``MIPNODE`` fractional GSECs become user cuts (``cbCut``) and the
 LP-rounding route is offered (``cbSetSolution``). Gurobi's ``TimeLimit`` is wall clock.
+The model's ``branch_priority`` suffix becomes Gurobi's ``BranchPriority``.
 """
 
 from __future__ import annotations
@@ -70,6 +71,9 @@ class GurobiBackend:
         self.vars: dict[int, Any] = {}
         self.pyomo_vars: list[Any] = []
         self._load(linear.compile_model(model))
+        for v, priority in linear.branch_priorities(model):
+            if id(v) in self.vars:  # a fixed variable has no column
+                self.vars[id(v)].BranchPriority = priority
         p = self.gm.Params
         p.MIPGapAbs, p.MIPGap = 1.0 - 1e-4, float(options.mip_gap)  # integer objectives
         p.Threads, p.Seed = int(options.threads), int(options.seed)

@@ -28,6 +28,13 @@ from dcr_opt.solution import Problem
 from .data import FormulationData
 from .objective import add_objective, set_cover_start
 
+#: Branching priority of the stops ``y`` (edges have 0): a solver that honours the model's
+#: ``branch_priority`` suffix branches on a fractional stop before any edge. On ``scip``,
+#: 12 OPLib Gen3 files at 120 s side by side (benchmarks/scip_settings.py, docs/models.md),
+#: 8 were proved with it against 7 without, and the bound of the open pr107-gen3 fell from
+#: 2985 to 2733.
+STOP_PRIORITY = 10
+
 
 def _edges(data: FormulationData) -> list[tuple[int, int]]:
     nodes = data.nodes
@@ -58,8 +65,9 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
     Returns
     -------
     pyomo.environ.ConcreteModel
-        With ``x`` (edges), ``y`` (stops), ``z`` (BC-CSP), ``packets`` and the empty
-        ``ConstraintList`` ``gsec`` that the cut loop fills; ``m.dcr`` holds the data.
+        With ``x`` (edges), ``y`` (stops), ``z`` (BC-CSP), ``packets``, the empty
+        ``ConstraintList`` ``gsec`` that the cut loop fills and the local suffix
+        ``branch_priority`` (:data:`STOP_PRIORITY` on every ``y``); ``m.dcr`` holds the data.
 
     Notes
     -----
@@ -118,6 +126,9 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
                               <= data.cap if len(m.E) else pyo.Constraint.Skip)
     m.gsec = pyo.ConstraintList()
     add_objective(m, data)
+    # a hint for back ends that branch themselves (``linear.branch_priorities``)
+    m.branch_priority = pyo.Suffix(direction=pyo.Suffix.LOCAL, datatype=pyo.Suffix.INT)
+    m.branch_priority.set_value(m.y, STOP_PRIORITY, expand=True)
     return m
 
 

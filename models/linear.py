@@ -92,6 +92,18 @@ def var_bounds(v: Any) -> tuple[float, float]:
             math.inf if v.ub is None else float(v.ub))
 
 
+def branch_priorities(model: pyo.ConcreteModel) -> list[tuple[Any, int]]:
+    """(Pyomo variable, priority) of the model's local suffix ``branch_priority``, if any.
+
+    A formulation's hint for the solvers that take one (``scip``, ``gurobi``): branch on a
+    variable of higher priority first. Variables not in the suffix have priority 0.
+    """
+    suffix = model.component("branch_priority")
+    if suffix is None:
+        return []
+    return [(v, int(p)) for v, p in suffix.items() if p]
+
+
 def linear(expr: Any) -> tuple[float, list[tuple[float, Any]]]:
     """(constant, [(coefficient, Pyomo variable)]) of a linear expression."""
     repn = generate_standard_repn(expr, compute_values=True)

@@ -17,7 +17,9 @@ could otherwise remove routes the handler alone forbids). Cuts are Pyomo rows of
 (the formulation's ``add_cut``); after a solve they are kept as rows of the SCIP problem, so
 a later solve starts from them. The LP relaxation (the driver's ``root_lp_bound``) is the
 same SCIP model solved once with its integer variables continuous. Time limits are wall
-clock (``timing/clocktype`` 2); SCIP runs on one thread whatever ``threads`` says.
+clock (``timing/clocktype`` 2); SCIP runs on one thread whatever ``threads`` says. The
+model's ``branch_priority`` suffix (:func:`.linear.branch_priorities`) becomes SCIP's
+branching priorities.
 """
 
 from __future__ import annotations
@@ -95,6 +97,9 @@ class _Translation:
             expr = quicksum(float(k) * columns[j]
                             for j, k in zip(a.indices[lo:hi], a.data[lo:hi], strict=True))
             self.scip.addCons(_bounded(expr, compiled.row_lo[i], compiled.row_up[i]))
+        for v, priority in linear.branch_priorities(model):
+            if id(v) in self.vars:  # a fixed variable has no column
+                self.scip.chgVarBranchPriority(self.vars[id(v)], priority)
 
     def add_var(self, v: Any, lb: float, ub: float) -> Any:
         """A SCIP column for the Pyomo variable ``v`` (infinite bounds as ``None``)."""

@@ -29,6 +29,22 @@ def test_lazy_on_gurobi_separates_in_the_tree(grid_cases, optimum):
 
 
 @pytest.mark.skipif(not HAVE, reason="gurobipy is not installed")
+def test_lazy_stops_get_gurobis_branching_priority(grid_cases):
+    from dcr_opt.models import lazy
+    from dcr_opt.models.backend import SolverOptions
+    from dcr_opt.models.gurobi_backend import GurobiBackend
+
+    inst, budget = grid_cases["n12-s1"]
+    m = lazy.build_model(inst, "csp", budget)
+    b = GurobiBackend(m, SolverOptions())
+    b.gm.update()
+    priority = {v.parent_component().local_name: set() for v in b.pyomo_vars}
+    for v in b.pyomo_vars:
+        priority[v.parent_component().local_name].add(b.vars[id(v)].BranchPriority)
+    assert priority["y"] == {lazy.STOP_PRIORITY} and priority["x"] == {0}
+
+
+@pytest.mark.skipif(not HAVE, reason="gurobipy is not installed")
 def test_a_model_beyond_the_licence_is_a_one_line_error(capsys):
     import gurobipy as gp
 

@@ -94,6 +94,49 @@ def test_a_route_that_scip_has_fixed_out_is_not_offered(monkeypatch, grid_cases)
     assert r.status is Status.OPTIMAL  # for SCIP's problem, which the test restricted
 
 
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_scip_branches_on_a_fractional_stop_before_an_edge(monkeypatch, grid_cases, optimum,
+                                                          problem):
+    """``lazy``'s ``branch_priority`` suffix reaches SCIP: at every branching, the
+    candidates of top priority SCIP hands a branching rule are stops ``y``, also where
+    fractional edges are candidates too (without the priority those are top as well)."""
+    from pyscipopt import SCIP_PARAMSETTING, SCIP_RESULT, Branchrule
+
+    from dcr_opt.models import scip_backend
+
+    seen = []
+
+    class Spy(Branchrule):  # runs first, records the candidates, leaves the choice to SCIP
+        def __init__(self, names):
+            self.names = names
+
+        def branchexeclp(self, allowaddcons):
+            cands, _, _, n, top, _ = self.model.getLPBranchCands()
+            kinds = [self.names[c.name.removeprefix("t_")] for c in cands[:n]]
+            seen.append((set(kinds[:top]), set(kinds)))
+            return {"result": SCIP_RESULT.DIDNOTRUN}
+
+    shipped = scip_backend.ScipBackend.set_separation
+
+    def set_separation(self, separation):
+        shipped(self, separation)
+        tr = self.translation
+        s = tr.scip  # no presolve, heuristics or root cuts: the tree must branch
+        s.setPresolve(SCIP_PARAMSETTING.OFF)
+        s.setHeuristics(SCIP_PARAMSETTING.OFF)
+        s.setParam("separating/maxroundsroot", 0)
+        names = {tr.vars[id(v)].name: v.parent_component().local_name for v in tr.pyomo_vars}
+        s.includeBranchrule(Spy(names), "spy", "records the candidates", priority=10**6,
+                            maxdepth=-1, maxbounddist=1.0)
+
+    monkeypatch.setattr(scip_backend.ScipBackend, "set_separation", set_separation)
+    inst, budget = grid_cases["n12-s0"]
+    r = solve(inst, problem, budget, "lazy", solver="scip", warm_start="none")
+    assert r.status is Status.OPTIMAL and r.objective == optimum(inst, problem, budget)
+    assert any("x" in every for _, every in seen)  # edges were candidates
+    assert seen and all(top == {"y"} for top, every in seen if "y" in every)
+
+
 def test_methods_lists_where_each_solver_separates(capsys):
     assert main(["methods"]) == 0
     out = capsys.readouterr().out
