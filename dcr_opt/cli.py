@@ -172,7 +172,8 @@ def cmd_methods(args: argparse.Namespace) -> int:
             notes.append("one constructive pass: --time-limit is accepted, nothing to cut")
         if "warm_start" in m.options:
             notes.append("warm start: a short ils by default (200 iterations, within a tenth "
-                         "of the limit); --warm-start none: unaided")
+                         "of the limit; from 200 sensors the whole tenth); --warm-start "
+                         "none: unaided")
         rows.append((m.name, m.kind.value, m.summary, notes))
     w = max(len(r[0]) for r in rows)
     indent = " " * (w + 15)
@@ -371,7 +372,7 @@ def _add_solve(sub: Any) -> None:
                    "deterministic methods accept and ignore it)")
     p.add_argument("--warm-start", metavar="METHOD", help="exact methods: MIP start from this "
                    "heuristic's route, or none (default: a short ils, 200 iterations within "
-                   "a tenth of the time limit)")
+                   "a tenth of the time limit; from 200 sensors the whole tenth)")
     p.add_argument("--improve", action="store_const", const=True,
                    help="improve the method's route with local search")
     p.add_argument("--verbose", action="store_true", help="solver log to stderr")

@@ -71,6 +71,12 @@ from .data import FormulationData
 DEFAULT_WARM_START = "default"
 DEFAULT_WARM_ITERATIONS = 200
 
+#: From this many sensors up, a time-limited run's default warm start has no iteration cap:
+#: the ILS runs for its whole tenth of the limit. On rd400 and pcb442 (Gen1-3, 600 s,
+#: benchmarks/results/large/) SCIP's tree got no further than 2 nodes, and every run's
+#: route (from 200 iterations or the LP rounding) was below what ILS alone found in 60 s.
+DEFAULT_WARM_UNCAPPED_FROM = 200
+
 #: A bound or objective may be off by this much (relative, at least this absolute) and
 #: still be read as agreeing: the solvers' feasibility tolerances, nothing more.
 AGREE_TOL = 1e-6
@@ -111,8 +117,9 @@ def resolve_warm_start(instance: Instance, problem: Problem, budget: float, warm
     """A warm start given as a Solution, a route of ids, a Result, or a method name.
 
     ``None`` and ``"none"`` mean no warm start; ``"default"`` a short ILS run (see
-    :data:`DEFAULT_WARM_START`). A named heuristic that takes a time limit gets at most half
-    of ``time_limit``.
+    :data:`DEFAULT_WARM_START`; with a time limit and at least
+    :data:`DEFAULT_WARM_UNCAPPED_FROM` sensors it runs for a tenth of the limit). A named
+    heuristic that takes a time limit gets at most half of ``time_limit``.
     """
     if warm_start is None or warm_start == "none":
         return None, None
@@ -125,6 +132,10 @@ def resolve_warm_start(instance: Instance, problem: Problem, budget: float, warm
             name, share = "ils", 0.1
             opts: dict[str, Any] = {"seed": 0, "iterations": DEFAULT_WARM_ITERATIONS}
             label = f"ils, {DEFAULT_WARM_ITERATIONS} iterations (default)"
+            if time_limit is not None and instance.n_sensors >= DEFAULT_WARM_UNCAPPED_FROM:
+                opts["iterations"] = 10**9  # the time share is the limit
+                label = (f"ils, a tenth of the time limit (default from "
+                         f"{DEFAULT_WARM_UNCAPPED_FROM} sensors)")
         else:
             if get_method(warm_start).kind is not MethodKind.HEURISTIC:
                 raise DcrError(f"warm start {warm_start!r} must be a heuristic")

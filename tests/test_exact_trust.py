@@ -220,6 +220,26 @@ def test_default_warm_start_means_never_worse_than_a_heuristic(method, solver):
     assert any(n.startswith("route from the ") for n in r.notes)
 
 
+def test_from_200_sensors_the_default_warm_start_runs_for_its_whole_share():
+    """On rd400 and pcb442 (600 s) every exact run ended below what ils alone found in 60 s:
+    200 iterations are too few there. From 200 sensors the default start runs for a tenth of
+    the limit; below, and without a limit, it stays at 200 iterations."""
+    import time
+
+    from dcr_opt.models.driver import resolve_warm_start
+
+    big = generate(200, 10_000, 10_000, seed=3)
+    t0 = time.perf_counter()
+    route, label = resolve_warm_start(big, Problem.TSP, 40_000.0, "default", time_limit=3.0)
+    assert time.perf_counter() - t0 >= 0.29  # the ils ran to its share of the limit
+    assert route is not None and label.startswith("ils, a tenth of the time limit")
+    assert resolve_warm_start(big, Problem.TSP, 40_000.0, "default")[1].startswith(
+        "ils, 200 iterations")
+    small = generate(199, 10_000, 10_000, seed=3)
+    assert resolve_warm_start(small, Problem.TSP, 40_000.0, "default", time_limit=3.0)[1] \
+        .startswith("ils, 200 iterations")
+
+
 def test_no_warm_start_is_still_available():
     inst = generate(12, 1000, 1000, seed=0, transmission_range=150)
     r = solve(inst, "tsp", 1800.0, "lazy", warm_start="none")
