@@ -177,8 +177,10 @@ def main(argv: list[str] | None = None) -> None:
     text = summary(rows, solvers)
     (args.out / "exact_scale.md").write_text(
         f"# exact_scale.py --parts {args.parts} --solvers {args.solvers} --time-limit "
-        f"{args.time_limit:g} --jobs {args.jobs}"
-        f"{f' --cases {args.cases}' if only else ''}\n\n{text}\n", encoding="utf-8")
+        f"{args.time_limit:g}"
+        f"{f' --large-limit {args.large_limit:g}' if 'large' in args.parts else ''}"
+        f" --jobs {args.jobs}{f' --cases {args.cases}' if only else ''}\n\n{text}\n",
+        encoding="utf-8")
     print(text)
 
 
