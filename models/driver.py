@@ -73,8 +73,9 @@ DEFAULT_WARM_ITERATIONS = 200
 
 #: From this many sensors up, a time-limited run's default warm start has no iteration cap:
 #: the ILS runs for its whole tenth of the limit. On rd400 and pcb442 (Gen1-3, 600 s,
-#: benchmarks/results/large-200-iterations/) SCIP's tree got no further than 2 nodes, and every run's
-#: route (from 200 iterations or the LP rounding) was below what ILS alone found in 60 s.
+#: benchmarks/results/large-200-iterations/) SCIP's tree got no further than 2 nodes, and
+#: every run's route (from 200 iterations or the LP rounding) was below what ILS alone
+#: found in 60 s; with the whole tenth (benchmarks/results/large/) all six are above EA4OP.
 DEFAULT_WARM_UNCAPPED_FROM = 200
 
 #: A bound or objective may be off by this much (relative, at least this absolute) and
