@@ -59,7 +59,7 @@ if "pscost" in parts:
                                       "branching/pscost/priority": 100000}
 if "no-priority" in parts:
     from dcr_opt.models import linear
-    linear.branch_priorities = lambda model: []
+    linear.branch_priorities = lambda model, columns: []
 inst = load_instance(spec, tr=None if tr == "-" else float(tr))
 b = float(inst.budget) if budget == "-" else budget_distance(budget, inst.unit)
 r = solve(inst, problem, b, "lazy", solver="scip", time_limit=float(limit), threads=1)

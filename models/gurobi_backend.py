@@ -71,9 +71,8 @@ class GurobiBackend:
         self.vars: dict[int, Any] = {}
         self.pyomo_vars: list[Any] = []
         self._load(linear.compile_model(model))
-        for v, priority in linear.branch_priorities(model):
-            if id(v) in self.vars:  # a fixed variable has no column
-                self.vars[id(v)].BranchPriority = priority
+        for var, priority in linear.branch_priorities(model, self.vars):
+            var.BranchPriority = priority
         p = self.gm.Params
         p.MIPGapAbs, p.MIPGap = 1.0 - 1e-4, float(options.mip_gap)  # integer objectives
         p.Threads, p.Seed = int(options.threads), int(options.seed)

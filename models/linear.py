@@ -92,16 +92,19 @@ def var_bounds(v: Any) -> tuple[float, float]:
             math.inf if v.ub is None else float(v.ub))
 
 
-def branch_priorities(model: pyo.ConcreteModel) -> list[tuple[Any, int]]:
-    """(Pyomo variable, priority) of the model's local suffix ``branch_priority``, if any.
+def branch_priorities(model: pyo.ConcreteModel, columns: dict[int, Any]
+                      ) -> list[tuple[Any, int]]:
+    """(solver column, priority) of the model's local suffix ``branch_priority``, if any.
 
     A formulation's hint for the solvers that take one (``scip``, ``gurobi``): branch on a
-    variable of higher priority first. Variables not in the suffix have priority 0.
+    variable of higher priority first. ``columns`` maps ``id(Pyomo variable)`` to the
+    solver's column; a variable with no column (a fixed one) is left out, and variables
+    not in the suffix have priority 0.
     """
     suffix = model.component("branch_priority")
     if suffix is None:
         return []
-    return [(v, int(p)) for v, p in suffix.items() if p]
+    return [(columns[id(v)], int(p)) for v, p in suffix.items() if p and id(v) in columns]
 
 
 def linear(expr: Any) -> tuple[float, list[tuple[float, Any]]]:

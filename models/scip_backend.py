@@ -97,9 +97,8 @@ class _Translation:
             expr = quicksum(float(k) * columns[j]
                             for j, k in zip(a.indices[lo:hi], a.data[lo:hi], strict=True))
             self.scip.addCons(_bounded(expr, compiled.row_lo[i], compiled.row_up[i]))
-        for v, priority in linear.branch_priorities(model):
-            if id(v) in self.vars:  # a fixed variable has no column
-                self.scip.chgVarBranchPriority(self.vars[id(v)], priority)
+        for var, priority in linear.branch_priorities(model, self.vars):
+            self.scip.chgVarBranchPriority(var, priority)
 
     def add_var(self, v: Any, lb: float, ub: float) -> Any:
         """A SCIP column for the Pyomo variable ``v`` (infinite bounds as ``None``)."""
