@@ -16,6 +16,8 @@ in its own child process only:
   its edges, ``models.lazy.STOP_PRIORITY``) not passed to SCIP, as before they shipped;
   the results named ``y-priority`` were run before then, when the priority was this
   script's setting and ``shipped`` had none;
+- ``no-conflicts``: ``lazy`` without its conflict rows (``models.lazy.CONFLICT_ROWS``), as
+  before they shipped;
 - ``pscost``: SCIP's pseudo-cost branching instead of reliability branching, so no strong
   branching (``branching/pscost/priority`` above every other rule);
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
@@ -41,7 +43,7 @@ GEN3 = ROOT.parent / "shared" / "benchmarks" / "oplib" / "instances" / "gen3"
 CASES = [f"{GEN3 / (name + '-gen3-50.oplib')},-,-,tsp" for name in (
     "kroA100", "lin105", "bier127", "pr136", "rat99", "pr124", "pr107", "pr144", "gr137")] + [
     "@T1,200,200Wh,csp", "@T3,200,200Wh,csp"]
-SETTINGS = ("shipped", "gomory-on", "no-priority", "pscost")  # combined with "+"
+SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "pscost")  # combined with "+"
 
 #: One run in its own process; prints the Result's fields as JSON.
 _RUN = """
@@ -57,6 +59,9 @@ if "gomory-on" in parts:
 if "pscost" in parts:
     scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS,
                                       "branching/pscost/priority": 100000}
+if "no-conflicts" in parts:
+    from dcr_opt.models import lazy
+    lazy.CONFLICT_ROWS = False
 if "no-priority" in parts:
     from dcr_opt.models import linear
     linear.branch_priorities = lambda model, columns: []

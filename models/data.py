@@ -142,3 +142,36 @@ class FormulationData:
     def nodes(self) -> tuple[int, ...]:
         """Start, reachable stops and (if distinct) end, as instance indices."""
         return (self.s, *self.stops) + (() if self.closed else (self.t,))
+
+    @cached_property
+    def conflict_cliques(self) -> tuple[tuple[int, ...], ...]:
+        """Sets of stops of which no route within the budget visits two.
+
+        Stops ``i`` and ``j`` conflict when ``d(s, i) + d(i, j) + d(j, t)`` exceeds the
+        budget in both orders, with shortest-path distances: every route through both is at
+        least that long. The conflict pairs are covered greedily by maximal cliques, so
+        ``sum(y[v] for v in C) <= 1`` for each clique ``C`` states every pair (and cuts
+        ``y = 1/2`` on a clique of three or more, which no pair row does). Deterministic;
+        :math:`O(k n^2)` for ``k`` cliques and ``n`` stops.
+        """
+        st = np.array(self.stops, dtype=int)
+        if st.size < 2:
+            return ()
+        sp = self.sp
+        one_way = sp[self.s, st][:, None] + sp[np.ix_(st, st)] + sp[st, self.t][None, :]
+        conf = np.minimum(one_way, one_way.T) > self.cap
+        np.fill_diagonal(conf, False)
+        left = conf.copy()  # pairs no clique covers yet
+        out = []
+        for i in range(st.size):
+            while left[i].any():
+                members = [i, int(np.flatnonzero(left[i])[0])]
+                cand = conf[members[0]] & conf[members[1]]
+                while cand.any():
+                    pool = np.flatnonzero(cand)
+                    gain = left[np.ix_(pool, members)].sum(axis=1)
+                    members.append(int(pool[np.argmax(gain)]))
+                    cand &= conf[members[-1]]
+                left[np.ix_(members, members)] = False
+                out.append(tuple(sorted(int(st[p]) for p in members)))
+        return tuple(out)

@@ -1,7 +1,8 @@
 """Lazy subtour-cut formulation (Fischetti, Salazar-Gonzalez & Toth 1998) of BC-TSP / BC-CSP.
 
 Undirected edges ``x[e]``, visit variables ``y[v]``, degree ``x(delta(v)) = 2 y[v]``, logical
-cuts ``x[e] <= y[v]``, the budget row, and generalized subtour elimination constraints
+cuts ``x[e] <= y[v]``, the budget row, conflict rows (at most one stop of a set no route
+within the budget can visit two of), and generalized subtour elimination constraints
 (GSECs) ``x(delta(S)) >= 2 y[k]`` for sensor sets ``S`` and ``k`` in ``S``, added to
 ``m.gsec`` only when violated (see :mod:`dcr_opt.models.separation` and
 :mod:`dcr_opt.models.driver`).
@@ -34,6 +35,11 @@ from .objective import add_objective, set_cover_start
 #: 8 were proved with it against 7 without, and the bound of the open pr107-gen3 fell from
 #: 2985 to 2733.
 STOP_PRIORITY = 10
+
+#: State the stops' conflict cliques (:attr:`FormulationData.conflict_cliques`) as rows
+#: ``y(C) <= y0`` (closed tours) or ``y(C) <= 1``. A switch only so that benchmarks can
+#: measure them side by side (``benchmarks/scip_settings.py --settings shipped,no-conflicts``).
+CONFLICT_ROWS = True
 
 
 def _edges(data: FormulationData) -> list[tuple[int, int]]:
@@ -71,7 +77,9 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
 
     Notes
     -----
-    Edges no route within the budget can use are left out. :math:`O(n^2)` edges and rows.
+    Edges no route within the budget can use are left out, and each conflict clique of
+    stops (:attr:`FormulationData.conflict_cliques`) is the row ``m.conflict[c]``:
+    ``y(C) <= y0`` (closed) or ``y(C) <= 1``. :math:`O(n^2)` edges and rows.
 
     References
     ----------
@@ -124,6 +132,9 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
     m.logical_j = pyo.Constraint(m.SE, rule=lambda m, i, j: m.x[i, j] <= m.y[j])
     m.budget = pyo.Constraint(rule=lambda m: sum(float(d[i, j]) * m.x[i, j] for i, j in m.E)
                               <= data.cap if len(m.E) else pyo.Constraint.Skip)
+    cliques = data.conflict_cliques if CONFLICT_ROWS else ()
+    m.conflict = pyo.Constraint(range(len(cliques)), rule=lambda m, c: sum(
+        m.y[v] for v in cliques[c]) <= (m.y0 if data.closed else 1))
     m.gsec = pyo.ConstraintList()
     add_objective(m, data)
     # a hint for back ends that branch themselves (``linear.branch_priorities``)

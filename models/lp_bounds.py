@@ -18,6 +18,7 @@ from dcr_opt.solution import Problem
 
 from .data import FormulationData
 from .directed import arc_length, arcs, end_label
+from . import lazy
 from .lazy import _edges
 
 
@@ -163,7 +164,7 @@ def mcf_lp_bound(instance: Instance, problem: Problem | str, budget: float) -> f
 
 
 def lazy_lp_bound(instance: Instance, problem: Problem | str, budget: float) -> float:
-    """LP relaxation of the undirected model without subtour cuts."""
+    """LP relaxation of the undirected model without subtour cuts (with its conflict rows)."""
     data = FormulationData(instance, Problem.parse(problem), float(budget))
     edges = _edges(data)
     stops = list(data.stops)
@@ -188,12 +189,15 @@ def lazy_lp_bound(instance: Instance, problem: Problem | str, budget: float) -> 
                 cols.append(a)
     inc = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(ns, ne))
     cons += [y >= 0, y <= 1, inc @ x == 2 * y]
+    top: cp.Expression = cp.Constant(1.0)
     if data.closed:
-        y0 = cp.Variable()
+        top = y0 = cp.Variable()
         cons += [y0 >= 0, y0 <= 1, at_s @ x == 2 * y0, y <= y0]
     else:
         at_t = np.array([1.0 if t in e else 0.0 for e in edges])
         cons += [at_s @ x == 1, at_t @ x == 1]
+    if lazy.CONFLICT_ROWS:
+        cons += [sum(y[pos[v]] for v in c) <= top for c in data.conflict_cliques]
     sensor = [(a, i, j) for a, (i, j) in enumerate(edges) if i in pos and j in pos]
     if sensor:
         k = len(sensor)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import pytest
 
 from dcr_opt import Instance, generate, solve
+from dcr_opt.models import lazy
 from dcr_opt.models.lp_bounds import LP_BOUNDS
 
 TOL = 1e-6
@@ -35,15 +36,29 @@ def _gsec(inst: Instance, problem: str, budget: float) -> float:
 
 @pytest.mark.parametrize("problem", ["tsp", "csp"])
 @pytest.mark.parametrize("seed", range(8))
-def test_closed_tour_lp_orderings(seed, problem):
+def test_closed_tour_lp_orderings(seed, problem, monkeypatch):
     inst, budget = _case(seed, open_path=False)
     lp = {m: LP_BOUNDS[m](inst, problem, budget) for m in ("mtz", "mtz-dl", "scf", "mcf")}
+    with_conflicts = _gsec(inst, problem, budget)
+    monkeypatch.setattr(lazy, "CONFLICT_ROWS", False)
     gsec = _gsec(inst, problem, budget)
     scale = TOL * max(1.0, lp["mtz"])
     assert lp["mcf"] <= lp["scf"] + scale  # theorem
     assert gsec <= lp["mcf"] + 1e-4 * max(1.0, lp["mcf"])  # theorem (closed, symmetric)
+    assert with_conflicts <= gsec + 1e-4 * max(1.0, gsec)  # theorem (more rows)
     assert lp["mtz-dl"] <= lp["mtz"] + scale  # observed
     assert gsec == pytest.approx(lp["mcf"], rel=1e-4, abs=1e-4)  # observed
+
+
+def test_the_conflict_rows_cut_some_of_the_cases():
+    """Observed: on 4 of the 8 closed BC-TSP cases the conflict rows give ``lazy``
+    a lower bound than LP(gsec) = LP(mcf)."""
+    cut = 0
+    for seed in range(8):
+        inst, budget = _case(seed, open_path=False)
+        mcf = LP_BOUNDS["mcf"](inst, "tsp", budget)
+        cut += _gsec(inst, "tsp", budget) < mcf - 1e-3 * max(1.0, mcf)
+    assert cut == 4
 
 
 @pytest.mark.parametrize("seed", range(4))
