@@ -16,9 +16,9 @@ from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
 from dcr_opt.solution import Problem
 
+from . import lazy
 from .data import FormulationData
 from .directed import arc_length, arcs, end_label
-from . import lazy
 from .lazy import _edges
 
 
