@@ -148,11 +148,13 @@ class FormulationData:
         """Sets of stops of which no route within the budget visits two.
 
         Stops ``i`` and ``j`` conflict when ``d(s, i) + d(i, j) + d(j, t)`` exceeds the
-        budget in both orders, with shortest-path distances: every route through both is at
-        least that long. The conflict pairs are covered greedily by maximal cliques, so
-        ``sum(y[v] for v in C) <= 1`` for each clique ``C`` states every pair (and cuts
-        ``y = 1/2`` on a clique of three or more, which no pair row does). Deterministic;
-        :math:`O(k n^2)` for ``k`` cliques and ``n`` stops.
+        budget (:attr:`cap`) in both orders, with shortest-path distances: every route
+        through both is at least that long. The conflict pairs are covered greedily by
+        maximal cliques (an uncovered pair grows by the common neighbour that covers most
+        uncovered pairs), so "at most one stop of each clique" states every pair, and on a
+        clique of three or more also cuts ``y = 1/2``, which no pair row does.
+        Deterministic; :math:`O(n^2)` for the pairs of ``n`` stops, then :math:`O(c^2 n)`
+        for each clique of ``c`` stops.
         """
         st = np.array(self.stops, dtype=int)
         if st.size < 2:
