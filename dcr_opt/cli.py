@@ -171,9 +171,9 @@ def cmd_methods(args: argparse.Namespace) -> int:
         if "time_limit" not in m.options and m.kind is MethodKind.HEURISTIC:
             notes.append("one constructive pass: --time-limit is accepted, nothing to cut")
         if "warm_start" in m.options:
-            notes.append("warm start: a short ils by default (200 iterations, within a tenth "
-                         "of the limit; from 200 sensors the whole tenth); --warm-start "
-                         "none: unaided")
+            notes.append("warm start: ils with its defaults (seed 0, 2000 iterations, within "
+                         "a tenth of the limit; from 200 sensors the whole tenth); "
+                         "--warm-start none: unaided")
         rows.append((m.name, m.kind.value, m.summary, notes))
     w = max(len(r[0]) for r in rows)
     indent = " " * (w + 15)
@@ -371,8 +371,8 @@ def _add_solve(sub: Any) -> None:
     p.add_argument("--seed", type=int, metavar="N", help="random seed (default 0; "
                    "deterministic methods accept and ignore it)")
     p.add_argument("--warm-start", metavar="METHOD", help="exact methods: MIP start from this "
-                   "heuristic's route, or none (default: a short ils, 200 iterations within "
-                   "a tenth of the time limit; from 200 sensors the whole tenth)")
+                   "heuristic's route, or none (default: ils with its defaults, 2000 iterations "
+                   "within a tenth of the time limit; from 200 sensors the whole tenth)")
     p.add_argument("--improve", action="store_const", const=True,
                    help="improve the method's route with local search")
     p.add_argument("--verbose", action="store_true", help="solver log to stderr")

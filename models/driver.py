@@ -65,11 +65,15 @@ from .backend import (
 )
 from .data import FormulationData
 
-#: The warm start of every exact method unless the caller says otherwise (``"none"``): a
-#: short ILS run, :data:`DEFAULT_WARM_ITERATIONS` iterations from Greedy 2's route, given at
-#: most a tenth of the time limit; its time counts in the run.
+#: The warm start of every exact method unless the caller says otherwise (``"none"``): an
+#: ILS run from Greedy 2's route with the ``ils`` method's own defaults (seed 0,
+#: :data:`DEFAULT_WARM_ITERATIONS` iterations), given at most a tenth of the time limit; its
+#: time counts in the run. So an exact run never returns less than ``ils`` alone with its
+#: defaults whenever a tenth of the limit lets those iterations finish (0.6-0.7 s at 107-152
+#: sensors). With 200 iterations, as before, ``highs`` ended pr107-gen3 at 180 s with the
+#: warm start's 1756 (benchmarks/results/exact_scale.md) where ``ils`` alone finds 1877.
 DEFAULT_WARM_START = "default"
-DEFAULT_WARM_ITERATIONS = 200
+DEFAULT_WARM_ITERATIONS = 2000  # = the ``iterations`` default of heuristics.ils.ils
 
 #: From this many sensors up, a time-limited run's default warm start has no iteration cap:
 #: the ILS runs for its whole tenth of the limit. On rd400 and pcb442 (Gen1-3, 600 s,

@@ -215,7 +215,7 @@ def test_default_warm_start_means_never_worse_than_a_heuristic(method, solver):
     r = solve(inst, "tsp", 36_000.0, method, solver=solver, time_limit=1)
     assert r.status is Status.TIME_LIMIT
     assert r.objective >= r.stats.warm_start_objective >= greedy.objective
-    assert r.stats.warm_start.startswith("ils, 200 iterations")
+    assert r.stats.warm_start.startswith("ils, 2000 iterations")
     assert r.stats.route_source is not None
     assert any(n.startswith("route from the ") for n in r.notes)
 
@@ -223,7 +223,7 @@ def test_default_warm_start_means_never_worse_than_a_heuristic(method, solver):
 def test_from_200_sensors_the_default_warm_start_runs_for_its_whole_share():
     """On rd400 and pcb442 (600 s) every exact run ended below what ils alone found in 60 s:
     200 iterations are too few there. From 200 sensors the default start runs for a tenth of
-    the limit; below, and without a limit, it stays at 200 iterations."""
+    the limit; below, and without a limit, it runs ils's own 2000 iterations."""
     import time
 
     from dcr_opt.models.driver import resolve_warm_start
@@ -234,10 +234,35 @@ def test_from_200_sensors_the_default_warm_start_runs_for_its_whole_share():
     assert time.perf_counter() - t0 >= 0.29  # the ils ran to its share of the limit
     assert route is not None and label.startswith("ils, a tenth of the time limit")
     assert resolve_warm_start(big, Problem.TSP, 40_000.0, "default")[1].startswith(
-        "ils, 200 iterations")
+        "ils, 2000 iterations")
     small = generate(199, 10_000, 10_000, seed=3)
     assert resolve_warm_start(small, Problem.TSP, 40_000.0, "default", time_limit=3.0)[1] \
-        .startswith("ils, 200 iterations")
+        .startswith("ils, 2000 iterations")
+
+
+@pytest.mark.parametrize(("problem", "budget"), [("tsp", 28_000.0), ("csp", 36_000.0)])
+def test_the_default_warm_start_is_ils_with_its_own_defaults(problem, budget):
+    """With 200 iterations, as before, ``highs`` ended pr107-gen3 at 180 s with 1756 where
+    ``ils`` alone finds 1877: the default start is now ``ils``'s own defaults (seed 0), so a
+    run never returns less than ``ils`` alone when a tenth of its limit lets them finish.
+    The field is one where 200 iterations end lower than ils's default count."""
+    import inspect
+
+    from dcr_opt.heuristics import ils
+    from dcr_opt.models.driver import DEFAULT_WARM_ITERATIONS, resolve_warm_start
+
+    assert inspect.signature(ils.ils).parameters[
+        "iterations"].default == DEFAULT_WARM_ITERATIONS
+    inst = generate(110, 10_000, 10_000, seed=3, transmission_range=600)
+    alone = solve(inst, problem, budget, "ils", seed=0)
+    assert solve(inst, problem, budget, "ils", seed=0, iterations=200).objective \
+        < alone.objective  # the case tells the two apart
+    route, _ = resolve_warm_start(inst, Problem.parse(problem), budget, "default",
+                                  time_limit=60.0)
+    assert route == list(inst.to_indices(alone.route))
+    # 10 s: its tenth lets the 2000 iterations finish (about 0.6 s at 110 sensors)
+    r = solve(inst, problem, budget, "lazy", solver="highs", time_limit=10)
+    assert r.objective >= alone.objective
 
 
 def test_no_warm_start_is_still_available():
