@@ -6,7 +6,7 @@ Usage::
 
 On 10 random fields of 100-120 sensors (10 km x 10 km, budgets 30-40 km, Tr 0 m on the
 even seeds and 500 m on the odd ones), both problems, ``lazy`` and ``mtz`` on HiGHS and CBC
-with a time limit: the default run (its default warm start, a short ils) next to
+with a time limit: the default run (its default warm start, an ils run) next to
 ``--warm-start none``, and greedy2's own objective. The default run must never return less
 than greedy2. Each run is
 its own process (``dcr-opt solve --json``), as a user would run it, so wall clock includes

@@ -34,7 +34,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         if inst.content_hash() != spec.instance_hash:
             raise DcrError(f"instance {spec.instance} changed since the sweep was planned")
         accepted = get_method(spec.method).options
-        # "none" is said explicitly: an exact method's own default is a short ils warm start.
+        # "none" is said explicitly: an exact method's own default is an ils warm start.
         opts = {k: v for k, v in (("solver", spec.solver),
                                   ("warm_start", spec.warm_start or "none"),
                                   ("seed", spec.seed), ("time_limit", spec.time_limit))
