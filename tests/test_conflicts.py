@@ -21,7 +21,7 @@ from .brute import shortest_tour_lengths
 
 
 def _case(seed: int, open_path: bool) -> tuple[Instance, float]:
-    """Nine random sensors around a central depot (closed) or between two ends (open)."""
+    """Ten random sensors around a central depot (closed) or between two ends (open)."""
     base = generate(10, 1000, 1000, seed=300 + seed, transmission_range=150)
     sensors = [(int(i), *base.xy[j], int(base.packets[j])) for j, i in enumerate(base.ids)
                if j > 0]
