@@ -116,7 +116,7 @@ def test_scip_branches_on_a_fractional_stop_before_an_edge(monkeypatch, grid_cas
             seen.append((set(kinds[:top]), set(kinds)))
             return {"result": SCIP_RESULT.DIDNOTRUN}
 
-        def branchexecps(self, allowaddcons):  # branching on a pseudo solution: SCIP's
+        def branchexecps(self, allowaddcons):  # a pseudo solution: left to SCIP as well
             return {"result": SCIP_RESULT.DIDNOTRUN}
 
     shipped = scip_backend.ScipBackend.set_separation
