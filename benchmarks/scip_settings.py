@@ -18,6 +18,8 @@ in its own child process only:
   script's setting and ``shipped`` had none;
 - ``no-conflicts``: ``lazy`` without its conflict rows (``models.lazy.CONFLICT_ROWS``), as
   before they shipped;
+- ``eager-logic``: ``lazy``'s logical rows ``x[e] <= y[v]`` in SCIP's first LP, as before
+  they were lazy rows (``models.lazy.LAZY_LOGICAL_ROWS``);
 - ``pscost``: SCIP's pseudo-cost branching instead of reliability branching, so no strong
   branching (``branching/pscost/priority`` above every other rule);
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
@@ -43,7 +45,8 @@ GEN3 = ROOT.parent / "shared" / "benchmarks" / "oplib" / "instances" / "gen3"
 CASES = [f"{GEN3 / (name + '-gen3-50.oplib')},-,-,tsp" for name in (
     "kroA100", "lin105", "bier127", "pr136", "rat99", "pr124", "pr107", "pr144", "gr137")] + [
     "@T1,200,200Wh,csp", "@T3,200,200Wh,csp"]
-SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "pscost")  # combined with "+"
+#: Settings, combined with "+".
+SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "pscost")
 
 #: One run in its own process; prints the Result's fields as JSON.
 _RUN = """
@@ -62,6 +65,9 @@ if "pscost" in parts:
 if "no-conflicts" in parts:
     from dcr_opt.models import lazy
     lazy.CONFLICT_ROWS = False
+if "eager-logic" in parts:
+    from dcr_opt.models import lazy
+    lazy.LAZY_LOGICAL_ROWS = False
 if "no-priority" in parts:
     from dcr_opt.models import linear
     linear.branch_priorities = lambda model, columns: []

@@ -41,6 +41,13 @@ STOP_PRIORITY = 10
 #: measure them side by side (``benchmarks/scip_settings.py --settings shipped,no-conflicts``).
 CONFLICT_ROWS = True
 
+#: Mark the logical rows ``x[e] <= y[v]`` (two per edge between stops: 22,090 of pr152's
+#: 22,576 rows) in the local suffix ``lazy_row``: a back end may keep such a row out of its
+#: first LP and add it when an LP solution violates it (:func:`.linear.lazy_rows`; ``scip``
+#: does, the others state every row). A switch so that benchmarks can measure it side by
+#: side (``benchmarks/scip_settings.py --settings shipped,eager-logic``; docs/models.md).
+LAZY_LOGICAL_ROWS = True
+
 
 def _edges(data: FormulationData) -> list[tuple[int, int]]:
     nodes = data.nodes
@@ -72,8 +79,10 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
     -------
     pyomo.environ.ConcreteModel
         With ``x`` (edges), ``y`` (stops), ``z`` (BC-CSP), ``packets``, the empty
-        ``ConstraintList`` ``gsec`` that the cut loop fills and the local suffix
-        ``branch_priority`` (:data:`STOP_PRIORITY` on every ``y``); ``m.dcr`` holds the data.
+        ``ConstraintList`` ``gsec`` that the cut loop fills, the local suffix
+        ``branch_priority`` (:data:`STOP_PRIORITY` on every ``y``) and the local suffix
+        ``lazy_row`` (1 on every logical row, see :data:`LAZY_LOGICAL_ROWS`); ``m.dcr``
+        holds the data.
 
     Notes
     -----
@@ -140,6 +149,10 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
     # a hint for back ends that branch themselves (``linear.branch_priorities``)
     m.branch_priority = pyo.Suffix(direction=pyo.Suffix.LOCAL, datatype=pyo.Suffix.INT)
     m.branch_priority.set_value(m.y, STOP_PRIORITY, expand=True)
+    if LAZY_LOGICAL_ROWS:  # a hint for back ends with lazy rows (``linear.lazy_rows``)
+        m.lazy_row = pyo.Suffix(direction=pyo.Suffix.LOCAL, datatype=pyo.Suffix.INT)
+        m.lazy_row.set_value(m.logical_i, 1, expand=True)
+        m.lazy_row.set_value(m.logical_j, 1, expand=True)
     return m
 
 

@@ -107,6 +107,19 @@ def branch_priorities(model: pyo.ConcreteModel, columns: dict[int, Any]
     return [(columns[id(v)], int(p)) for v, p in suffix.items() if p and id(v) in columns]
 
 
+def lazy_rows(model: pyo.ConcreteModel, rows: list[Any]) -> np.ndarray:
+    """Which of ``rows`` the model's local suffix ``lazy_row`` marks (a boolean mask).
+
+    A formulation's hint for the solvers that take one (``scip``): such a row may stay out
+    of the first LP and join it when an LP solution violates it. It is still a row of the
+    model: every solution a back end accepts must satisfy it.
+    """
+    suffix = model.component("lazy_row")
+    if suffix is None:
+        return np.zeros(len(rows), dtype=bool)
+    return np.array([bool(suffix.get(c)) for c in rows], dtype=bool)
+
+
 def linear(expr: Any) -> tuple[float, list[tuple[float, Any]]]:
     """(constant, [(coefficient, Pyomo variable)]) of a linear expression."""
     repn = generate_standard_repn(expr, compute_values=True)

@@ -19,7 +19,9 @@ a later solve starts from them. The LP relaxation (the driver's ``root_lp_bound`
 same SCIP model solved once with its integer variables continuous. Time limits are wall
 clock (``timing/clocktype`` 2); SCIP runs on one thread whatever ``threads`` says. The
 model's ``branch_priority`` suffix (:func:`.linear.branch_priorities`) becomes SCIP's
-branching priorities.
+branching priorities; a row its ``lazy_row`` suffix marks (:func:`.linear.lazy_rows`) is
+a SCIP constraint outside the first LP (``initial=False, removable=True``),
+which SCIP separates when an LP solution violates it and checks on every solution.
 """
 
 from __future__ import annotations
@@ -90,13 +92,16 @@ class _Translation:
             quicksum(float(c) * columns[j] for j, c in enumerate(self.cost) if c)
             + self.offset, "maximize" if compiled.maximise else "minimize")
         a = compiled.A
+        lazy = linear.lazy_rows(model, compiled.rows)
         # SCIP's own names (x1.., c1..): Pyomo's names cost more than the rest of the
         # translation at 100 sensors
         for i in range(len(compiled.rows)):
             lo, hi = a.indptr[i], a.indptr[i + 1]
             expr = quicksum(float(k) * columns[j]
                             for j, k in zip(a.indices[lo:hi], a.data[lo:hi], strict=True))
-            self.scip.addCons(_bounded(expr, compiled.row_lo[i], compiled.row_up[i]))
+            # a lazy row joins the LP when violated (SCIP still checks and enforces it)
+            self.scip.addCons(_bounded(expr, compiled.row_lo[i], compiled.row_up[i]),
+                              initial=not lazy[i], removable=bool(lazy[i]))
         for var, priority in linear.branch_priorities(model, self.vars):
             self.scip.chgVarBranchPriority(var, priority)
 

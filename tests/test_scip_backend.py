@@ -174,3 +174,50 @@ def test_ctrl_c_during_a_scip_solve_stops_the_process(tmp_path):
     err.seek(0)
     assert proc.returncode == 130, err.read()[-2000:]
     assert "interrupted" in err.read()
+
+
+
+def _scip_lp(model) -> float:
+    from dcr_opt.models.backend import SolverOptions
+    from dcr_opt.models.scip_backend import ScipBackend
+
+    lp, _ = ScipBackend(model, SolverOptions()).solve_lp()
+    return lp
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_the_logical_rows_stay_out_of_scips_first_lp(grid_cases, problem):
+    """``lazy`` marks its logical rows ``x[e] <= y[v]`` (suffix ``lazy_row``); SCIP gets
+    exactly those outside its first LP, and every other row in it."""
+    import pyomo.environ as pyo
+
+    from dcr_opt.models import lazy
+    from dcr_opt.models.backend import SolverOptions
+    from dcr_opt.models.scip_backend import ScipBackend
+
+    inst, budget = grid_cases["n12-s0"]
+    m = lazy.build_model(inst, problem, budget)
+    scip = ScipBackend(m, SolverOptions()).translation.scip
+    outside = [c for c in scip.getConss() if not c.isInitial()]
+    assert len(outside) == 2 * len(m.SE) > 0
+    assert all(c.isRemovable() for c in outside)
+    others = [c for c in m.component_data_objects(pyo.Constraint, active=True)
+              if c.parent_component().local_name not in ("logical_i", "logical_j")]
+    assert len(scip.getConss()) - len(outside) == len(others)
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_scips_lp_relaxation_holds_the_lazy_logical_rows(problem):
+    """SCIP's LP relaxation (the driver's ``root_lp_bound``) with the logical rows outside
+    the first LP is still the LP of every row (cvxpy's statement), on a field where leaving
+    the rows out gives a higher value."""
+    from dcr_opt import generate
+    from dcr_opt.models import lazy
+    from dcr_opt.models.lp_bounds import lazy_lp_bound
+
+    inst, budget = generate(12, 1000, 1000, seed=5, transmission_range=150), 2500.0
+    m = lazy.build_model(inst, problem, budget)
+    assert _scip_lp(m) == pytest.approx(lazy_lp_bound(inst, problem, budget), abs=1e-6)
+    m.logical_i.deactivate()
+    m.logical_j.deactivate()
+    assert _scip_lp(m) > lazy_lp_bound(inst, problem, budget) + 0.05  # the rows bind here
