@@ -20,6 +20,8 @@ in its own child process only:
   before they shipped;
 - ``eager-logic``: ``lazy``'s logical rows ``x[e] <= y[v]`` in SCIP's first LP, as before
   they were lazy rows (``models.lazy.LAZY_LOGICAL_ROWS``);
+- ``no-rounding``: SCIP's randomized rounding and shifting heuristics off (at the root
+  they run after every LP round);
 - ``pscost``: SCIP's pseudo-cost branching instead of reliability branching, so no strong
   branching (``branching/pscost/priority`` above every other rule);
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
@@ -46,7 +48,8 @@ CASES = [f"{GEN3 / (name + '-gen3-50.oplib')},-,-,tsp" for name in (
     "kroA100", "lin105", "bier127", "pr136", "rat99", "pr124", "pr107", "pr144", "gr137")] + [
     "@T1,200,200Wh,csp", "@T3,200,200Wh,csp"]
 #: Settings, combined with "+".
-SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "pscost")
+SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "no-rounding",
+            "pscost")
 
 #: One run in its own process; prints the Result's fields as JSON.
 _RUN = """
@@ -62,6 +65,10 @@ if "gomory-on" in parts:
 if "pscost" in parts:
     scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS,
                                       "branching/pscost/priority": 100000}
+if "no-rounding" in parts:
+    scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS,
+                                      "heuristics/randrounding/freq": -1,
+                                      "heuristics/shifting/freq": -1}
 if "no-conflicts" in parts:
     from dcr_opt.models import lazy
     lazy.CONFLICT_ROWS = False
