@@ -41,11 +41,12 @@ STOP_PRIORITY = 10
 #: measure them side by side (``benchmarks/scip_settings.py --settings shipped,no-conflicts``).
 CONFLICT_ROWS = True
 
-#: Mark the logical rows ``x[e] <= y[v]`` (two per edge between stops: 22,090 of pr152's
-#: 22,576 rows) in the local suffix ``lazy_row``: a back end may keep such a row out of its
-#: first LP and add it when an LP solution violates it (:func:`.linear.lazy_rows`; ``scip``
-#: does, the others state every row). A switch so that benchmarks can measure it side by
-#: side (``benchmarks/scip_settings.py --settings shipped,eager-logic``; docs/models.md).
+#: Mark the logical rows ``x[e] <= y[v]`` (two per edge between stops: 22,090 of
+#: pr152-gen3's 22,576 rows) in the local suffix ``lazy_row``: a back end may keep such a
+#: row out of its first LP and add it when an LP solution violates it
+#: (:func:`.linear.lazy_rows`; ``scip`` does, the others state every row). A switch so that
+#: benchmarks can measure it side by side (``benchmarks/scip_settings.py --settings
+#: shipped,eager-logic``; docs/models.md).
 LAZY_LOGICAL_ROWS = True
 
 

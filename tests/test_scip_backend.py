@@ -176,7 +176,6 @@ def test_ctrl_c_during_a_scip_solve_stops_the_process(tmp_path):
     assert "interrupted" in err.read()
 
 
-
 def _scip_lp(model) -> float:
     from dcr_opt.models.backend import SolverOptions
     from dcr_opt.models.scip_backend import ScipBackend
