@@ -24,6 +24,9 @@ in its own child process only:
   they run after every LP round);
 - ``pscost``: SCIP's pseudo-cost branching instead of reliability branching, so no strong
   branching (``branching/pscost/priority`` above every other rule);
+- ``light-sb``: reliability branching with less strong branching (at most 20 candidates
+  instead of 100, a lookahead of 4 instead of 9, reliable after 2 strong branchings
+  instead of 5: ``branching/relpscost/initcand``, ``maxlookahead``, ``maxreliable``);
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
 
 For each case the settings run two at a time (two processes at once on the 2-core machine),
@@ -49,7 +52,7 @@ CASES = [f"{GEN3 / (name + '-gen3-50.oplib')},-,-,tsp" for name in (
     "@T1,200,200Wh,csp", "@T3,200,200Wh,csp"]
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "no-rounding",
-            "pscost")
+            "pscost", "light-sb")
 
 #: One run in its own process; prints the Result's fields as JSON.
 _RUN = """
@@ -65,6 +68,11 @@ if "gomory-on" in parts:
 if "pscost" in parts:
     scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS,
                                       "branching/pscost/priority": 100000}
+if "light-sb" in parts:
+    scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS,
+                                      "branching/relpscost/initcand": 20,
+                                      "branching/relpscost/maxlookahead": 4,
+                                      "branching/relpscost/maxreliable": 2.0}
 if "no-rounding" in parts:
     scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS,
                                       "heuristics/randrounding/freq": -1,
