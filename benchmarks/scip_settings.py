@@ -50,41 +50,35 @@ GEN3 = ROOT.parent / "shared" / "benchmarks" / "oplib" / "instances" / "gen3"
 CASES = [f"{GEN3 / (name + '-gen3-50.oplib')},-,-,tsp" for name in (
     "kroA100", "lin105", "bier127", "pr136", "rat99", "pr124", "pr107", "pr144", "gr137")] + [
     "@T1,200,200Wh,csp", "@T3,200,200Wh,csp"]
+#: Settings that only add SCIP parameters to ``SEPARATION_PARAMS``.
+SCIP_PARAMS: dict[str, dict[str, float]] = {
+    "pscost": {"branching/pscost/priority": 100000},
+    "light-sb": {"branching/relpscost/initcand": 20, "branching/relpscost/maxlookahead": 4,
+                 "branching/relpscost/maxreliable": 2.0},
+    "no-rounding": {"heuristics/randrounding/freq": -1, "heuristics/shifting/freq": -1},
+}
 #: Settings, combined with "+".
-SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "no-rounding",
-            "pscost", "light-sb")
+SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic",
+            *SCIP_PARAMS)
 
-#: One run in its own process; prints the Result's fields as JSON.
+#: One run in its own process; prints the Result's fields as JSON. The last argument is
+#: the SCIP parameters the setting's parts add (from :data:`SCIP_PARAMS`), as JSON.
 _RUN = """
 import json, sys
 from dcr_opt import solve
 from dcr_opt.energy import budget_distance
-from dcr_opt.models import scip_backend
+from dcr_opt.models import lazy, linear, scip_backend
 from dcr_opt.sources import load_instance
-spec, tr, budget, problem, limit, setting = sys.argv[1:]
+spec, tr, budget, problem, limit, setting, params = sys.argv[1:]
 parts = setting.split("+")
 if "gomory-on" in parts:
     scip_backend.SEPARATION_PARAMS = {}
-if "pscost" in parts:
-    scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS,
-                                      "branching/pscost/priority": 100000}
-if "light-sb" in parts:
-    scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS,
-                                      "branching/relpscost/initcand": 20,
-                                      "branching/relpscost/maxlookahead": 4,
-                                      "branching/relpscost/maxreliable": 2.0}
-if "no-rounding" in parts:
-    scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS,
-                                      "heuristics/randrounding/freq": -1,
-                                      "heuristics/shifting/freq": -1}
+scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS, **json.loads(params)}
 if "no-conflicts" in parts:
-    from dcr_opt.models import lazy
     lazy.CONFLICT_ROWS = False
 if "eager-logic" in parts:
-    from dcr_opt.models import lazy
     lazy.LAZY_LOGICAL_ROWS = False
 if "no-priority" in parts:
-    from dcr_opt.models import linear
     linear.branch_priorities = lambda model, columns: []
 inst = load_instance(spec, tr=None if tr == "-" else float(tr))
 b = float(inst.budget) if budget == "-" else budget_distance(budget, inst.unit)
@@ -104,8 +98,9 @@ def case_label(case: str) -> str:
 
 def run(case: str, limit: float, setting: str) -> dict:
     """One run of ``case`` under ``setting`` in a new process."""
-    out = subprocess.run([sys.executable, "-c", _RUN, *case.split(","), str(limit), setting],
-                         capture_output=True, text=True)
+    params = {k: v for part in setting.split("+") for k, v in SCIP_PARAMS.get(part, {}).items()}
+    out = subprocess.run([sys.executable, "-c", _RUN, *case.split(","), str(limit), setting,
+                          json.dumps(params)], capture_output=True, text=True)
     row = {"case": case_label(case), "setting": setting, "time_limit": limit}
     try:
         row.update(json.loads(out.stdout.strip().splitlines()[-1]))
