@@ -176,12 +176,12 @@ def test_ctrl_c_during_a_scip_solve_stops_the_process(tmp_path):
     assert "interrupted" in err.read()
 
 
-def _scip_lp(model) -> float:
+def _scip(model):
+    """The ``scip`` back end of a built model (its translation made, nothing solved)."""
     from dcr_opt.models.backend import SolverOptions
     from dcr_opt.models.scip_backend import ScipBackend
 
-    lp, _ = ScipBackend(model, SolverOptions()).solve_lp()
-    return lp
+    return ScipBackend(model, SolverOptions())
 
 
 @pytest.mark.parametrize("problem", ["tsp", "csp"])
@@ -191,12 +191,10 @@ def test_the_logical_rows_stay_out_of_scips_first_lp(grid_cases, problem):
     import pyomo.environ as pyo
 
     from dcr_opt.models import lazy
-    from dcr_opt.models.backend import SolverOptions
-    from dcr_opt.models.scip_backend import ScipBackend
 
     inst, budget = grid_cases["n12-s0"]
     m = lazy.build_model(inst, problem, budget)
-    scip = ScipBackend(m, SolverOptions()).translation.scip
+    scip = _scip(m).translation.scip
     outside = [c for c in scip.getConss() if not c.isInitial()]
     assert len(outside) == 2 * len(m.SE) > 0
     assert all(c.isRemovable() for c in outside)
@@ -215,8 +213,9 @@ def test_scips_lp_relaxation_holds_the_lazy_logical_rows(problem):
     from dcr_opt.models.lp_bounds import lazy_lp_bound
 
     inst, budget = generate(12, 1000, 1000, seed=5, transmission_range=150), 2500.0
+    every_row = lazy_lp_bound(inst, problem, budget)
     m = lazy.build_model(inst, problem, budget)
-    assert _scip_lp(m) == pytest.approx(lazy_lp_bound(inst, problem, budget), abs=1e-6)
+    assert _scip(m).solve_lp()[0] == pytest.approx(every_row, abs=1e-6)
     m.logical_i.deactivate()
     m.logical_j.deactivate()
-    assert _scip_lp(m) > lazy_lp_bound(inst, problem, budget) + 0.05  # the rows bind here
+    assert _scip(m).solve_lp()[0] > every_row + 0.05  # the rows bind here
