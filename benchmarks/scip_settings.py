@@ -20,6 +20,9 @@ in its own child process only:
   before they shipped;
 - ``eager-logic``: ``lazy``'s logical rows ``x[e] <= y[v]`` in SCIP's first LP, as before
   they were lazy rows (``models.lazy.LAZY_LOGICAL_ROWS``);
+- ``paths``: ``lazy``'s separation with infeasible-path inequalities when no GSEC is
+  violated (``models.separation.PATH_CUTS``); the results named ``no-paths`` were run while
+  they were on in ``shipped``, and ``no-paths`` turned them off;
 - ``no-rounding``: SCIP's randomized rounding and shifting heuristics off (at the root
   they run after every LP round);
 - ``pscost``: SCIP's pseudo-cost branching instead of reliability branching, so no strong
@@ -58,7 +61,7 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
     "no-rounding": {"heuristics/randrounding/freq": -1, "heuristics/shifting/freq": -1},
 }
 #: Settings, combined with "+".
-SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic",
+SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
             *SCIP_PARAMS)
 
 #: One run in its own process; prints the Result's fields as JSON. The last argument is
@@ -67,7 +70,7 @@ _RUN = """
 import json, sys
 from dcr_opt import solve
 from dcr_opt.energy import budget_distance
-from dcr_opt.models import lazy, linear, scip_backend
+from dcr_opt.models import lazy, linear, scip_backend, separation
 from dcr_opt.sources import load_instance
 spec, tr, budget, problem, limit, setting, params = sys.argv[1:]
 parts = setting.split("+")
@@ -78,6 +81,8 @@ if "no-conflicts" in parts:
     lazy.CONFLICT_ROWS = False
 if "eager-logic" in parts:
     lazy.LAZY_LOGICAL_ROWS = False
+if "paths" in parts:
+    separation.PATH_CUTS = True
 if "no-priority" in parts:
     linear.branch_priorities = lambda model, columns: []
 inst = load_instance(spec, tr=None if tr == "-" else float(tr))

@@ -43,7 +43,7 @@ def builtin(name: str) -> Formulation:
 
     if name == "lazy":
         return Formulation("lazy", lazy.build_model, lazy.set_start, lazy.route_from_values,
-                           add_cut=lazy.add_gsec, separate=separate_lazy)
+                           add_cut=lazy.add_cut, separate=separate_lazy)
     if name == "scf":
         return Formulation("scf", flow.build_scf, flow.set_scf_start, flow.route_from_values)
     if name == "mcf":

@@ -16,7 +16,7 @@ the route is a path, and an edge joining them directly is the empty route.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import networkx as nx
 import numpy as np
@@ -80,10 +80,10 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
     -------
     pyomo.environ.ConcreteModel
         With ``x`` (edges), ``y`` (stops), ``z`` (BC-CSP), ``packets``, the empty
-        ``ConstraintList`` ``gsec`` that the cut loop fills, the local suffix
-        ``branch_priority`` (:data:`STOP_PRIORITY` on every ``y``) and the local suffix
-        ``lazy_row`` (1 on every logical row, see :data:`LAZY_LOGICAL_ROWS`); ``m.dcr``
-        holds the data.
+        ``ConstraintList`` objects ``gsec`` and ``path_cut`` that the cut loop fills, the
+        local suffix ``branch_priority`` (:data:`STOP_PRIORITY` on every ``y``) and the
+        local suffix ``lazy_row`` (1 on every logical row, see :data:`LAZY_LOGICAL_ROWS`);
+        ``m.dcr`` holds the data.
 
     Notes
     -----
@@ -146,6 +146,7 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
     m.conflict = pyo.Constraint(range(len(cliques)), rule=lambda m, c: sum(
         m.y[v] for v in cliques[c]) <= (m.y0 if data.closed else 1))
     m.gsec = pyo.ConstraintList()
+    m.path_cut = pyo.ConstraintList()
     add_objective(m, data)
     # a hint for back ends that branch themselves (``linear.branch_priorities``)
     m.branch_priority = pyo.Suffix(direction=pyo.Suffix.LOCAL, datatype=pyo.Suffix.INT)
@@ -155,6 +156,35 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
         m.lazy_row.set_value(m.logical_i, 1, expand=True)
         m.lazy_row.set_value(m.logical_j, 1, expand=True)
     return m
+
+
+class InfeasiblePath(NamedTuple):
+    """A path of stops, in order, that no route within the budget contains."""
+
+    nodes: tuple[int, ...]
+
+
+def add_cut(m: pyo.ConcreteModel, *key: Any) -> Any:
+    """Add the cut a separation key names (:func:`add_path_cut` for ``(InfeasiblePath,)``,
+    :func:`add_gsec` for ``(S, k)`` and ``(S, j, True)``); return it."""
+    if isinstance(key[0], InfeasiblePath):
+        return add_path_cut(m, key[0].nodes)
+    return add_gsec(m, *key)
+
+
+def add_path_cut(m: pyo.ConcreteModel, path: Sequence[int]) -> Any:
+    """Add the infeasible-path inequality of ``path = (v1, ..., vk)``; return it.
+
+    ``sum x[v_i, v_{i+1}] <= y[v2] + ... + y[v_{k-1}]``, valid when no route within the
+    budget contains the whole path. On a route, the path's edges that it uses form
+    node-disjoint segments; a segment of ``e`` edges visits ``e + 1`` stops of the path, of
+    which only ``v1`` and ``vk`` are not inner stops, and a single segment holding both is
+    the whole path. So the inner stops visited are at least the edges used. Edges fixed to
+    0 are left out of the row.
+    """
+    edges = [(a, b) if (a, b) in m.x else (b, a) for a, b in zip(path[:-1], path[1:], strict=True)]
+    terms = [m.x[e] for e in edges if m.x[e].ub != 0]
+    return m.path_cut.add(sum(terms) <= sum(m.y[v] for v in path[1:-1]))
 
 
 def add_gsec(m: pyo.ConcreteModel, subset: frozenset[int], k: int,

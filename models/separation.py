@@ -9,6 +9,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components, maximum_flow
 
 from .backend import ValueOf
+from .lazy import InfeasiblePath
 
 #: Capacities are scaled to integers for scipy's max-flow (it takes integer capacities);
 #: every cut it suggests is then checked on the exact values, so the scale only decides
@@ -167,9 +168,82 @@ def fractional_cover_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
     return found
 
 
+def fractional_path_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-2,
+                         max_cuts: int = 50, max_steps: int = 20_000
+                         ) -> list[tuple[InfeasiblePath]]:
+    """Violated infeasible-path inequalities ``x(P) <= y(P) - y[v1] - y[vk]``.
+
+    ``P = (v1, ..., vk)`` is a simple path of stops that no route within the budget
+    contains: ``d(s, v1) + len(P) + d(vk, t)`` exceeds the budget (:attr:`.cap`) in both
+    directions, with shortest-path distances from the start and to the end. The left side
+    sums ``P``'s edges, the right side the visits of its inner stops (see
+    :func:`.lazy.add_path_cut` for why every route satisfies it). Found by depth-first
+    search along the support graph's edges between stops from every stop with ``y > eps``:
+    extending a path at its end ``u`` by the edge ``uw`` changes its violation by
+    ``x[uw] - y[u] <= 0`` (the logical rows), so a branch stops when its violation falls to
+    ``eps`` and a path is reported as soon as it is infeasible (every extension of an
+    infeasible path is infeasible and no more violated). The ``max_cuts`` most violated
+    paths (shortest first among equals) are returned, each once, as ``(InfeasiblePath,)``
+    keys for :func:`.lazy.add_cut`.
+
+    Notes
+    -----
+    At most ``max_steps`` path extensions in all (a support graph at an LP vertex has about
+    ``n`` edges, so few are needed); each costs :math:`O(1)`.
+
+    References
+    ----------
+    Infeasible-path (path) inequalities for the orienteering problem: M. Fischetti,
+    J. J. Salazar-Gonzalez and P. Toth, *Solving the orienteering problem through
+    branch-and-cut*, INFORMS Journal on Computing 10 (1998) 133-148.
+    """
+    data = m.dcr
+    y = {v: val(m.y[v]) for v in m.V}
+    adj: dict[int, list[tuple[int, float]]] = {v: [] for v in m.V}
+    for a, b in m.SE:
+        xe = val(m.x[a, b])
+        if xe > eps:
+            adj[a].append((b, xe))
+            adj[b].append((a, xe))
+    d, sp, cap, s, t = data.instance.dist, data.sp, data.cap, data.s, data.t
+    found: dict[tuple[int, ...], float] = {}
+    steps = 0
+    for v1 in sorted((v for v in m.V if y[v] > eps), key=lambda v: (-y[v], v)):
+        stack = [((v1,), 0.0, 0.0)]  # (path, length, violation so far)
+        while stack and steps < max_steps:
+            path, length, viol = stack.pop()
+            u = path[-1]
+            for w, xe in adj[u]:
+                if w in path:
+                    continue
+                steps += 1
+                gain = viol + xe - (y[u] if len(path) > 1 else 0.0)
+                if gain <= eps:
+                    continue
+                ext, long = (*path, w), length + float(d[u, w])
+                if min(sp[s, v1] + long + sp[w, t], sp[s, w] + long + sp[v1, t]) > cap:
+                    key = ext if ext[0] < ext[-1] else ext[::-1]
+                    found[key] = max(found.get(key, 0.0), gain)
+                else:
+                    stack.append((ext, long, gain))
+    best = sorted(found.items(), key=lambda kv: (-kv[1], len(kv[0]), kv[0]))[:max_cuts]
+    return [(InfeasiblePath(p),) for p, _ in best]
+
+
+#: Separate the infeasible-path inequalities (:func:`fractional_path_cuts`) when no GSEC is
+#: violated. Off: on ``scip``, six Gen3 files at 150 s side by side, they moved the bounds
+#: both ways by at most 2% and the proofs by at most 4% (docs/models.md); a switch so that
+#: benchmarks can measure them (``benchmarks/scip_settings.py --settings shipped,paths``).
+PATH_CUTS = False
+
+
 def separate_lazy(m: pyo.ConcreteModel, val: ValueOf) -> list[tuple]:
-    """``lazy``'s fractional separation: GSECs, then (BC-CSP) covering cuts."""
-    return [*fractional_gsecs(m, val), *fractional_cover_cuts(m, val)]
+    """``lazy``'s fractional separation: GSECs and (BC-CSP) covering cuts; when none is
+    violated, infeasible-path inequalities (with :data:`PATH_CUTS`)."""
+    cuts = [*fractional_gsecs(m, val), *fractional_cover_cuts(m, val)]
+    if cuts or not PATH_CUTS:
+        return cuts
+    return fractional_path_cuts(m, val)
 
 
 def _restricted(g: SupportGraph, keep: np.ndarray) -> csr_matrix:
