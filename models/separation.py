@@ -182,9 +182,12 @@ def fractional_path_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-2,
     extending a path at its end ``u`` by the edge ``uw`` changes its violation by
     ``x[uw] - y[u] <= 0`` (the logical rows), so a branch stops when its violation falls to
     ``eps`` and a path is reported as soon as it is infeasible (every extension of an
-    infeasible path is infeasible and no more violated). The ``max_cuts`` most violated
-    paths (shortest first among equals) are returned, each once, as ``(InfeasiblePath,)``
-    keys for :func:`.lazy.add_cut`.
+    infeasible path is infeasible and no more violated). So on values that satisfy the
+    logical rows the most violated path is found (unless ``max_steps`` ends the search);
+    on values that do not (``scip`` keeps those rows out of its first LP), some violated
+    paths may be missed, and every path returned is still violated. The ``max_cuts`` most
+    violated paths (shortest first among equals) are returned, each once, as
+    ``(InfeasiblePath,)`` keys for :func:`.lazy.add_cut`.
 
     Notes
     -----
