@@ -303,11 +303,14 @@ def _fix_by_reduced_cost(run: _Loop) -> None:
 
 
 def _solve_lp(run: _Loop) -> tuple[float | None, ValueOf | None]:
+    limit, began = run.remaining(), time.perf_counter()
     try:
-        lp, values = run.backend.solve_lp(run.remaining())
+        lp, values = run.backend.solve_lp(limit)
     except SolverFailure as exc:
         run.notes.append(f"LP relaxation failed: {exc}")
         return None, None
+    _note_overrun(run, f"an LP relaxation on {run.backend.name}", time.perf_counter() - began,
+                  limit)
     if values is not None and lp is not None:
         check = run.objective_at(values)
         if abs(check - lp) > agree_tol(lp):
@@ -423,11 +426,13 @@ def _checked_mip(run: _Loop, start: bool, patience: float) -> MipOutcome:
 
     for attempt in (1, 2):
         # Interrupt a MIP whose incumbent has a subtour once it ran min_time (doubling).
+        limit, began = run.remaining(), time.perf_counter()
         try:
-            out: MipOutcome = run.backend.solve_mip(run.remaining(), start,
+            out: MipOutcome = run.backend.solve_mip(limit, start,
                                                     stop_when=has_subtour, min_time=patience)
         except SolverFailure as exc:
             return MipOutcome(MipStatus.ERROR, None, None, None, None, [], message=str(exc))
+        _note_overrun(run, f"the {run.backend.name} MIP", time.perf_counter() - began, limit)
         run.stats.mip_solves += 1
         run.stats.nodes += out.nodes or 0
         if out.value is None or out.objective is None:
@@ -443,6 +448,24 @@ def _checked_mip(run: _Loop, start: bool, patience: float) -> MipOutcome:
         run.notes.append(text + "; solved again on a cleared solver")
         run.backend.reset()
     raise AssertionError("unreachable")
+
+
+#: A step that runs past the time limit it was given by more than this (seconds, or this
+#: fraction of the limit if larger) is named in the run's notes.
+OVERRUN_NOTE_S, OVERRUN_NOTE_FRACTION = 1.0, 0.02
+
+
+def _note_overrun(run: _Loop, step: str, took: float, limit: float | None) -> None:
+    """Say so in the notes when ``step`` took longer than its time limit: a solver that does
+    not check its limit in every phase (HiGHS's root node on 80,000 columns, see
+    docs/models.md) overruns it, and the run's time is then not what was asked for."""
+    if limit is None:
+        return
+    over = took - max(limit, 0.0)
+    if over > max(OVERRUN_NOTE_S, OVERRUN_NOTE_FRACTION * max(limit, 0.0)):
+        run.notes.append(f"{step} ran {took:.1f} s against a time limit of "
+                         f"{max(limit, 0.0):.1f} s ({over:.1f} s over): the solver does not "
+                         "check its limit in every step")
 
 
 def _resolve_loop(run: _Loop) -> None:

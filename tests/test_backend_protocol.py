@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+import time
+
 import pytest
 
 from dcr_opt import Status, generate, registry, solve
@@ -132,3 +134,30 @@ def test_a_fixed_variable_is_a_constant_in_rows_and_in_later_cuts(cls):
     assert round(second.objective) == 4, second  # x2 and w no longer both
     assert second.value(m.x[2]) + second.value(m.w) == pytest.approx(1.0)
     assert second.value(m.z) == pytest.approx(0.0) and second.value(m.y) == 1.0
+
+
+class SlowMipBackend(CountingBackend):
+    """HiGHS, but every MIP solve returns 1.5 s after its time limit (as HiGHS's root node
+    did on rd400-gen3: 77 s against a limit of 35 s)."""
+
+    name = "slow-mip"
+
+    def solve_mip(self, time_limit, warm_start, stop_when=None, min_time=0.0):
+        began = time.perf_counter()
+        out = self.inner.solve_mip(time_limit, warm_start, stop_when, min_time)
+        time.sleep(max(0.0, began + time_limit + 1.5 - time.perf_counter()))
+        return out
+
+
+def test_a_solver_that_overruns_its_time_limit_is_named_in_the_notes(monkeypatch):
+    monkeypatch.setitem(registry._SOLVERS, "slow-mip", None)
+    registry._SOLVERS.pop("slow-mip")
+    registry.register_solver("slow-mip", probe=lambda: None,
+                             summary="test back end overrunning its limit")(SlowMipBackend)
+    inst = generate(12, 1000, 1000, seed=1, transmission_range=150)
+    r = solve(inst, "tsp", 1800.0, "lazy", solver="slow-mip", warm_start="none", time_limit=3)
+    assert r.runtime_s > 4.2
+    over = [n for n in r.notes if "the slow-mip MIP ran" in n]
+    assert over and "over): the solver does not check its limit" in over[0], r.notes
+    fine = solve(inst, "tsp", 1800.0, "lazy", solver="highs", warm_start="none", time_limit=3)
+    assert not any("against a time limit" in n for n in fine.notes), fine.notes
