@@ -30,6 +30,10 @@ in its own child process only:
 - ``light-sb``: reliability branching with less strong branching (at most 20 candidates
   instead of 100, a lookahead of 4 instead of 9, reliable after 2 strong branchings
   instead of 5: ``branching/relpscost/initcand``, ``maxlookahead``, ``maxreliable``);
+- ``best-bound``: SCIP's best-bound node selection without plunging
+  (``nodeselection/bfs/stdpriority`` above the default ``estimate`` rule,
+  ``nodeselection/bfs/maxplungedepth`` 0): every node is one with the lowest bound, with
+  no dives after primal solutions;
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
 
 For each case the settings run two at a time (two processes at once on the 2-core machine),
@@ -59,6 +63,8 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
     "light-sb": {"branching/relpscost/initcand": 20, "branching/relpscost/maxlookahead": 4,
                  "branching/relpscost/maxreliable": 2.0},
     "no-rounding": {"heuristics/randrounding/freq": -1, "heuristics/shifting/freq": -1},
+    "best-bound": {"nodeselection/bfs/stdpriority": 1000000,
+                   "nodeselection/bfs/maxplungedepth": 0},
 }
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
