@@ -30,10 +30,11 @@ in its own child process only:
 - ``light-sb``: reliability branching with less strong branching (at most 20 candidates
   instead of 100, a lookahead of 4 instead of 9, reliable after 2 strong branchings
   instead of 5: ``branching/relpscost/initcand``, ``maxlookahead``, ``maxreliable``);
-- ``best-bound``: SCIP's best-bound node selection without plunging
-  (``nodeselection/bfs/stdpriority`` above the default ``estimate`` rule,
-  ``nodeselection/bfs/maxplungedepth`` 0): every node is one with the lowest bound, with
-  no dives after primal solutions;
+- ``estimate-nodes``: SCIP's default node selection (``estimate``, with plunging) instead
+  of the shipped best bound first without plunging
+  (``models.scip_backend.NODE_SELECTION_PARAMS`` empty); the results named ``best-bound``
+  were run when best bound first was this script's setting and ``shipped`` had SCIP's
+  default;
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
 
 For each case the settings run two at a time (two processes at once on the 2-core machine),
@@ -63,12 +64,10 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
     "light-sb": {"branching/relpscost/initcand": 20, "branching/relpscost/maxlookahead": 4,
                  "branching/relpscost/maxreliable": 2.0},
     "no-rounding": {"heuristics/randrounding/freq": -1, "heuristics/shifting/freq": -1},
-    "best-bound": {"nodeselection/bfs/stdpriority": 1000000,
-                   "nodeselection/bfs/maxplungedepth": 0},
 }
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
-            *SCIP_PARAMS)
+            "estimate-nodes", *SCIP_PARAMS)
 
 #: One run in its own process; prints the Result's fields as JSON. The last argument is
 #: the SCIP parameters the setting's parts add (from :data:`SCIP_PARAMS`), as JSON.
@@ -87,6 +86,8 @@ if "no-conflicts" in parts:
     lazy.CONFLICT_ROWS = False
 if "eager-logic" in parts:
     lazy.LAZY_LOGICAL_ROWS = False
+if "estimate-nodes" in parts:
+    scip_backend.NODE_SELECTION_PARAMS = {}
 if "paths" in parts:
     separation.PATH_CUTS = True
 if "no-priority" in parts:

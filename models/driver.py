@@ -464,8 +464,8 @@ def _note_overrun(run: _Loop, step: str, took: float, limit: float | None) -> No
     over = took - max(limit, 0.0)
     if over > max(OVERRUN_NOTE_S, OVERRUN_NOTE_FRACTION * max(limit, 0.0)):
         run.notes.append(f"{step} ran {took:.1f} s against a time limit of "
-                         f"{max(limit, 0.0):.1f} s ({over:.1f} s over): the solver does not "
-                         "check its limit in every step")
+                         f"{max(limit, 0.0):.1f} s ({over:.1f} s over): it did not stop at "
+                         "its limit")
 
 
 def _resolve_loop(run: _Loop) -> None:

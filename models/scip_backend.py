@@ -68,6 +68,15 @@ TAILING_OFF = 1e-3
 #: higher bound (at most 1.5%).
 SEPARATION_PARAMS: dict[str, Any] = {"separating/gomory/freq": -1}
 
+#: SCIP's node selection with in-tree separation: best bound first, no plunging (SCIP's
+#: default, ``estimate``, dives after primal solutions; the warm start's route is usually
+#: already the best one found). Side by side on six Gen3 files at 150 s
+#: (benchmarks/scip_settings.py; docs/models.md has the table) the four open ones ended
+#: with a bound 2.2-5.6% lower; bier127 was proved in 33 s against 59 s, rat99 in 89 s
+#: against 65 s.
+NODE_SELECTION_PARAMS: dict[str, Any] = {"nodeselection/bfs/stdpriority": 1000000,
+                                         "nodeselection/bfs/maxplungedepth": 0}
+
 
 class _Translation:
     """One PySCIPOpt model of the Pyomo model: its variables, rows and objective, read at
@@ -358,7 +367,7 @@ class ScipBackend:
         s = self.translation.scip
         s.setParam("misc/allowstrongdualreds", False)
         s.setParam("misc/allowweakdualreds", False)
-        for key, value in SEPARATION_PARAMS.items():
+        for key, value in {**SEPARATION_PARAMS, **NODE_SELECTION_PARAMS}.items():
             s.setParam(key, value)
         s.includeConshdlr(GsecHandler(self), "dcr_gsec",
                           "separates the formulation's cuts", sepapriority=1000,

@@ -158,6 +158,6 @@ def test_a_solver_that_overruns_its_time_limit_is_named_in_the_notes(monkeypatch
     r = solve(inst, "tsp", 1800.0, "lazy", solver="slow-mip", warm_start="none", time_limit=3)
     assert r.runtime_s > 4.2
     over = [n for n in r.notes if "the slow-mip MIP ran" in n]
-    assert over and "over): the solver does not check its limit" in over[0], r.notes
+    assert over and "over): it did not stop at its limit" in over[0], r.notes
     fine = solve(inst, "tsp", 1800.0, "lazy", solver="highs", warm_start="none", time_limit=3)
     assert not any("against a time limit" in n for n in fine.notes), fine.notes

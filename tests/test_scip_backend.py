@@ -219,3 +219,23 @@ def test_scips_lp_relaxation_holds_the_lazy_logical_rows(problem):
     m.logical_i.deactivate()
     m.logical_j.deactivate()
     assert _scip(m).solve_lp()[0] > every_row + 0.05  # the rows bind here
+
+
+def test_in_tree_separation_searches_best_bound_first(grid_cases):
+    """With the formulation's separation SCIP selects the node with the best bound and does
+    not plunge (``NODE_SELECTION_PARAMS``); without it SCIP's defaults stay."""
+    from dcr_opt.models import lazy
+    from dcr_opt.models.backend import Separation
+
+    inst, budget = grid_cases["n12-s0"]
+    plain = _scip(lazy.build_model(inst, "tsp", budget)).translation.scip
+    assert plain.getParam("nodeselection/bfs/stdpriority") < plain.getParam(
+        "nodeselection/estimate/stdpriority")
+    backend = _scip(lazy.build_model(inst, "tsp", budget))
+    backend.set_separation(Separation(fractional=lambda val: [], integral=lambda val: [],
+                                      violated=lambda val: False, primal=lambda val: False))
+    s = backend.translation.scip
+    assert s.getParam("nodeselection/bfs/stdpriority") > max(
+        s.getParam(f"nodeselection/{rule}/stdpriority")
+        for rule in ("estimate", "hybridestim", "dfs", "restartdfs", "breadthfirst", "uct"))
+    assert s.getParam("nodeselection/bfs/maxplungedepth") == 0
