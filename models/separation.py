@@ -192,7 +192,7 @@ def fractional_path_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-2,
     Notes
     -----
     At most ``max_steps`` path extensions in all (a support graph at an LP vertex has about
-    ``n`` edges, so few are needed); each costs :math:`O(1)`.
+    ``n`` edges, so few are needed); extending a path of ``k`` stops costs :math:`O(k)`.
 
     References
     ----------
@@ -201,14 +201,15 @@ def fractional_path_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-2,
     branch-and-cut*, INFORMS Journal on Computing 10 (1998) 133-148.
     """
     data = m.dcr
-    y = {v: val(m.y[v]) for v in m.V}
-    adj: dict[int, list[tuple[int, float]]] = {v: [] for v in m.V}
-    for a, b in m.SE:
-        xe = val(m.x[a, b])
-        if xe > eps:
-            adj[a].append((b, xe))
-            adj[b].append((a, xe))
     d, sp, cap, s, t = data.instance.dist, data.sp, data.cap, data.s, data.t
+    y = {v: val(m.y[v]) for v in m.V}
+    g = SupportGraph(m, val, eps)
+    adj: dict[int, list[tuple[int, float]]] = {v: [] for v in m.V}
+    for a, b, xe in zip(g.a, g.b, g.x, strict=True):
+        i, j = g.nodes[a], g.nodes[b]
+        if i in adj and j in adj:  # an edge between stops
+            adj[i].append((j, float(xe)))
+            adj[j].append((i, float(xe)))
     found: dict[tuple[int, ...], float] = {}
     steps = 0
     for v1 in sorted((v for v in m.V if y[v] > eps), key=lambda v: (-y[v], v)):
