@@ -182,9 +182,17 @@ def add_path_cut(m: pyo.ConcreteModel, path: Sequence[int]) -> Any:
     the whole path. So the inner stops visited are at least the edges used. Edges fixed to
     0 are left out of the row.
     """
-    edges = [(a, b) if (a, b) in m.x else (b, a) for a, b in zip(path[:-1], path[1:], strict=True)]
+    edges = [_edge(m, a, b) for a, b in zip(path[:-1], path[1:], strict=True)]
     terms = [m.x[e] for e in edges if m.x[e].ub != 0]
     return m.path_cut.add(sum(terms) <= sum(m.y[v] for v in path[1:-1]))
+
+
+def _edge(m: pyo.ConcreteModel, i: int, j: int) -> tuple[int, int]:
+    """The key of the undirected edge ``ij`` in ``m.x``; KeyError if the model has none."""
+    e = (i, j) if (i, j) in m.x else (j, i)
+    if e not in m.x:
+        raise KeyError(f"edge {i}-{j} is not in the model")
+    return e
 
 
 def add_gsec(m: pyo.ConcreteModel, subset: frozenset[int], k: int,
@@ -288,9 +296,7 @@ def set_start(m: pyo.ConcreteModel, route: Sequence[int]) -> None:
     for v in m.y.values():
         v.set_value(0)
     for i, j in zip(route[:-1], route[1:], strict=True):
-        e = (i, j) if (i, j) in m.x else (j, i)
-        if e not in m.x:
-            raise KeyError(f"edge {i}-{j} is not in the model")
+        e = _edge(m, i, j)
         m.x[e].set_value(m.x[e].value + 1, skip_validation=True)
     for v in route[1:-1]:
         m.y[v].set_value(1, skip_validation=True)
