@@ -25,6 +25,8 @@ in its own child process only:
   they were on in ``shipped``, and ``no-paths`` turned them off;
 - ``no-rounding``: SCIP's randomized rounding and shifting heuristics off (at the root
   they run after every LP round);
+- ``no-heuristics``: every primal heuristic of SCIP's off (``_SCIP_HEURISTICS``); the
+  Separation's own LP-rounding route is still offered to SCIP;
 - ``pscost``: SCIP's pseudo-cost branching instead of reliability branching, so no strong
   branching (``branching/pscost/priority`` above every other rule);
 - ``light-sb``: reliability branching with less strong branching (at most 20 candidates
@@ -58,12 +60,23 @@ GEN3 = ROOT.parent / "shared" / "benchmarks" / "oplib" / "instances" / "gen3"
 CASES = [f"{GEN3 / (name + '-gen3-50.oplib')},-,-,tsp" for name in (
     "kroA100", "lin105", "bier127", "pr136", "rat99", "pr124", "pr107", "pr144", "gr137")] + [
     "@T1,200,200Wh,csp", "@T3,200,200Wh,csp"]
+#: SCIP 10's primal heuristics that run by default (``freq`` >= 0), but for ``trysol``,
+#: ``completesol`` and ``reoptsols``, which only pass on solutions found elsewhere.
+_SCIP_HEURISTICS = (
+    "padm", "ofins", "trivialnegation", "trivial", "clique", "locks", "vbounds",
+    "shiftandpropagate", "simplerounding", "randrounding", "zirounding", "rounding",
+    "shifting", "intshifting", "oneopt", "indicator", "adaptivediving", "indicatordiving",
+    "farkasdiving", "feaspump", "conflictdiving", "pscostdiving", "fracdiving", "nlpdiving",
+    "veclendiving", "distributiondiving", "objpscostdiving", "rootsoldiving",
+    "linesearchdiving", "guideddiving", "rens", "alns", "rins", "gins", "crossover", "lpface",
+    "undercover", "subnlp", "mpec", "multistart")
 #: Settings that only add SCIP parameters to ``SEPARATION_PARAMS``.
 SCIP_PARAMS: dict[str, dict[str, float]] = {
     "pscost": {"branching/pscost/priority": 100000},
     "light-sb": {"branching/relpscost/initcand": 20, "branching/relpscost/maxlookahead": 4,
                  "branching/relpscost/maxreliable": 2.0},
     "no-rounding": {"heuristics/randrounding/freq": -1, "heuristics/shifting/freq": -1},
+    "no-heuristics": {f"heuristics/{h}/freq": -1 for h in _SCIP_HEURISTICS},
 }
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
