@@ -121,10 +121,11 @@ def case_label(case: str) -> str:
     return name if budget == "-" else f"{name}@{budget}"
 
 
-def run(case: str, limit: float, setting: str) -> dict:
-    """One run of ``case`` under ``setting`` in a new process."""
+def run(case: str, limit: float, setting: str, program: str = _RUN) -> dict:
+    """One run of ``case`` under ``setting`` in a new process (``program``: the child's
+    script, with the arguments of :data:`_RUN`)."""
     params = {k: v for part in setting.split("+") for k, v in SCIP_PARAMS.get(part, {}).items()}
-    out = subprocess.run([sys.executable, "-c", _RUN, *case.split(","), str(limit), setting,
+    out = subprocess.run([sys.executable, "-c", program, *case.split(","), str(limit), setting,
                           json.dumps(params)], capture_output=True, text=True)
     row = {"case": case_label(case), "setting": setting, "time_limit": limit}
     try:
@@ -134,12 +135,13 @@ def run(case: str, limit: float, setting: str) -> dict:
     return row
 
 
-def compare(cases: list[str], settings: list[str], limit: float) -> list[dict]:
+def compare(cases: list[str], settings: list[str], limit: float,
+            program: str = _RUN) -> list[dict]:
     """Every case under every setting, two runs at a time (a case's settings together)."""
     rows = []
     with ThreadPoolExecutor(2) as pool:
         for case in cases:
-            for row in pool.map(lambda s, c=case: run(c, limit, s), settings):
+            for row in pool.map(lambda s, c=case: run(c, limit, s, program), settings):
                 rows.append(row)
                 print(json.dumps(row), flush=True)
     return rows

@@ -24,6 +24,14 @@ from . import linear
 from .backend import Incumbent, MipOutcome, MipStatus, SolverOptions, ValueOf
 
 
+#: HiGHS options set on every run beside threads, seed and gaps. HiGHS's MIP solver computes
+#: the analytic centre of the LP (an interior-point solve, for its central rounding
+#: heuristic) without checking its time limit: on rd400-gen3's model after 30 rounds of
+#: root cuts a MIP solve with a 35 s limit took 90 s with it and 35.1 s without
+#: (benchmarks/highs_settings.py --overrun; docs/models.md has the measurements).
+MIP_OPTIONS: dict[str, Any] = {"mip_find_analytic_centre": False}
+
+
 def _highs_scheduler() -> None:
     """HiGHS starts one global thread scheduler per process, sized by the first solve's
     ``threads``; a later solve asking for another count fails (status unknown). The first
@@ -70,7 +78,7 @@ class HighsBackend:
                          # Objectives are integer packet counts: any gap below 1 proves
                          # optimality.
                          "mip_abs_gap": 1.0 - 1e-4,
-                         "mip_rel_gap": float(options.mip_gap)}.items():
+                         "mip_rel_gap": float(options.mip_gap), **MIP_OPTIONS}.items():
             h.setOptionValue(key, val)
         compiled = linear.compile_model(model)
         self._columns = list(compiled.columns)

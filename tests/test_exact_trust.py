@@ -330,6 +330,19 @@ def test_highs_threads_can_change_between_runs_in_one_process():
         assert r.status is Status.OPTIMAL and r.objective == opt, (threads, r.notes)
 
 
+def test_highs_mip_skips_the_analytic_centre_that_ignores_its_time_limit():
+    """HiGHS's analytic-centre computation does not check the time limit: on rd400-gen3 a
+    MIP solve with a 35 s limit took 90 s with it (benchmarks/highs_settings.py)."""
+    from dcr_opt.models import lazy
+    from dcr_opt.models.backend import SolverOptions
+    from dcr_opt.models.highs_backend import HighsBackend
+
+    inst = generate(8, 1000, 1000, seed=0, transmission_range=150)
+    backend = HighsBackend(lazy.build_model(inst, "tsp", 1800.0), SolverOptions())
+    value = backend._h.getOptionValue("mip_find_analytic_centre")
+    assert (value[-1] if isinstance(value, tuple) else value) is False
+
+
 def test_a_cvxpy_lp_before_a_highs_run_in_one_process():
     """cvxpy's HiGHS (the LP cross-checks) started HiGHS's scheduler with its own thread
     count, and the next HiGHS run ended with status error (termination unknown)."""
