@@ -23,7 +23,6 @@ import pyomo.environ as pyo
 from . import linear
 from .backend import Incumbent, MipOutcome, MipStatus, SolverOptions, ValueOf
 
-
 #: HiGHS options set on every run beside threads, seed and gaps. HiGHS's MIP solver computes
 #: the analytic centre of the LP (an interior-point solve, for its central rounding
 #: heuristic) without checking its time limit: on rd400-gen3's model after 30 rounds of
