@@ -332,7 +332,7 @@ def test_highs_threads_can_change_between_runs_in_one_process():
 
 def test_highs_mip_skips_the_analytic_centre_that_ignores_its_time_limit():
     """HiGHS's analytic-centre computation does not check the time limit: on rd400-gen3 a
-    MIP solve with a 35 s limit took 90 s with it (benchmarks/highs_settings.py)."""
+    MIP solve with a 35 s limit took 89 s with it (benchmarks/highs_settings.py)."""
     from dcr_opt.models import lazy
     from dcr_opt.models.backend import SolverOptions
     from dcr_opt.models.highs_backend import HighsBackend
