@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
-from scip_settings import CASES, compare
+from scip_settings import CASES, compare, parse_settings
 
 ROOT = Path(__file__).resolve().parents[1]
 RD400 = ROOT.parent / "shared" / "benchmarks" / "oplib" / "instances" / "gen3" / (
@@ -98,10 +98,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.overrun:
         write_rows(overrun(args.overrun_limit), args.out / "highs_overrun.csv")
         return
-    settings = args.settings.split(",")
-    for s in settings:
-        if any(p not in SETTINGS for p in s.split("+")):
-            ap.error(f"unknown setting {s!r}; known: {', '.join(SETTINGS)}")
+    settings = parse_settings(ap, args.settings, SETTINGS)
     rows = compare(args.cases, settings, args.time_limit, program=_RUN)
     write_rows(rows, args.out / f"highs_settings_{'_'.join(settings)}.csv")
 

@@ -147,6 +147,16 @@ def compare(cases: list[str], settings: list[str], limit: float,
     return rows
 
 
+def parse_settings(ap: argparse.ArgumentParser, text: str, known: tuple[str, ...]
+                   ) -> list[str]:
+    """The comma-separated settings of ``text``; an unknown part is ``ap``'s error."""
+    settings = text.split(",")
+    for s in settings:
+        if any(p not in known for p in s.split("+")):
+            ap.error(f"unknown setting {s!r}; known: {', '.join(known)}")
+    return settings
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("cases", nargs="*", default=CASES)
@@ -155,10 +165,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--time-limit", type=float, default=180.0)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
     args = ap.parse_args(argv)
-    settings = args.settings.split(",")
-    for s in settings:
-        if any(p not in SETTINGS for p in s.split("+")):
-            ap.error(f"unknown setting {s!r}; known: {', '.join(SETTINGS)}")
+    settings = parse_settings(ap, args.settings, SETTINGS)
     rows = compare(args.cases, settings, args.time_limit)
     write_rows(rows, args.out / f"scip_settings_{'_'.join(settings)}.csv")
 
