@@ -12,7 +12,8 @@ child process, two at a time, a case's settings together. Settings change what
 
 - ``shipped``: as shipped;
 - ``analytic-centre``: HiGHS computes the analytic centre of the LP in its MIP solves
-  (HiGHS's default; ``models.highs_backend.MIP_OPTIONS`` empty), as before 18 December.
+  (HiGHS's default; ``models.highs_backend.MIP_OPTIONS`` empty), as shipped until the
+  analytic centre was found to ignore the time limit.
 
 Rows go to ``highs_settings_<settings>.csv``. ``--overrun`` builds ``lazy``'s model of
 rd400-gen3, adds 30 rounds of root GSECs on HiGHS's LP, then solves the MIP with a
