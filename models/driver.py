@@ -457,8 +457,9 @@ OVERRUN_NOTE_S, OVERRUN_NOTE_FRACTION = 1.0, 0.02
 
 def _note_overrun(run: _Loop, step: str, took: float, limit: float | None) -> None:
     """Say so in the notes when ``step`` took longer than its time limit: a solver that does
-    not check its limit in every phase (HiGHS's root node on 80,000 columns, see
-    docs/models.md) overruns it, and the run's time is then not what was asked for."""
+    not check its limit in every phase overruns it (HiGHS's analytic centre did, on 80,000
+    columns, until the ``highs`` back end switched it off; see docs/models.md), and the
+    run's time is then not what was asked for."""
     if limit is None:
         return
     over = took - max(limit, 0.0)
