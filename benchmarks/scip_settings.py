@@ -37,6 +37,10 @@ in its own child process only:
   (``models.scip_backend.NODE_SELECTION_PARAMS`` empty); the results named ``best-bound``
   were run when best bound first was this script's setting and ``shipped`` had SCIP's
   default;
+- ``no-dual-reds``: SCIP's dual reductions off (``models.scip_backend.DUAL_REDUCTIONS``),
+  as before 18 December; SCIP's reduced-cost fixing is one of them, so it does not run;
+- ``no-restarts``: no restart of SCIP after its root fixings (``presolving/maxrestarts``
+  0);
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
 
 For each case the settings run two at a time (two processes at once on the 2-core machine),
@@ -77,10 +81,11 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
                  "branching/relpscost/maxreliable": 2.0},
     "no-rounding": {"heuristics/randrounding/freq": -1, "heuristics/shifting/freq": -1},
     "no-heuristics": {f"heuristics/{h}/freq": -1 for h in _SCIP_HEURISTICS},
+    "no-restarts": {"presolving/maxrestarts": 0},
 }
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
-            "estimate-nodes", *SCIP_PARAMS)
+            "estimate-nodes", "no-dual-reds", *SCIP_PARAMS)
 
 #: One run in its own process; prints the Result's fields as JSON. The last argument is
 #: the SCIP parameters the setting's parts add (from :data:`SCIP_PARAMS`), as JSON.
@@ -101,6 +106,8 @@ if "eager-logic" in parts:
     lazy.LAZY_LOGICAL_ROWS = False
 if "estimate-nodes" in parts:
     scip_backend.NODE_SELECTION_PARAMS = {}
+if "no-dual-reds" in parts:
+    scip_backend.DUAL_REDUCTIONS = False
 if "paths" in parts:
     separation.PATH_CUTS = True
 if "no-priority" in parts:

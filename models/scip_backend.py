@@ -12,8 +12,10 @@ the driver's :class:`.Separation`:
 - every candidate solution (``conscheck``: heuristics, the MIP start) with a subtour is
   rejected.
 
-The handler has no constraints of its own, so SCIP's dual reductions are switched off (they
-could otherwise remove routes the handler alone forbids). Cuts are Pyomo rows of the model
+The handler owns one constraint, which locks every variable in both directions (a GSEC
+can be violated by moving any of them either way): SCIP's dual reductions then never fix a
+variable the handler's rows depend on, and its reduced-cost fixing against the incumbent
+(weak dual reductions, which SCIP gates with dual fixing) runs in the tree. Cuts are Pyomo rows of the model
 (the formulation's ``add_cut``); after a solve they are kept as rows of the SCIP problem, so
 a later solve starts from them. The LP relaxation (the driver's ``root_lp_bound``) is the
 same SCIP model solved once with its integer variables continuous. Time limits are wall
@@ -76,6 +78,14 @@ SEPARATION_PARAMS: dict[str, Any] = {"separating/gomory/freq": -1}
 #: against 65 s.
 NODE_SELECTION_PARAMS: dict[str, Any] = {"nodeselection/bfs/stdpriority": 1000000,
                                          "nodeselection/bfs/maxplungedepth": 0}
+
+#: SCIP's dual reductions with in-tree separation. SCIP gates its reduced-cost fixing
+#: (``propagating/redcost``, ``rootredcost``, ``pseudoobj``) with the weak ones, so they
+#: stay on; the handler's constraint locks every variable both ways, which keeps them
+#: valid. ``False`` switches both kinds off, as before 18 December, when the handler had
+#: no constraint and no locks and SCIP fixed nothing by reduced cost
+#: (``benchmarks/scip_settings.py --settings shipped,no-dual-reds``).
+DUAL_REDUCTIONS = True
 
 
 class _Translation:
@@ -287,7 +297,14 @@ class GsecHandler(Conshdlr):
         return {"result": SCIP_RESULT.FEASIBLE if feasible else SCIP_RESULT.INFEASIBLE}
 
     def conslock(self, constraint, locktype, nlockspos, nlocksneg):
-        pass
+        # The handler's one constraint: a GSEC can be violated by moving any variable
+        # either way, so every column is locked in both directions.
+        n = nlockspos + nlocksneg
+        try:
+            for var in self.backend.translation.vars.values():
+                self.model.addVarLocksType(var, locktype, n, n)
+        except ReferenceError:  # SCIP unlocks while the Python model is being freed
+            pass
 
 
 def _transformed_values(m: Model, values: list[tuple[Any, float]]
@@ -365,14 +382,20 @@ class ScipBackend:
         """Separate ``separation``'s cuts in the tree (see :class:`.SeparatingBackend`)."""
         self.separation = separation
         s = self.translation.scip
-        s.setParam("misc/allowstrongdualreds", False)
-        s.setParam("misc/allowweakdualreds", False)
+        if not DUAL_REDUCTIONS:
+            s.setParam("misc/allowstrongdualreds", False)
+            s.setParam("misc/allowweakdualreds", False)
         for key, value in {**SEPARATION_PARAMS, **NODE_SELECTION_PARAMS}.items():
             s.setParam(key, value)
-        s.includeConshdlr(GsecHandler(self), "dcr_gsec",
+        handler = GsecHandler(self)
+        s.includeConshdlr(handler, "dcr_gsec",
                           "separates the formulation's cuts", sepapriority=1000,
                           enfopriority=-1000, chckpriority=-1000, sepafreq=1,
                           needscons=False)
+        # Its one constraint holds the locks (conslock); the callbacks ignore it. SCIP keeps
+        # a borrowed pointer to the Python object, so the back end keeps the object.
+        self._locks = s.createCons(handler, "dcr_gsec_locks", initial=False)
+        s.addPyCons(self._locks)
 
     def _to_problem_stage(self) -> None:
         """Back to SCIP's problem stage (changes need it), keeping the tree's cuts as rows."""
@@ -404,7 +427,8 @@ class ScipBackend:
         self._to_problem_stage()
 
     def reduced_costs(self) -> ValueOf | None:
-        """Not available: SCIP fixes by reduced cost itself, inside the tree."""
+        """Not read: SCIP fixes by reduced cost itself, inside the tree (its redcost
+        propagators, which :data:`DUAL_REDUCTIONS` keeps on)."""
         return None
 
     def solve_lp(self, time_limit: float | None = None

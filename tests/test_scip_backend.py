@@ -239,3 +239,67 @@ def test_in_tree_separation_searches_best_bound_first(grid_cases):
         s.getParam(f"nodeselection/{rule}/stdpriority")
         for rule in ("estimate", "hybridestim", "dfs", "restartdfs", "breadthfirst", "uct"))
     assert s.getParam("nodeselection/bfs/maxplungedepth") == 0
+
+
+def _propagator_calls(backend, name, path):
+    """How often SCIP ran propagator ``name`` in ``backend``'s last solve (its statistics)."""
+    backend.translation.scip.writeStatistics(str(path))
+    text = path.read_text()
+    table = text[text.index("Propagators"):text.index("Propagator Timings")]
+    line = next(ln for ln in table.splitlines() if ln.split(":")[0].strip() == name)
+    return int(line.split(":")[1].split()[0])
+
+
+def test_the_handlers_constraint_locks_every_variable_both_ways(grid_cases):
+    """With in-tree separation the handler owns one constraint whose locks cover every
+    column in both directions (a GSEC can be violated by moving any of them either way),
+    so SCIP's dual reductions stay valid."""
+    from pyscipopt import SCIP_PARAMSETTING
+
+    from dcr_opt.models import lazy
+    from dcr_opt.models.backend import Separation
+
+    inst, budget = grid_cases["n12-s0"]
+    m = lazy.build_model(inst, "csp", budget)
+
+    def locks(separating):
+        backend = _scip(m)
+        if separating:
+            backend.set_separation(Separation(fractional=lambda val: [],
+                                              integral=lambda val: [],
+                                              violated=lambda val: False))
+        s = backend.translation.scip
+        s.setPresolve(SCIP_PARAMSETTING.OFF)
+        s.presolve()  # transformed: SCIP counts locks there
+        return s, [(v.getNLocksDown(), v.getNLocksUp())
+                   for v in backend.translation.vars.values()]
+
+    _, plain = locks(False)
+    s, separating = locks(True)
+    # SCIP calls conslock for the original and the transformed constraint: more locks,
+    # in both directions, on every column
+    assert len(separating) == len(plain) > 0
+    assert all(d > pd and u > pu for (d, u), (pd, pu) in zip(separating, plain, strict=True))
+    assert s.getParam("misc/allowweakdualreds") and s.getParam("misc/allowstrongdualreds")
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_scip_fixes_by_reduced_cost_in_the_tree(monkeypatch, tmp_path, grid_cases, optimum,
+                                                problem):
+    """SCIP gates its reduced-cost propagators with its weak dual reductions; until 18
+    December the back end switched those off, so SCIP never fixed by reduced cost although
+    the back end said it did. They run now, and the proof is still the brute-force one."""
+    from dcr_opt.models import scip_backend
+
+    calls = {}
+    real = scip_backend.ScipBackend._outcome
+
+    def outcome(self):
+        calls["redcost"] = _propagator_calls(self, "redcost", tmp_path / "stats.txt")
+        return real(self)
+
+    monkeypatch.setattr(scip_backend.ScipBackend, "_outcome", outcome)
+    inst, budget = grid_cases["n12-s0"]
+    r = solve(inst, problem, budget, "lazy", solver="scip")
+    assert r.status is Status.OPTIMAL and r.objective == optimum(inst, problem, budget)
+    assert calls["redcost"] > 0
