@@ -235,6 +235,18 @@ def _edge_ends(m: pyo.ConcreteModel) -> np.ndarray:
     return ends
 
 
+def edge_values(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float]
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """``(ends, x)``: ``m.E`` as an ``(|E|, 2)`` array and ``val`` of each edge's ``x``, in
+    ``m.E``'s order. The edges' variables are kept on the model (``m.edge_vars``): a
+    separation round reads every edge, and Pyomo's indexing costs more than the values."""
+    ends = _edge_ends(m)
+    xs = getattr(m, "edge_vars", None)
+    if xs is None:
+        xs = m.edge_vars = [m.x[e] for e in m.edge_list]
+    return ends, np.fromiter((val(v) for v in xs), dtype=float, count=len(xs))
+
+
 def support_graph(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float],
                   eps: float = 1e-6) -> nx.Graph:
     """Graph of the edges with ``x[e] > eps``, capacity ``x[e]``."""
@@ -257,9 +269,10 @@ def route_from_values(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float]
     data: FormulationData = m.dcr
     g = nx.MultiGraph()
     g.add_nodes_from(data.nodes)
-    for e in m.E:
-        for _ in range(int(round(val(m.x[e])))):
-            g.add_edge(*e)
+    ends, x = edge_values(m, val)
+    for i in np.flatnonzero(x > 0.5):
+        for _ in range(int(round(x[i]))):
+            g.add_edge(int(ends[i, 0]), int(ends[i, 1]))
     subtours = [sorted(c) for c in nx.connected_components(g)
                 if data.s not in c and len(c) > 1]
     route = _walk(g, data)

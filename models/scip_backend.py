@@ -14,8 +14,9 @@ the driver's :class:`.Separation`:
 
 The handler owns one constraint, which locks every variable in both directions (a GSEC
 can be violated by moving any of them either way): SCIP's dual reductions then never fix a
-variable the handler's rows depend on, and its reduced-cost fixing against the incumbent
-(weak dual reductions, which SCIP gates with dual fixing) runs in the tree. Cuts are Pyomo rows of the model
+variable the handler's rows depend on, and SCIP's reduced-cost fixing against the
+incumbent (which SCIP counts among the weak dual reductions) runs in the tree. Cuts are
+Pyomo rows of the model
 (the formulation's ``add_cut``); after a solve they are kept as rows of the SCIP problem, so
 a later solve starts from them. The LP relaxation (the driver's ``root_lp_bound``) is the
 same SCIP model solved once with its integer variables continuous. Time limits are wall

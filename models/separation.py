@@ -9,7 +9,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components, maximum_flow
 
 from .backend import ValueOf
-from .lazy import InfeasiblePath
+from .lazy import InfeasiblePath, edge_values
 
 #: Capacities are scaled to integers for scipy's max-flow (it takes integer capacities);
 #: every cut it suggests is then checked on the exact values, so the scale only decides
@@ -24,10 +24,13 @@ class SupportGraph:
         data = m.dcr
         self.nodes = list(data.nodes)
         pos = {v: i for i, v in enumerate(self.nodes)}
-        edges = [(pos[a], pos[b], x) for (a, b) in m.E if (x := val(m.x[a, b])) > eps]
-        self.a = np.array([e[0] for e in edges], dtype=np.int64)
-        self.b = np.array([e[1] for e in edges], dtype=np.int64)
-        self.x = np.array([e[2] for e in edges], dtype=float)
+        ends, x = edge_values(m, val)
+        keep = x > eps
+        index = np.full(max(self.nodes) + 1, -1, dtype=np.int64)
+        index[self.nodes] = np.arange(len(self.nodes))
+        self.a = index[ends[keep, 0]]
+        self.b = index[ends[keep, 1]]
+        self.x = x[keep]
         self.pos = pos
 
     def matrix(self, weights: np.ndarray, dtype: type) -> csr_matrix:
