@@ -15,16 +15,17 @@ the driver's :class:`.Separation`:
 The handler owns one constraint, which locks every variable in both directions (a GSEC
 can be violated by moving any of them either way): SCIP's dual reductions then never fix a
 variable the handler's rows depend on, and SCIP's reduced-cost fixing against the
-incumbent (which SCIP counts among the weak dual reductions) runs in the tree. Cuts are
-Pyomo rows of the model
-(the formulation's ``add_cut``); after a solve they are kept as rows of the SCIP problem, so
-a later solve starts from them. The LP relaxation (the driver's ``root_lp_bound``) is the
-same SCIP model solved once with its integer variables continuous. Time limits are wall
-clock (``timing/clocktype`` 2); SCIP runs on one thread whatever ``threads`` says. The
-model's ``branch_priority`` suffix (:func:`.linear.branch_priorities`) becomes SCIP's
-branching priorities; a row its ``lazy_row`` suffix marks (:func:`.linear.lazy_rows`) is
-a SCIP constraint outside the first LP (``initial=False, removable=True``),
-which SCIP separates when an LP solution violates it and checks on every solution.
+incumbent (which SCIP counts among the weak dual reductions) runs in the tree.
+
+Cuts are Pyomo rows of the model (the formulation's ``add_cut``); after a solve they are
+kept as rows of the SCIP problem, so a later solve starts from them. The LP relaxation (the
+driver's ``root_lp_bound``) is the same SCIP model solved once with its integer variables
+continuous. Time limits are wall clock (``timing/clocktype`` 2); SCIP runs on one thread
+whatever ``threads`` says. The model's ``branch_priority`` suffix
+(:func:`.linear.branch_priorities`) becomes SCIP's branching priorities; a row its
+``lazy_row`` suffix marks (:func:`.linear.lazy_rows`) is a SCIP constraint outside the
+first LP (``initial=False, removable=True``), which SCIP separates when an LP solution
+violates it and checks on every solution.
 """
 
 from __future__ import annotations
