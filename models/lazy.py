@@ -227,10 +227,13 @@ def _unfixed(m: pyo.ConcreteModel, mask: np.ndarray) -> list[tuple[int, int]]:
 
 
 def _edge_ends(m: pyo.ConcreteModel) -> np.ndarray:
-    """``m.E`` as an ``(|E|, 2)`` array (kept on the model with the list ``m.edge_list``)."""
+    """``m.E`` as an ``(|E|, 2)`` array, kept on the model with the list ``m.edge_list``
+    and the edges' variables in that order, ``m.edge_vars`` (a separation round reads every
+    edge, and Pyomo's indexing costs more than the values)."""
     ends = getattr(m, "edge_ends", None)
     if ends is None:
         m.edge_list = list(m.E)
+        m.edge_vars = [m.x[e] for e in m.edge_list]
         ends = m.edge_ends = np.array(m.edge_list, dtype=np.int64).reshape(-1, 2)
     return ends
 
@@ -238,25 +241,10 @@ def _edge_ends(m: pyo.ConcreteModel) -> np.ndarray:
 def edge_values(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float]
                 ) -> tuple[np.ndarray, np.ndarray]:
     """``(ends, x)``: ``m.E`` as an ``(|E|, 2)`` array and ``val`` of each edge's ``x``, in
-    ``m.E``'s order. The edges' variables are kept on the model (``m.edge_vars``): a
-    separation round reads every edge, and Pyomo's indexing costs more than the values."""
+    ``m.E``'s order."""
     ends = _edge_ends(m)
-    xs = getattr(m, "edge_vars", None)
-    if xs is None:
-        xs = m.edge_vars = [m.x[e] for e in m.edge_list]
+    xs = m.edge_vars
     return ends, np.fromiter((val(v) for v in xs), dtype=float, count=len(xs))
-
-
-def support_graph(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float],
-                  eps: float = 1e-6) -> nx.Graph:
-    """Graph of the edges with ``x[e] > eps``, capacity ``x[e]``."""
-    g = nx.Graph()
-    g.add_nodes_from(m.dcr.nodes)
-    for e in m.E:
-        v = val(m.x[e])
-        if v > eps:
-            g.add_edge(e[0], e[1], capacity=v)
-    return g
 
 
 def route_from_values(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float]
