@@ -63,7 +63,7 @@ def register_exact(name: str, formulation: Callable[[], Formulation], summary: s
 
     def prepare(options: dict[str, Any]) -> None:
         """Off the clock: import Pyomo, the driver and the solver's back end, compile the
-        warm start's kernels and (cut loop) the repair's."""
+        warm start's kernels and (cut loop) the repair's and the min-cut separation's."""
         from dcr_opt.errors import DcrError
         from dcr_opt.registry import get_method, get_solver
 
@@ -84,7 +84,10 @@ def register_exact(name: str, formulation: Callable[[], Formulation], summary: s
         if form.add_cut is not None:
             from dcr_opt.heuristics.ils import warm_up
 
+            from .min_cut import warm_up as warm_up_cuts
+
             warm_up()
+            warm_up_cuts()
 
     run.__name__ = f"solve_{name.replace('-', '_')}"
     run.__doc__ = f"Exact method {name!r}: see :func:`dcr_opt.models.driver.solve_exact`."

@@ -6,15 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pyomo.environ as pyo
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order, connected_components, maximum_flow
+from scipy.sparse.csgraph import connected_components
 
 from .backend import ValueOf
 from .lazy import InfeasiblePath, edge_values
-
-#: Capacities are scaled to integers for scipy's max-flow (it takes integer capacities);
-#: every cut it suggests is then checked on the exact values, so the scale only decides
-#: which sets are tried, never whether a cut is violated.
-FLOW_SCALE = 1e6
+from .min_cut import arc_lists, min_cut
 
 
 class SupportGraph:
@@ -33,28 +29,29 @@ class SupportGraph:
         self.x = x[keep]
         self.pos = pos
 
-    def matrix(self, weights: np.ndarray, dtype: type) -> csr_matrix:
-        n = len(self.nodes)
-        rows = np.concatenate([self.a, self.b])
-        cols = np.concatenate([self.b, self.a])
-        return csr_matrix((np.concatenate([weights, weights]).astype(dtype), (rows, cols)),
-                          shape=(n, n))
-
     def cut_value(self, inside: np.ndarray) -> float:
         """``x(delta(S))`` for the boolean node mask ``inside``."""
         return float(self.x[inside[self.a] != inside[self.b]].sum())
 
 
-def _sink_side(caps: csr_matrix, source: int, sink: int) -> np.ndarray:
-    """Boolean mask of the sink side of a minimum ``source``-``sink`` cut."""
-    flow = maximum_flow(caps, source, sink, method="dinic").flow
-    residual = (caps - flow).tocsr()
-    residual.data[residual.data < 0] = 0
-    residual.eliminate_zeros()
-    reach = breadth_first_order(residual, source, directed=True, return_predecessors=False)
-    mask = np.ones(caps.shape[0], dtype=bool)
-    mask[reach] = False
-    return mask
+class _Flows:
+    """Minimum cuts of a support graph between its start (with the end merged into it)
+    and a set of nodes, on the exact values ``x`` (:mod:`.min_cut`)."""
+
+    def __init__(self, g: SupportGraph, s: int, t: int) -> None:
+        a, b = g.a.copy(), g.b.copy()
+        a[a == t], b[b == t] = s, s  # the end merged into the start; s-t edges dropped
+        keep = a != b
+        self.x = g.x[keep]
+        self.ptr, self.out, self.head = arc_lists(len(g.nodes), a[keep], b[keep])
+        self.s = int(s)
+
+    def sink_side(self, sink: np.ndarray, need: float) -> np.ndarray | None:
+        """The sink side of a minimum cut from the start to the nodes ``sink`` (a mask),
+        or ``None`` when every such cut has at least ``need``."""
+        flow, reached = min_cut(self.ptr, self.out, self.head, self.x, self.s, sink,
+                                float(need))
+        return None if flow >= need else ~reached
 
 
 def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
@@ -71,9 +68,10 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
 
     Notes
     -----
-    One max-flow (Dinic, scipy) per stop on the support graph, whose edges are few
-    (about ``n`` at an LP vertex): :math:`O(n)` flows of :math:`O(n^2 \\sqrt{n})` each at
-    worst, usually far less.
+    One max-flow (:func:`.min_cut.min_cut`, compiled) per stop on the support graph,
+    whose edges are few (about ``n`` at an LP vertex): :math:`O(n)` flows of
+    :math:`O(n m^2)` each at worst, usually a few dozen breadth-first searches; a flow
+    stops as soon as it reaches ``2 y[k] - eps``.
     """
     data = m.dcr
     g = SupportGraph(m, val)
@@ -89,10 +87,8 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
     found = _component_cuts(g, ys, label, s, t, max_cuts)
     if found:
         return found
-    caps = g.matrix(np.maximum(1, np.round(g.x * FLOW_SCALE)), np.int32)
-    if not data.closed:  # merge the end into the start
-        caps = caps + csr_matrix((np.array([2 ** 30, 2 ** 30], dtype=np.int32),
-                                  ([s, t], [t, s])), shape=caps.shape)
+    flows = _Flows(g, s, t)
+    sink = np.zeros(len(g.nodes), dtype=bool)
     seen: set[frozenset[int]] = set()
     for yk, k in ys:
         if len(found) >= max_cuts:
@@ -100,8 +96,12 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
         kp = g.pos[k]
         if not (np.any(g.a == kp) or np.any(g.b == kp)):
             continue
-        side = _sink_side(caps, s, kp) & inner
-        side &= label == label[kp]  # k's component of the sink side: a sparser row
+        sink[kp] = True
+        side = flows.sink_side(sink, 2 * yk - eps)
+        sink[kp] = False
+        if side is None:
+            continue
+        side &= inner & (label == label[kp])  # k's component of the sink side: a sparser row
         if g.cut_value(side) < 2 * yk - eps:
             subset = frozenset(g.nodes[i] for i in np.flatnonzero(side))
             if subset not in seen:
@@ -144,25 +144,20 @@ def fractional_cover_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
     g = SupportGraph(m, val)
     n = len(g.nodes)
     s, t = g.pos[data.s], g.pos[data.t]
-    base = g.matrix(np.maximum(1, np.round(g.x * FLOW_SCALE)), np.int32).tocoo()
-    rows, cols, caps = [base.row], [base.col], [base.data]
-    if not data.closed:  # merge the end into the start
-        rows.append(np.array([s, t])), cols.append(np.array([t, s]))
-        caps.append(np.array([2 ** 30, 2 ** 30], dtype=np.int32))
-    inner = np.ones(n + 1, dtype=bool)
-    inner[[s, t, n]] = False
+    flows = _Flows(g, s, t)
+    inner = np.ones(n, dtype=bool)
+    inner[[s, t]] = False
     found: list[tuple[frozenset[int], int, bool]] = []
     seen: set[frozenset[int]] = set()
     for _, zj, j in cands:
         if len(found) >= max_cuts:
             break
-        members = np.array([g.pos[k] for k in data.cover[j]], dtype=np.int64)
-        sink = np.full(members.size, n, dtype=np.int64)
-        big = np.full(members.size, 2 ** 30, dtype=np.int32)
-        mat = csr_matrix((np.concatenate([*caps, big, big]),
-                          (np.concatenate([*rows, members, sink]),
-                           np.concatenate([*cols, sink, members]))), shape=(n + 1, n + 1))
-        side = (_sink_side(mat, s, n) & inner)[:n]
+        sink = np.zeros(n, dtype=bool)
+        sink[[g.pos[k] for k in data.cover[j]]] = True
+        side = flows.sink_side(sink, 2 * zj - eps)
+        if side is None:
+            continue
+        side &= inner
         if g.cut_value(side) < 2 * zj - eps:
             subset = frozenset(g.nodes[i] for i in np.flatnonzero(side))
             if subset not in seen:
