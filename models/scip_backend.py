@@ -115,10 +115,12 @@ class _Translation:
         compiled = linear.compile_model(model)
         self.vars: dict[int, Any] = {}
         self.pyomo_vars: list[Any] = []
+        self.columns: list[Any] = []  # the SCIP columns, in pyomo_vars' order
+        self.index: dict[int, int] = {}  # id of a Pyomo variable -> its position there
         self.types: list[str] = []
         for j, v in enumerate(compiled.columns):
             self.add_var(v, compiled.lb[j], compiled.ub[j])
-        columns = [self.vars[id(v)] for v in compiled.columns]
+        columns = self.columns
         self.offset, self.cost = compiled.offset, compiled.cost
         self.scip.setObjective(
             quicksum(float(c) * columns[j] for j, c in enumerate(self.cost) if c)
@@ -144,7 +146,9 @@ class _Translation:
                                lb=lb if math.isfinite(lb) else None,
                                ub=ub if math.isfinite(ub) else None)
         self.vars[id(v)] = var
+        self.index[id(v)] = len(self.pyomo_vars)
         self.pyomo_vars.append(v)
+        self.columns.append(var)
         self.types.append(vtype)
         return var
 
@@ -189,13 +193,14 @@ class _Translation:
         """A ValueOf of a SCIP solution (``None``: the current LP or pseudo solution); a
         variable with no column is a fixed one (its value) or in no row (0)."""
         get = self.scip.getSolVal
-        vals = {id(v): get(sol, self.vars[id(v)]) for v in self.pyomo_vars}
+        vals = [get(sol, var) for var in self.columns]  # a separation round reads them all
+        index = self.index
 
         def value(v: Any) -> float:
-            x = vals.get(id(v))
-            if x is None:
+            j = index.get(id(v))
+            if j is None:
                 return linear.without_column(v)
-            return float(x)
+            return float(vals[j])
 
         return value
 
