@@ -82,6 +82,11 @@ DEFAULT_WARM_ITERATIONS = 2000  # = the ``iterations`` default of heuristics.ils
 #: found in 60 s; with the whole tenth (benchmarks/results/large/) all six are above EA4OP.
 DEFAULT_WARM_UNCAPPED_FROM = 200
 
+#: The in-tree primal heuristic repairs each LP rounding once (the repair is
+#: deterministic, so a rounding tried before gives no new route); it forgets them all
+#: after this many.
+PRIMAL_MEMORY = 10_000
+
 #: A bound or objective may be off by this much (relative, at least this absolute) and
 #: still be read as agreeing: the solvers' feasibility tolerances, nothing more.
 AGREE_TOL = 1e-6
@@ -373,8 +378,16 @@ def _separation(run: _Loop) -> Separation:
         run.stats.cuts += len(cuts)
         return [form.add_cut(m, *cut) for cut in cuts]
 
+    tried: set[tuple[int, ...]] = set()  # LP roundings already repaired (deterministic)
+
     def primal(val: ValueOf) -> bool:
-        route = _repair(run.instance, run.problem, run.budget, _lp_route(run, val))
+        start = _lp_route(run, val)
+        if start is None or tuple(start) in tried:
+            return False
+        if len(tried) >= PRIMAL_MEMORY:
+            tried.clear()
+        tried.add(tuple(start))
+        route = _repair(run.instance, run.problem, run.budget, start)
         if not run.best.offer(route, "LP rounding, repaired"):
             return False
         form.set_start(m, route)

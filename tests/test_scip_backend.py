@@ -59,6 +59,36 @@ def test_the_primal_heuristic_offers_only_validated_better_routes(grid_cases, op
     assert r.objective >= start.objective
 
 
+def test_the_primal_heuristic_repairs_each_lp_rounding_once(monkeypatch):
+    """The repair is deterministic: a rounding seen before is not repaired again (on this
+    instance the separation rounds meet the same rounding several times: 10 roundings, 5
+    of them new, when this test was written)."""
+    import dcr_opt.models.driver as driver
+    from dcr_opt import generate
+
+    rounded, repaired = [], []
+    real_round, real_repair = driver._lp_route, driver._repair
+
+    def lp_route(run, val):
+        route = real_round(run, val)
+        rounded.append(None if route is None else tuple(route))
+        return route
+
+    def repair(instance, problem, budget, route):
+        repaired.append(None if route is None else tuple(route))
+        return real_repair(instance, problem, budget, route)
+
+    monkeypatch.setattr(driver, "_lp_route", lp_route)
+    monkeypatch.setattr(driver, "_repair", repair)
+    r = solve(generate(20, 1000, 1000, seed=1), "tsp", 2500, "lazy", solver="scip",
+              warm_start="none")
+    assert r.status is Status.OPTIMAL
+    seen = [t for t in rounded if t is not None]
+    assert len(seen) > len(set(seen))  # roundings repeat ...
+    from_rounding = [t for t in repaired if t in set(seen)]
+    assert from_rounding and len(from_rounding) == len(set(from_rounding))  # ... repairs not
+
+
 def test_a_route_that_scip_has_fixed_out_is_not_offered(monkeypatch, grid_cases):
     """kroB150-gen2: the LP-rounding route used an edge SCIP had fixed to 0, setSolVal
     failed ("error in input data") and the run ended at 168 s of 300 with 0 nodes. Such a
