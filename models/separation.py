@@ -126,8 +126,8 @@ def fractional_cover_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
 
     Notes
     -----
-    One max-flow per candidate sensor on the support graph plus one sink, as in
-    :func:`fractional_gsecs`.
+    One max-flow per candidate sensor on the support graph, to the stops of ``C(j)`` as
+    one sink (:func:`.min_cut.min_cut`), as in :func:`fractional_gsecs`.
     """
     data = m.dcr
     if not data.csp or not hasattr(m, "z"):
