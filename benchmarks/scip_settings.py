@@ -43,6 +43,9 @@ in its own child process only:
   0);
 - ``no-cutset-branching``: no branching on cut sets, only SCIP's variable branching
   (``models.cutset_branching.CUTSET_BRANCHING``), as before 18 December;
+- ``no-probing``: SCIP's probing presolver off (``propagating/probing/maxprerounds`` 0);
+- ``no-prop-conflicts``: no conflict analysis of propagation conflicts
+  (``conflict/useprop`` false);
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
 
 For each case the settings run two at a time (two processes at once on the 2-core machine),
@@ -84,6 +87,8 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
     "no-rounding": {"heuristics/randrounding/freq": -1, "heuristics/shifting/freq": -1},
     "no-heuristics": {f"heuristics/{h}/freq": -1 for h in _SCIP_HEURISTICS},
     "no-restarts": {"presolving/maxrestarts": 0},
+    "no-probing": {"propagating/probing/maxprerounds": 0},
+    "no-prop-conflicts": {"conflict/useprop": False},
 }
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
