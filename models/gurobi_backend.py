@@ -68,10 +68,10 @@ class GurobiBackend:
         except gp.GurobiError as exc:
             raise SolverUnavailableError(f"solver 'gurobi' is not available: {exc}") from None
         self.gm = gp.Model(env=self.env)
-        self.vars: dict[int, Any] = {}
-        self.pyomo_vars: list[Any] = []
+        self.columns = linear.Columns()  # the Pyomo variable of each Gurobi column
+        self.gvars: list[Any] = []  # the Gurobi columns, in columns' order
         self._load(linear.compile_model(model))
-        for var, priority in linear.branch_priorities(model, lambda v: self.vars.get(id(v))):
+        for var, priority in linear.branch_priorities(model, self._column):
             var.BranchPriority = priority
         p = self.gm.Params
         p.MIPGapAbs, p.MIPGap = 1.0 - 1e-4, float(options.mip_gap)  # integer objectives
@@ -90,8 +90,8 @@ class GurobiBackend:
                        vtype=np.where(binary, GRB.BINARY, np.where(
                            compiled.integer, GRB.INTEGER, GRB.CONTINUOUS)))
         for v, g in zip(compiled.columns, x.tolist(), strict=True):
-            self.vars[id(v)] = g
-            self.pyomo_vars.append(v)
+            self.columns.add(v)
+            self.gvars.append(g)
         gm.setObjective(compiled.cost @ x + compiled.offset,
                         GRB.MAXIMIZE if compiled.maximise else GRB.MINIMIZE)
         lo, up = compiled.row_lo, compiled.row_up
@@ -101,14 +101,19 @@ class GurobiBackend:
             if rows.any():
                 gm.addMConstr(compiled.A[rows], x, sense, rhs[rows])
 
+    def _column(self, v: Any) -> Any | None:
+        """The Gurobi column of ``v``, or ``None`` if it has none."""
+        j = self.columns.get(v)
+        return None if j is None else self.gvars[j]
+
     def _var(self, v: Any) -> Any:
         """The Gurobi column of ``v``, added for a cut's variable that no row had yet."""
-        g = self.vars.get(id(v))
+        g = self._column(v)
         if g is None:
             lb, ub = linear.var_bounds(v)
-            g = self.vars[id(v)] = self.gm.addVar(lb=lb, ub=ub,
-                                                  vtype=_VTYPE[linear.var_type(v)])
-            self.pyomo_vars.append(v)
+            g = self.gm.addVar(lb=lb, ub=ub, vtype=_VTYPE[linear.var_type(v)])
+            self.columns.add(v)
+            self.gvars.append(g)
         return g
 
     def _constraint(self, c: Any) -> list[Any]:
@@ -136,7 +141,9 @@ class GurobiBackend:
     def fix_to_zero(self, variables: list[Any]) -> None:
         for v in variables:
             v.setub(0)
-            self.vars[id(v)].UB = 0.0
+            g = self._column(v)
+            if g is not None:  # else a later cut's column takes the bound from v
+                g.UB = 0.0
 
     def reset(self) -> None:
         self.gm.reset()
@@ -145,8 +152,7 @@ class GurobiBackend:
         return self._reduced
 
     def _values(self, xs: list[float]) -> ValueOf:
-        vals = {id(v): x for v, x in zip(self.pyomo_vars, xs, strict=True)}
-        return lambda v: float(vals[id(v)]) if id(v) in vals else linear.without_column(v)
+        return self.columns.values(xs)
 
     def solve_lp(self, time_limit: float | None = None
                  ) -> tuple[float | None, ValueOf | None]:
@@ -171,8 +177,7 @@ class GurobiBackend:
                   min_time: float = 0.0) -> MipOutcome:
         """Branch-and-cut; ``stop_when`` is not needed (cuts are separated in the tree)."""
         del stop_when, min_time
-        gv = [self.vars[id(v)] for v in self.pyomo_vars]
-        for v, g in zip(self.pyomo_vars, gv, strict=True):
+        for v, g in zip(self.columns.variables, self.gvars, strict=True):
             g.Start = model_value(v) if warm_start else GRB.UNDEFINED
         self.gm.Params.TimeLimit = (GRB.INFINITY if time_limit is None
                                     else max(0.01, time_limit))
@@ -201,8 +206,7 @@ class GurobiBackend:
             gm.terminate()
 
     def _on_solution(self, gm: Any) -> None:
-        gv = [self.vars[id(v)] for v in self.pyomo_vars]
-        val = self._values(gm.cbGetSolution(gv))
+        val = self._values(gm.cbGetSolution(self.gvars))
         rows = [] if self.separation is None else self.separation.integral(val)
         for c in rows:
             for con in self._constraint(c):
@@ -214,13 +218,12 @@ class GurobiBackend:
                                              bound if math.isfinite(bound) else None, val))
 
     def _on_node(self, gm: Any) -> None:
-        gv = [self.vars[id(v)] for v in self.pyomo_vars]
-        val = self._values(gm.cbGetNodeRel(gv))
+        val = self._values(gm.cbGetNodeRel(self.gvars))
         for c in self.separation.fractional(val):
             for con in self._constraint(c):
                 gm.cbCut(con)
         if self.separation.primal(val):
-            gm.cbSetSolution(gv, [model_value(v) for v in self.pyomo_vars])
+            gm.cbSetSolution(self.gvars, [model_value(v) for v in self.columns.variables])
 
     def _outcome(self) -> MipOutcome:
         gm = self.gm

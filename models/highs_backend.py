@@ -81,8 +81,9 @@ class HighsBackend:
                          "mip_rel_gap": float(options.mip_gap), **MIP_OPTIONS}.items():
             h.setOptionValue(key, val)
         compiled = linear.compile_model(model)
-        self._columns = list(compiled.columns)
-        self._col = compiled.column_of()
+        self._columns = linear.Columns()  # the Pyomo variable of each HiGHS column
+        for v in compiled.columns:
+            self._columns.add(v)
         _load(h, compiled)
         self._incumbents: list[Incumbent] = []
         self._reduced: ValueOf | None = None
@@ -96,14 +97,12 @@ class HighsBackend:
 
     def _column(self, v: Any) -> int:
         """The column of ``v``, added (with its bounds and type) if no row had it yet."""
-        j = self._col.get(id(v))
+        j = self._columns.get(v)
         if j is None:
-            j = len(self._columns)
             self._h.addVar(*linear.var_bounds(v))
+            j = self._columns.add(v)
             if v.is_integer():
                 self._h.changeColIntegrality(j, highspy.HighsVarType.kInteger)
-            self._columns.append(v)
-            self._col[id(v)] = j
         return j
 
     def add_rows(self, rows: list[Any]) -> None:
@@ -118,16 +117,7 @@ class HighsBackend:
     def _values(self, array: Any) -> ValueOf:
         """A ValueOf over a column array: a variable with no column is a fixed one (its
         value) or in no row (0)."""
-        values = np.array(array, dtype=float)
-        col = self._col
-
-        def value(v: Any) -> float:
-            j = col.get(id(v))
-            if j is None:
-                return linear.without_column(v)
-            return float(values[j])
-
-        return value
+        return self._columns.values(array)
 
     def _on_incumbent(self, event: Any) -> None:
         out = event.data_out
@@ -185,7 +175,7 @@ class HighsBackend:
         """Set the upper bound of ``variables`` to 0 in the model and in HiGHS."""
         for v in variables:
             v.setub(0)
-            j = self._col.get(id(v))
+            j = self._columns.get(v)
             if j is not None:
                 self._h.changeColBounds(j, linear.var_bounds(v)[0], 0.0)
 
@@ -193,7 +183,7 @@ class HighsBackend:
         """The variables' current values as HiGHS's MIP start (unset ones left open)."""
         undefined = getattr(highspy, "kHighsUndefined", math.inf)
         vals = np.array([undefined if v.value is None else float(v.value)
-                         for v in self._columns], dtype=float)
+                         for v in self._columns.variables], dtype=float)
         sol = highspy.HighsSolution()
         sol.col_value = vals
         sol.value_valid = True

@@ -26,6 +26,7 @@ from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
 from dcr_opt.solution import Problem
 
+from . import linear
 from .data import FormulationData
 from .objective import add_objective, set_cover_start
 
@@ -260,9 +261,7 @@ def edge_values(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float]
                 ) -> tuple[np.ndarray, np.ndarray]:
     """``(ends, x)``: ``m.E`` as an ``(|E|, 2)`` array and ``val`` of each edge's ``x``, in
     ``m.E``'s order."""
-    ends = _edge_ends(m)
-    xs = m.edge_vars
-    return ends, np.fromiter((val(v) for v in xs), dtype=float, count=len(xs))
+    return _edge_ends(m), linear.values_of(val, m.edge_vars)
 
 
 def route_from_values(m: pyo.ConcreteModel, val: Callable[[pyo.Var], float]

@@ -10,7 +10,7 @@ limit at 100+ sensors needs); the row functions serve the cuts added later.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -43,9 +43,91 @@ class CompiledModel:
     row_up: np.ndarray
     rows: list[Any]
 
-    def column_of(self) -> dict[int, int]:
-        """``id(variable) -> column``."""
-        return {id(v): j for j, v in enumerate(self.columns)}
+
+#: How many lists of variables :meth:`Columns.positions` keeps the positions of.
+_KEPT_LISTS = 8
+
+
+class Columns:
+    """A solver's columns as Pyomo variables: position ``j`` is the variable of column
+    ``j``, in the order the back end added them.
+
+    A back end keeps one and reads a solution as :meth:`values` of its column array. The
+    positions of a list of variables read at once (a separation round reads every edge's
+    ``x``) are computed once and kept while no column is added; such a list must not
+    change while it is read.
+    """
+
+    def __init__(self) -> None:
+        self.variables: list[Any] = []
+        self._position: dict[int, int] = {}  # id of a Pyomo variable -> its column
+        self._lists: dict[int, tuple[Sequence[Any], int, np.ndarray, np.ndarray]] = {}
+
+    def __len__(self) -> int:
+        return len(self.variables)
+
+    def add(self, v: Any) -> int:
+        """The new column of the Pyomo variable ``v``."""
+        j = self._position[id(v)] = len(self.variables)
+        self.variables.append(v)
+        return j
+
+    def get(self, v: Any) -> int | None:
+        """The column of ``v``, or ``None`` if it has none."""
+        return self._position.get(id(v))
+
+    def positions(self, variables: Sequence[Any]) -> tuple[np.ndarray, np.ndarray]:
+        """``(columns, constants)`` of ``variables``: each one's column (-1 if none) and,
+        for one without a column, its value (:func:`without_column`)."""
+        kept = self._lists.get(id(variables))
+        if kept is not None and kept[0] is variables and kept[1] == len(self.variables):
+            return kept[2], kept[3]
+        cols = np.array([-1 if (j := self._position.get(id(v))) is None else j
+                         for v in variables], dtype=np.int64).reshape(-1)
+        consts = np.array([0.0 if j >= 0 else without_column(v)
+                           for v, j in zip(variables, cols, strict=True)], dtype=float)
+        if len(self._lists) >= _KEPT_LISTS:  # a caller that builds a new list every time
+            self._lists.pop(next(iter(self._lists)))
+        self._lists[id(variables)] = (variables, len(self.variables), cols, consts)
+        return cols, consts
+
+    def values(self, array: Any) -> ColumnValues:
+        """The :data:`ValueOf` of one solution, ``array`` holding its column values."""
+        return ColumnValues(np.asarray(array, dtype=float).reshape(-1), self)
+
+
+class ColumnValues:
+    """A :data:`ValueOf` over one solution's column values (:meth:`Columns.values`):
+    ``val(v)`` is one variable's value, ``val.array(vs)`` the values of a list of them at
+    once, as an array. A variable with no column is a fixed one (its value) or in no row
+    (0)."""
+
+    __slots__ = ("columns", "x")
+
+    def __init__(self, x: np.ndarray, columns: Columns) -> None:
+        self.x = x
+        self.columns = columns
+
+    def __call__(self, v: Any) -> float:
+        j = self.columns.get(v)
+        return without_column(v) if j is None else float(self.x[j])
+
+    def array(self, variables: Sequence[Any]) -> np.ndarray:
+        cols, consts = self.columns.positions(variables)
+        has = cols >= 0
+        if has.all():
+            return self.x[cols]
+        out = consts.copy()
+        out[has] = self.x[cols[has]]
+        return out
+
+
+def values_of(val: ValueOf, variables: Sequence[Any]) -> np.ndarray:
+    """``val`` of each of ``variables``, as an array (at once for :class:`ColumnValues`)."""
+    array = getattr(val, "array", None)
+    if array is not None:
+        return array(variables)
+    return np.fromiter((val(v) for v in variables), dtype=float, count=len(variables))
 
 
 def compile_model(model: pyo.ConcreteModel) -> CompiledModel:

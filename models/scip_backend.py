@@ -115,9 +115,8 @@ class _Translation:
         else:  # through Python's sys.stdout, which log_to_stderr points at standard error
             self.scip.redirectOutput()
         compiled = linear.compile_model(model)
-        self.pyomo_vars: list[Any] = []
-        self.columns: list[Any] = []  # the SCIP columns, in pyomo_vars' order
-        self.index: dict[int, int] = {}  # id of a Pyomo variable -> its position there
+        self.vars = linear.Columns()  # the Pyomo variable of each SCIP column
+        self.columns: list[Any] = []  # the SCIP columns, in vars' order
         self.types: list[str] = []
         for j, v in enumerate(compiled.columns):
             self.add_var(v, compiled.lb[j], compiled.ub[j])
@@ -146,15 +145,14 @@ class _Translation:
         var = self.scip.addVar(vtype=vtype,
                                lb=lb if math.isfinite(lb) else None,
                                ub=ub if math.isfinite(ub) else None)
-        self.index[id(v)] = len(self.pyomo_vars)
-        self.pyomo_vars.append(v)
+        self.vars.add(v)
         self.columns.append(var)
         self.types.append(vtype)
         return var
 
     def var(self, v: Any) -> Any | None:
         """The SCIP column of the Pyomo variable ``v``, or ``None`` if it has none."""
-        j = self.index.get(id(v))
+        j = self.vars.get(v)
         return None if j is None else self.columns[j]
 
     def column(self, v: Any) -> Any:
@@ -191,23 +189,15 @@ class _Translation:
         """The model's objective at the values ``val``."""
         n = len(self.cost)  # columns added for cuts later have no cost
         return self.offset + sum(float(c) * val(v)
-                                 for c, v in zip(self.cost, self.pyomo_vars[:n], strict=True)
+                                 for c, v in zip(self.cost, self.vars.variables[:n], strict=True)
                                  if c)
 
     def values(self, sol: Any = None) -> ValueOf:
         """A ValueOf of a SCIP solution (``None``: the current LP or pseudo solution); a
         variable with no column is a fixed one (its value) or in no row (0)."""
         get = self.scip.getSolVal
-        vals = [get(sol, var) for var in self.columns]  # a separation round reads them all
-        index = self.index
-
-        def value(v: Any) -> float:
-            j = index.get(id(v))
-            if j is None:
-                return linear.without_column(v)
-            return float(vals[j])
-
-        return value
+        # a separation round reads them all
+        return self.vars.values([get(sol, var) for var in self.columns])
 
 
 def _bounded(expr: Any, lo: float, up: float) -> Any:
@@ -297,7 +287,7 @@ class GsecHandler(Conshdlr):
             return
         m, tr = self.model, self.backend.translation
         values = _transformed_values(m, [(var, model_value(v))
-                                         for v, var in zip(tr.pyomo_vars, tr.columns,
+                                         for v, var in zip(tr.vars.variables, tr.columns,
                                                            strict=True)])
         if values is None:
             return  # no solution of SCIP's presolved problem, so no better one for SCIP
@@ -545,7 +535,7 @@ class ScipBackend:
     def _set_start(self) -> None:
         s, tr = self.translation.scip, self.translation
         sol = s.createSol()
-        for v, var in zip(tr.pyomo_vars, tr.columns, strict=True):
+        for v, var in zip(tr.vars.variables, tr.columns, strict=True):
             s.setSolVal(sol, var, model_value(v))
         s.addSol(sol)
 

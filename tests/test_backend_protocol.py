@@ -134,6 +134,34 @@ def test_a_fixed_variable_is_a_constant_in_rows_and_in_later_cuts(cls):
     assert round(second.objective) == 4, second  # x2 and w no longer both
     assert second.value(m.x[2]) + second.value(m.w) == pytest.approx(1.0)
     assert second.value(m.z) == pytest.approx(0.0) and second.value(m.y) == 1.0
+    every = [m.x[0], m.x[1], m.x[2], m.y, m.w, m.z]
+    assert list(second.value.array(every)) == [second.value(v) for v in every]
+
+
+def test_columns_read_a_list_of_variables_as_one_value_at_a_time_does():
+    """``Columns.values(...).array(vs)`` (how a separation round reads every edge) agrees
+    with reading each variable: a fixed one is its value, one in no row 0, and positions
+    kept for a list are recomputed once a column is added."""
+    import pyomo.environ as pyo
+
+    from dcr_opt.models.linear import Columns, values_of
+
+    m = pyo.ConcreteModel()
+    m.x = pyo.Var(range(4), domain=pyo.Binary)
+    m.x[1].fix(1)
+    cols = Columns()
+    for i in (3, 0):
+        cols.add(m.x[i])
+    every = [m.x[i] for i in range(4)]
+    val = cols.values([0.25, 0.75])  # x3, x0
+    assert list(val.array(every)) == [0.75, 1.0, 0.0, 0.25] == [val(v) for v in every]
+    assert cols.add(m.x[2]) == 2
+    val = cols.values([0.25, 0.75, 0.5])
+    assert list(val.array(every)) == [0.75, 1.0, 0.5, 0.25] == [val(v) for v in every]
+    assert list(values_of(lambda v: 2.0, every)) == [2.0] * 4  # a plain ValueOf
+    for _ in range(20):  # new lists every time: the kept positions stay few
+        val.array(list(every))
+    assert len(cols._lists) <= 8
 
 
 class SlowMipBackend(CountingBackend):

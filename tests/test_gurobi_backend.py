@@ -38,9 +38,9 @@ def test_lazy_stops_get_gurobis_branching_priority(grid_cases):
     m = lazy.build_model(inst, "csp", budget)
     b = GurobiBackend(m, SolverOptions())
     b.gm.update()
-    priority = {v.parent_component().local_name: set() for v in b.pyomo_vars}
-    for v in b.pyomo_vars:
-        priority[v.parent_component().local_name].add(b.vars[id(v)].BranchPriority)
+    priority = {v.parent_component().local_name: set() for v in b.columns.variables}
+    for v, g in zip(b.columns.variables, b.gvars, strict=True):
+        priority[v.parent_component().local_name].add(g.BranchPriority)
     assert priority["y"] == {lazy.STOP_PRIORITY} and priority["x"] == {0}
 
 

@@ -181,7 +181,7 @@ def test_scip_branches_on_a_fractional_stop_before_an_edge(monkeypatch, grid_cas
         s.setHeuristics(SCIP_PARAMSETTING.OFF)
         s.setParam("separating/maxroundsroot", 0)
         names = {var.name: v.parent_component().local_name
-                 for v, var in zip(tr.pyomo_vars, tr.columns, strict=True)}
+                 for v, var in zip(tr.vars.variables, tr.columns, strict=True)}
         s.includeBranchrule(Spy(names), "spy", "records the candidates", priority=10**6,
                             maxdepth=-1, maxbounddist=1.0)
 
