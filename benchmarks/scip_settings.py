@@ -52,6 +52,9 @@ in its own child process only:
   ``shipped`` let SCIP separate them on both;
 - ``solver-reseparates``: SCIP separates them again on both problems, as before 19
   December (``SOLVER_RESEPARATES`` all ``True``; shipped: BC-CSP only);
+- ``constraint-rows``: the handler's rows as SCIP linear constraints (removable), not as
+  cuts in SCIP's global cut pool (``models.scip_backend.POOL_CUTS``), as before 19
+  December (evening);
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
 
 For each case the settings run two at a time (two processes at once on the 2-core machine),
@@ -99,7 +102,7 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
             "estimate-nodes", "no-dual-reds", "no-cutset-branching", "own-rows",
-            "solver-reseparates", *SCIP_PARAMS)
+            "solver-reseparates", "constraint-rows", *SCIP_PARAMS)
 
 #: One run in its own process; prints the Result's fields as JSON. The last argument is
 #: the SCIP parameters the setting's parts add (from :data:`SCIP_PARAMS`), as JSON.
@@ -128,6 +131,8 @@ if "own-rows" in parts:
     lazy.SOLVER_RESEPARATES = dict.fromkeys(lazy.SOLVER_RESEPARATES, False)
 if "solver-reseparates" in parts:
     lazy.SOLVER_RESEPARATES = dict.fromkeys(lazy.SOLVER_RESEPARATES, True)
+if "constraint-rows" in parts:
+    scip_backend.POOL_CUTS = False
 if "no-cutset-branching" in parts:
     cutset_branching.CUTSET_BRANCHING = False
 if "no-priority" in parts:

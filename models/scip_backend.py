@@ -97,6 +97,10 @@ NODE_SELECTION_PARAMS: dict[str, Any] = {"nodeselection/bfs/stdpriority": 100000
 #: (``benchmarks/scip_settings.py --settings shipped,no-dual-reds``).
 DUAL_REDUCTIONS = True
 
+#: The handler's rows as cuts in SCIP's global cut pool (SCIP re-adds one to the LP when
+#: an LP solution violates it), instead of linear constraints.
+POOL_CUTS = True
+
 #: Priority of the branching rule that branches on the Separation's disjunctions
 #: (:class:`DisjunctionBranching`); SCIP's default, ``relpscost``, has 10000, so an
 #: offered disjunction comes first.
@@ -243,16 +247,47 @@ class GsecHandler(Conshdlr):
         self.backend = backend
         self.node: tuple[int, int, float] | None = None  # (node, rounds, last bound)
 
-    def _add(self, rows: list[Any], val: ValueOf) -> bool:
-        """Add ``rows``; True if one of them cuts off the current LP solution (a
-        result that says rows were added must change the LP, or SCIP would loop)."""
-        for c in rows:
+    def _add(self, rows: list[Any], val: ValueOf) -> Any | None:
+        """Add ``rows``: SCIP's result, or ``None`` if none of them cuts off the current
+        LP solution (a result that says rows were added must change the LP, or SCIP would
+        loop)."""
+        violated = [linear.violation(c, val) > 1e-6 for c in rows]
+        result, infeasible = SCIP_RESULT.SEPARATED, False
+        for c, cuts_off in zip(rows, violated, strict=True):
             self.backend.tree_rows.append(c)
+            if POOL_CUTS:
+                added = self._pool_cut(c, cuts_off)
+                if added is not None:
+                    infeasible |= added
+                    continue
             # SCIP's linear handler may separate the row again only where the Separation
             # says so (Separation.reseparate)
             self.backend.translation.add_row(c, removable=True,
                                              separate=self.backend.separation.reseparate)
-        return any(linear.violation(c, val) > 1e-6 for c in rows)
+            result = SCIP_RESULT.CONSADDED
+        if not any(violated):
+            return None
+        return SCIP_RESULT.CUTOFF if infeasible else result
+
+    def _pool_cut(self, c: Any, cuts_off: bool) -> bool | None:
+        """The Pyomo row ``c`` as a global cut in SCIP's cut pool, and in the LP if it cuts
+        off the LP solution: whether the LP's local bounds make it infeasible, or ``None``
+        (nothing added) if a term has no SCIP column."""
+        tr, m = self.backend.translation, self.model
+        terms, lo, up = linear.row_bounds(c)
+        cols = [tr.var(v) for _, v in terms]
+        if any(var is None for var in cols):
+            return None
+        row = m.createEmptyRowUnspec(lhs=lo, rhs=up, local=False, modifiable=False,
+                                     removable=True)
+        m.cacheRowExtensions(row)
+        for (coef, _), var in zip(terms, cols, strict=True):
+            m.addVarToRow(row, var, coef)
+        m.flushRowExtensions(row)
+        m.addPoolCut(row)
+        infeasible = bool(m.addCut(row, forcecut=True)) if cuts_off else False
+        m.releaseRow(row)
+        return infeasible
 
     def _tailing_off(self) -> bool:
         m = self.model
@@ -278,8 +313,7 @@ class GsecHandler(Conshdlr):
             self.backend.root_lp = self.backend.translation.objective_at(val)
         self._primal(val)
         rows = self.backend.separation.fractional(val)
-        return {"result": SCIP_RESULT.CONSADDED if self._add(rows, val)
-                else SCIP_RESULT.DIDNOTFIND}
+        return {"result": self._add(rows, val) or SCIP_RESULT.DIDNOTFIND}
 
     def _primal(self, val: ValueOf) -> None:
         """Offer SCIP the route the Separation's primal heuristic builds from ``val``."""
@@ -309,8 +343,7 @@ class GsecHandler(Conshdlr):
         if not rows:
             return {"result": SCIP_RESULT.FEASIBLE}
         # A subtour whose cut the LP already satisfies (numerics): let SCIP branch.
-        return {"result": SCIP_RESULT.CONSADDED if self._add(rows, val)
-                else SCIP_RESULT.INFEASIBLE}
+        return {"result": self._add(rows, val) or SCIP_RESULT.INFEASIBLE}
 
     @_guarded("INFEASIBLE")
     def consenfops(self, constraints, nusefulconss, solinfeasible, objinfeasible):
