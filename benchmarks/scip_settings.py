@@ -46,15 +46,13 @@ in its own child process only:
 - ``no-probing``: SCIP's probing presolver off (``propagating/probing/maxprerounds`` 0);
 - ``no-prop-conflicts``: no conflict analysis of propagation conflicts
   (``conflict/useprop`` false);
-- ``own-rows``: SCIP's linear constraint handler does not separate the rows the handler
-  adds in the tree, on either problem (``models.lazy.SOLVER_RESEPARATES`` all ``False``);
-  the results named ``own-rows`` were run when it was this script's setting and
-  ``shipped`` let SCIP separate them on both;
-- ``solver-reseparates``: SCIP separates them again on both problems, as before 19
-  December (``SOLVER_RESEPARATES`` all ``True``; shipped: BC-CSP only);
-- ``constraint-rows``: the handler's rows as SCIP linear constraints (removable), not as
-  cuts in SCIP's global cut pool (``models.scip_backend.POOL_CUTS``), as before 19
-  December (evening);
+- ``constraint-rows``: the handler's rows as SCIP linear constraints (removable) that
+  SCIP's linear handler does not separate, not as cuts in SCIP's global cut pool
+  (``models.scip_backend.POOL_CUTS``); the results of 19 December named
+  ``pool-cuts`` were run when the constraints of ``constraint-rows`` were separated by
+  SCIP on BC-CSP (``separate=True``) and not on BC-TSP, as shipped before pool cuts; the
+  results named ``own-rows`` compare SCIP separating such constraints (``shipped`` then)
+  with not (``own-rows``, on both problems);
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
 
 For each case the settings run two at a time (two processes at once on the 2-core machine),
@@ -101,8 +99,8 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
 }
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
-            "estimate-nodes", "no-dual-reds", "no-cutset-branching", "own-rows",
-            "solver-reseparates", "constraint-rows", *SCIP_PARAMS)
+            "estimate-nodes", "no-dual-reds", "no-cutset-branching", "constraint-rows",
+            *SCIP_PARAMS)
 
 #: One run in its own process; prints the Result's fields as JSON. The last argument is
 #: the SCIP parameters the setting's parts add (from :data:`SCIP_PARAMS`), as JSON.
@@ -127,10 +125,6 @@ if "no-dual-reds" in parts:
     scip_backend.DUAL_REDUCTIONS = False
 if "paths" in parts:
     separation.PATH_CUTS = True
-if "own-rows" in parts:
-    lazy.SOLVER_RESEPARATES = dict.fromkeys(lazy.SOLVER_RESEPARATES, False)
-if "solver-reseparates" in parts:
-    lazy.SOLVER_RESEPARATES = dict.fromkeys(lazy.SOLVER_RESEPARATES, True)
 if "constraint-rows" in parts:
     scip_backend.POOL_CUTS = False
 if "no-cutset-branching" in parts:

@@ -140,11 +140,6 @@ class Separation:
         A branching disjunction at a fractional LP solution: children whose conditions
         every integral solution of one of them satisfies (a list of :class:`Condition`
         per child), or ``None`` to leave the branching to the solver.
-    reseparate
-        Whether the solver may separate the rows ``fractional`` and ``integral`` gave it
-        again by itself (check them at its rounds once they have left its LP, derive its
-        own cuts from them). ``False``: only this Separation adds them again, when it
-        finds them violated; the solver still enforces and checks every row.
     """
 
     fractional: Callable[[ValueOf], list[Any]]
@@ -152,7 +147,6 @@ class Separation:
     violated: Callable[[ValueOf], bool]
     primal: Callable[[ValueOf], bool] = lambda val: False
     branch: Callable[[ValueOf], tuple[list[Condition], ...] | None] = lambda val: None
-    reseparate: bool = True
 
 
 @runtime_checkable

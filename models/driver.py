@@ -112,9 +112,6 @@ class Formulation:
     #: ``branch(model, values)``: a branching disjunction for a back end that branches
     #: itself (:attr:`.Separation.branch`), or ``None``.
     branch: Callable[[pyo.ConcreteModel, ValueOf], Any] | None = None
-    #: ``reseparate(model)``: whether a back end that separates in its tree may separate
-    #: the formulation's cuts again by itself (:attr:`.Separation.reseparate`).
-    reseparate: Callable[[pyo.ConcreteModel], bool] = lambda m: True
 
 
 def int_bound(bound: float | None) -> float | None:
@@ -402,7 +399,7 @@ def _separation(run: _Loop) -> Separation:
     return Separation(fractional=lambda val: rows(form.separate(m, val)),
                       integral=lambda val: rows([_subtour_cut(run, t) for t in subtours(val)]),
                       violated=lambda val: bool(subtours(val)), primal=primal,
-                      branch=branch, reseparate=form.reseparate(m))
+                      branch=branch)
 
 
 def _lp_route(run: _Loop, val: ValueOf) -> list[int] | None:

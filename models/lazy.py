@@ -50,18 +50,6 @@ CONFLICT_ROWS = True
 #: shipped,eager-logic``; docs/models.md).
 LAZY_LOGICAL_ROWS = True
 
-#: Whether a back end that separates in its tree may separate ``lazy``'s cuts again by
-#: itself, per problem (:attr:`.Separation.reseparate`; ``scip``: its linear constraint
-#: handler's separation, at every root round). On pcb442-gen3 that separation took 201 s
-#: of a 342 s root (SCIP's statistics), on rows of up to thousands of terms. Side
-#: by side on ``scip`` (``benchmarks/scip_settings.py --settings shipped,own-rows``;
-#: docs/models.md has the tables): without it the 11 Gen3 files proved within 180 s were
-#: each 2-37% sooner, rd400-gen1 and -gen2 were proved in 261 s and 368 s against 377 s
-#: and 575 s, and pcb442-gen3 ended at 600 s with the bound 15386 against 15917; but T1
-#: and T3 (BC-CSP, 200 Wh) were slower, and T3 was no longer proved in 180 s. So BC-TSP:
-#: no; BC-CSP: yes.
-SOLVER_RESEPARATES = {Problem.TSP: False, Problem.CSP: True}
-
 
 def _edges(data: FormulationData) -> list[tuple[int, int]]:
     nodes = data.nodes
@@ -300,11 +288,6 @@ def _walk(g: nx.MultiGraph, data: FormulationData) -> list[int] | None:
         route.append(v)
         here = v
     return route
-
-
-def solver_reseparates(m: pyo.ConcreteModel) -> bool:
-    """Whether a solver may separate this model's cuts again (:data:`SOLVER_RESEPARATES`)."""
-    return SOLVER_RESEPARATES[m.dcr.problem]
 
 
 def set_start(m: pyo.ConcreteModel, route: Sequence[int]) -> None:

@@ -6,11 +6,11 @@ PySCIPOpt model. For a formulation with separation (``lazy``), a constraint hand
 the driver's :class:`.Separation`:
 
 - on every fractional LP solution (``conssepalp``, at every node of the tree, with a
-  tailing-off rule), GSECs found by max-flow become globally valid rows (removable; SCIP's
-  linear constraint handler separates them again only where the Separation's
-  ``reseparate`` allows);
+  tailing-off rule), GSECs found by max-flow become globally valid cuts: rows of SCIP's
+  global cut pool (which SCIP adds to the LP again whenever an LP solution violates one)
+  and, when violated, of the current LP (:data:`POOL_CUTS`);
 - on every integral LP solution (``consenfolp``) and pseudo solution (``consenfops``), a
-  subtour becomes a GSEC;
+  subtour becomes a GSEC, a cut the same way;
 - every candidate solution (``conscheck``: heuristics, the MIP start) with a subtour is
   rejected.
 
@@ -97,8 +97,14 @@ NODE_SELECTION_PARAMS: dict[str, Any] = {"nodeselection/bfs/stdpriority": 100000
 #: (``benchmarks/scip_settings.py --settings shipped,no-dual-reds``).
 DUAL_REDUCTIONS = True
 
-#: The handler's rows as cuts in SCIP's global cut pool (SCIP re-adds one to the LP when
-#: an LP solution violates it), instead of linear constraints.
+#: The handler's rows as cuts in SCIP's global cut pool (SCIP adds one to the LP again
+#: when an LP solution violates it), not as SCIP linear constraints (removable). As
+#: constraints, SCIP's linear and knapsack handlers propagated every GSEC at every node and
+#: its linear handler derived cuts from them at every root round (201 s of pcb442-gen3's
+#: 342 s root). Side by side (``benchmarks/scip_settings.py --settings
+#: shipped,constraint-rows``, 19 December; docs/models.md has the tables) pr107-gen3 was
+#: proved in 137 s against 228 s, T3 and T1 (BC-CSP, 200 Wh) in 45 s and 26 s against
+#: 52 s and 30 s. ``False``: constraints that SCIP's linear handler does not separate.
 POOL_CUTS = True
 
 #: Priority of the branching rule that branches on the Separation's disjunctions
@@ -252,32 +258,27 @@ class GsecHandler(Conshdlr):
         LP solution (a result that says rows were added must change the LP, or SCIP would
         loop)."""
         violated = [linear.violation(c, val) > 1e-6 for c in rows]
-        result, infeasible = SCIP_RESULT.SEPARATED, False
+        infeasible = False
         for c, cuts_off in zip(rows, violated, strict=True):
             self.backend.tree_rows.append(c)
             if POOL_CUTS:
-                added = self._pool_cut(c, cuts_off)
-                if added is not None:
-                    infeasible |= added
-                    continue
-            # SCIP's linear handler may separate the row again only where the Separation
-            # says so (Separation.reseparate)
-            self.backend.translation.add_row(c, removable=True,
-                                             separate=self.backend.separation.reseparate)
-            result = SCIP_RESULT.CONSADDED
+                infeasible |= self._pool_cut(c, cuts_off)
+            else:  # a linear constraint, which SCIP's linear handler does not separate
+                self.backend.translation.add_row(c, removable=True, separate=False)
         if not any(violated):
             return None
-        return SCIP_RESULT.CUTOFF if infeasible else result
+        if not POOL_CUTS:
+            return SCIP_RESULT.CONSADDED
+        return SCIP_RESULT.CUTOFF if infeasible else SCIP_RESULT.SEPARATED
 
-    def _pool_cut(self, c: Any, cuts_off: bool) -> bool | None:
+    def _pool_cut(self, c: Any, cuts_off: bool) -> bool:
         """The Pyomo row ``c`` as a global cut in SCIP's cut pool, and in the LP if it cuts
-        off the LP solution: whether the LP's local bounds make it infeasible, or ``None``
-        (nothing added) if a term has no SCIP column."""
+        off the LP solution; whether the node's local bounds make it infeasible."""
         tr, m = self.backend.translation, self.model
-        terms, lo, up = linear.row_bounds(c)
+        terms, lo, up = linear.row_bounds(c)  # fixed variables already in the bounds
         cols = [tr.var(v) for _, v in terms]
-        if any(var is None for var in cols):
-            return None
+        if any(var is None for var in cols):  # SCIP takes no new column during its solve
+            raise ValueError(f"a cut names a variable with no SCIP column: {c.name}")
         row = m.createEmptyRowUnspec(lhs=lo, rhs=up, local=False, modifiable=False,
                                      removable=True)
         m.cacheRowExtensions(row)

@@ -33,26 +33,31 @@ def test_lazy_on_scip_separates_in_the_tree(grid_cases, optimum, problem):
     assert solve(inst, problem, budget, "mtz", solver="scip").stats.separation is None
 
 
-@pytest.mark.parametrize("problem, reseparate", [("tsp", False), ("csp", True)])
-def test_scip_separates_the_handlers_rows_again_only_where_lazy_says(
-        monkeypatch, grid_cases, optimum, problem, reseparate):
-    # BC-TSP: SCIP's linear handler leaves the handler's rows alone (it took 201 s of
-    # pcb442-gen3's 342 s root); BC-CSP: it may separate them (lazy.SOLVER_RESEPARATES).
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_the_handlers_rows_are_cuts_of_scips_pool_not_constraints(
+        monkeypatch, grid_cases, optimum, problem):
+    # As constraints, SCIP's linear and knapsack handlers propagated and separated every
+    # GSEC at every node (pr107-gen3: 228 s against 137 s as pool cuts).
     from dcr_opt.models import scip_backend
 
-    flags = []
-    real = scip_backend._Translation.add_row
+    constraints, cuts = [], []
+    real_row, real_cut = scip_backend._Translation.add_row, scip_backend.GsecHandler._pool_cut
 
-    def spy(self, c, **kw):
-        flags.append(kw)
-        return real(self, c, **kw)
+    def add_row(self, c, **kw):
+        constraints.append(kw)
+        return real_row(self, c, **kw)
 
-    monkeypatch.setattr(scip_backend._Translation, "add_row", spy)
+    def pool_cut(self, c, cuts_off):
+        cuts.append(cuts_off)
+        return real_cut(self, c, cuts_off)
+
+    monkeypatch.setattr(scip_backend._Translation, "add_row", add_row)
+    monkeypatch.setattr(scip_backend.GsecHandler, "_pool_cut", pool_cut)
     inst, budget = grid_cases["n12-s0"]
     r = solve(inst, problem, budget, "lazy", solver="scip", warm_start="none")
     assert r.status is Status.OPTIMAL and r.objective == optimum(inst, problem, budget)
-    tree = [kw for kw in flags if kw.get("removable")]  # the handler's rows
-    assert tree and all(kw.get("separate") is reseparate for kw in tree)
+    assert any(cuts) and r.stats.cuts == len(cuts)  # every row the handler found
+    assert not [kw for kw in constraints if kw.get("removable")]  # none as a constraint
 
 
 def test_a_failing_callback_is_an_error_not_a_proof(monkeypatch, grid_cases):
