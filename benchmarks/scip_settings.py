@@ -43,6 +43,8 @@ in its own child process only:
   0);
 - ``no-cutset-branching``: no branching on cut sets, only SCIP's variable branching
   (``models.cutset_branching.CUTSET_BRANCHING``), as before 18 December;
+- ``pool-every-node``: SCIP separates its global cut pool (where the handler's rows are)
+  at every node, not at every tenth depth (``separating/poolfreq`` 1 instead of 10);
 - ``no-probing``: SCIP's probing presolver off (``propagating/probing/maxprerounds`` 0);
 - ``no-prop-conflicts``: no conflict analysis of propagation conflicts
   (``conflict/useprop`` false);
@@ -94,6 +96,7 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
     "no-rounding": {"heuristics/randrounding/freq": -1, "heuristics/shifting/freq": -1},
     "no-heuristics": {f"heuristics/{h}/freq": -1 for h in _SCIP_HEURISTICS},
     "no-restarts": {"presolving/maxrestarts": 0},
+    "pool-every-node": {"separating/poolfreq": 1},
     "no-probing": {"propagating/probing/maxprerounds": 0},
     "no-prop-conflicts": {"conflict/useprop": False},
 }
