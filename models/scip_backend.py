@@ -98,13 +98,13 @@ NODE_SELECTION_PARAMS: dict[str, Any] = {"nodeselection/bfs/stdpriority": 100000
 DUAL_REDUCTIONS = True
 
 #: The handler's rows as cuts in SCIP's global cut pool (SCIP adds one to the LP again
-#: when an LP solution violates it), not as SCIP linear constraints (removable). As
-#: constraints, SCIP's linear and knapsack handlers propagated every GSEC at every node and
-#: its linear handler derived cuts from them at every root round (201 s of pcb442-gen3's
-#: 342 s root). Side by side (``benchmarks/scip_settings.py --settings
-#: shipped,constraint-rows``, 19 December; docs/models.md has the tables) pr107-gen3 was
-#: proved in 137 s against 228 s, T3 and T1 (BC-CSP, 200 Wh) in 45 s and 26 s against
-#: 52 s and 30 s. ``False``: constraints that SCIP's linear handler does not separate.
+#: when an LP solution violates it), not as SCIP linear constraints (removable), which SCIP
+#: propagates at every node (and on BC-CSP its linear handler separated them). Side by
+#: side (``benchmarks/scip_settings.py --settings shipped,constraint-rows``, 19 December;
+#: docs/models.md has the tables) pr107-gen3 was proved in 137 s against 228 s and T1-T5
+#: (BC-CSP, 200 Wh) each 13-39% sooner; eight easier Gen3 files took 0.1-5.3 s longer and
+#: pcb442-gen3 ended at 600 s with a gap of 7.3% against 4.9%. ``False``: constraints
+#: that SCIP's linear handler does not separate.
 POOL_CUTS = True
 
 #: Priority of the branching rule that branches on the Separation's disjunctions
