@@ -99,8 +99,8 @@ class Columns:
 class ColumnValues:
     """A :data:`ValueOf` over one solution's column values (:meth:`Columns.values`):
     ``val(v)`` is one variable's value, ``val.array(vs)`` the values of a list of them at
-    once, as an array. A variable with no column is a fixed one (its value) or in no row
-    (0)."""
+    once, as an array. A variable with no column (then) is a fixed one (its value) or in
+    no row (0)."""
 
     __slots__ = ("columns", "x")
 
@@ -110,11 +110,12 @@ class ColumnValues:
 
     def __call__(self, v: Any) -> float:
         j = self.columns.get(v)
-        return without_column(v) if j is None else float(self.x[j])
+        # a column added after this solution was read had no column in it
+        return without_column(v) if j is None or j >= len(self.x) else float(self.x[j])
 
     def array(self, variables: Sequence[Any]) -> np.ndarray:
         cols, consts = self.columns.positions(variables)
-        has = cols >= 0
+        has = (cols >= 0) & (cols < len(self.x))
         if has.all():
             return self.x[cols]
         out = consts.copy()

@@ -156,6 +156,7 @@ def test_columns_read_a_list_of_variables_as_one_value_at_a_time_does():
     val = cols.values([0.25, 0.75])  # x3, x0
     assert list(val.array(every)) == [0.75, 1.0, 0.0, 0.25] == [val(v) for v in every]
     assert cols.add(m.x[2]) == 2
+    assert val(m.x[2]) == 0.0 and val.array(every)[2] == 0.0  # read before x2 had one
     val = cols.values([0.25, 0.75, 0.5])
     assert list(val.array(every)) == [0.75, 1.0, 0.5, 0.25] == [val(v) for v in every]
     assert list(values_of(lambda v: 2.0, every)) == [2.0] * 4  # a plain ValueOf
