@@ -225,7 +225,12 @@ def row_bounds(c: Any) -> tuple[list[tuple[float, Any]], float | None, float | N
 
 def violation(c: Any, val: ValueOf) -> float:
     """How far the values ``val`` are outside the Pyomo row ``c`` (0 inside)."""
-    terms, lo, up = row_bounds(c)
+    return terms_violation(*row_bounds(c), val)
+
+
+def terms_violation(terms: list[tuple[float, Any]], lo: float | None, up: float | None,
+                    val: ValueOf) -> float:
+    """:func:`violation` of a row already read by :func:`row_bounds`."""
     act = sum(coef * val(v) for coef, v in terms)
     return max(0.0, (-math.inf if lo is None else lo) - act,
                act - (math.inf if up is None else up))

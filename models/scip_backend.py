@@ -257,12 +257,14 @@ class GsecHandler(Conshdlr):
         """Add ``rows``: SCIP's result, or ``None`` if none of them cuts off the current
         LP solution (a result that says rows were added must change the LP, or SCIP would
         loop)."""
-        violated = [linear.violation(c, val) > 1e-6 for c in rows]
+        violated = []
         infeasible = False
-        for c, cuts_off in zip(rows, violated, strict=True):
+        for c in rows:
             self.backend.tree_rows.append(c)
+            row = linear.row_bounds(c)  # (terms, lo, up), read once (Pyomo's repn)
+            violated.append(linear.terms_violation(*row, val) > 1e-6)
             if POOL_CUTS:
-                infeasible |= self._pool_cut(c, cuts_off)
+                infeasible |= self._pool_cut(c, row, violated[-1])
             else:  # a linear constraint, which SCIP's linear handler does not separate
                 self.backend.translation.add_row(c, removable=True, separate=False)
         if not any(violated):
@@ -271,23 +273,25 @@ class GsecHandler(Conshdlr):
             return SCIP_RESULT.CONSADDED
         return SCIP_RESULT.CUTOFF if infeasible else SCIP_RESULT.SEPARATED
 
-    def _pool_cut(self, c: Any, cuts_off: bool) -> bool:
-        """The Pyomo row ``c`` as a global cut in SCIP's cut pool, and in the LP if it cuts
+    def _pool_cut(self, c: Any, row: tuple[list[tuple[float, Any]], float | None,
+                                           float | None], cuts_off: bool) -> bool:
+        """The Pyomo row ``c``, read as ``row`` (:func:`.linear.row_bounds`: fixed variables
+        already in the bounds), as a global cut in SCIP's cut pool, and in the LP if it cuts
         off the LP solution; whether the node's local bounds make it infeasible."""
         tr, m = self.backend.translation, self.model
-        terms, lo, up = linear.row_bounds(c)  # fixed variables already in the bounds
+        terms, lo, up = row
         cols = [tr.var(v) for _, v in terms]
         if any(var is None for var in cols):  # SCIP takes no new column during its solve
             raise ValueError(f"a cut names a variable with no SCIP column: {c.name}")
-        row = m.createEmptyRowUnspec(lhs=lo, rhs=up, local=False, modifiable=False,
+        cut = m.createEmptyRowUnspec(lhs=lo, rhs=up, local=False, modifiable=False,
                                      removable=True)
-        m.cacheRowExtensions(row)
+        m.cacheRowExtensions(cut)
         for (coef, _), var in zip(terms, cols, strict=True):
-            m.addVarToRow(row, var, coef)
-        m.flushRowExtensions(row)
-        m.addPoolCut(row)
-        infeasible = bool(m.addCut(row, forcecut=True)) if cuts_off else False
-        m.releaseRow(row)
+            m.addVarToRow(cut, var, coef)
+        m.flushRowExtensions(cut)
+        m.addPoolCut(cut)
+        infeasible = bool(m.addCut(cut, forcecut=True)) if cuts_off else False
+        m.releaseRow(cut)
         return infeasible
 
     def _tailing_off(self) -> bool:
