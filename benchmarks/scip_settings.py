@@ -52,7 +52,8 @@ in its own child process only:
   SCIP's linear handler does not separate, not as cuts in SCIP's global cut pool
   (``models.scip_backend.POOL_CUTS``); the results of 19 December named
   ``pool-cuts`` were run when the constraints of ``constraint-rows`` were separated by
-  SCIP on BC-CSP (``separate=True``) and not on BC-TSP, as shipped before pool cuts; the
+  SCIP on BC-CSP (``separate=True``) and not on BC-TSP, as shipped before pool cuts (on
+  BC-TSP the two are the same); the
   results named ``own-rows`` compare SCIP separating such constraints (``shipped`` then)
   with not (``own-rows``, on both problems);
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
