@@ -63,9 +63,6 @@ class Columns:
         self._position: dict[int, int] = {}  # id of a Pyomo variable -> its column
         self._lists: dict[int, tuple[Sequence[Any], int, np.ndarray, np.ndarray]] = {}
 
-    def __len__(self) -> int:
-        return len(self.variables)
-
     def add(self, v: Any) -> int:
         """The new column of the Pyomo variable ``v``."""
         j = self._position[id(v)] = len(self.variables)
