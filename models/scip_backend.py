@@ -179,6 +179,24 @@ class _Translation:
     def add_row(self, c: Any, **flags: Any) -> None:
         self.scip.addCons(self.row(c), **flags)
 
+    def cut_row(self, c: Any, row: tuple[list[tuple[float, Any]], float | None,
+                                         float | None]) -> Any:
+        """A global, removable SCIP LP row of the Pyomo row ``c``, read as ``row``
+        (:func:`.linear.row_bounds`), for a cut added during the solve; the caller releases
+        it."""
+        terms, lo, up = row
+        cols = [self.var(v) for _, v in terms]
+        if any(var is None for var in cols):  # SCIP takes no new column during its solve
+            raise ValueError(f"a cut names a variable with no SCIP column: {c.name}")
+        s = self.scip
+        cut = s.createEmptyRowUnspec(lhs=lo, rhs=up, local=False, modifiable=False,
+                                     removable=True)
+        s.cacheRowExtensions(cut)
+        for (coef, _), var in zip(terms, cols, strict=True):
+            s.addVarToRow(cut, var, coef)
+        s.flushRowExtensions(cut)
+        return cut
+
     def local_row(self, cond: Condition) -> Any | None:
         """A branching child's condition over SCIP's transformed variables (it is added
         during the solve), or ``None`` when no term has a column (a constant)."""
@@ -278,17 +296,8 @@ class GsecHandler(Conshdlr):
         """The Pyomo row ``c``, read as ``row`` (:func:`.linear.row_bounds`: fixed variables
         already in the bounds), as a global cut in SCIP's cut pool, and in the LP if it cuts
         off the LP solution; whether the node's local bounds make it infeasible."""
-        tr, m = self.backend.translation, self.model
-        terms, lo, up = row
-        cols = [tr.var(v) for _, v in terms]
-        if any(var is None for var in cols):  # SCIP takes no new column during its solve
-            raise ValueError(f"a cut names a variable with no SCIP column: {c.name}")
-        cut = m.createEmptyRowUnspec(lhs=lo, rhs=up, local=False, modifiable=False,
-                                     removable=True)
-        m.cacheRowExtensions(cut)
-        for (coef, _), var in zip(terms, cols, strict=True):
-            m.addVarToRow(cut, var, coef)
-        m.flushRowExtensions(cut)
+        m = self.model
+        cut = self.backend.translation.cut_row(c, row)
         m.addPoolCut(cut)
         infeasible = bool(m.addCut(cut, forcecut=True)) if cuts_off else False
         m.releaseRow(cut)
