@@ -40,9 +40,10 @@ COMMANDS = {
 }
 TARGETS = {"--help": 0.5, "methods": 0.5, "solve greedy2 @example": 0.8,
            "solve ils 1 s, 100 sensors": 2.5}
-#: First calls on an empty numba cache (each compiles the kernels its method uses).
+#: First calls on an empty numba cache (each compiles the kernels its method uses), and
+#: the same commands again on the filled cache ("warm call"), side by side.
 COLD = {f"first call, {m}": ["solve", "@example", "--budget", "30Wh", "--method", m]
-        for m in ("ils", "yang", "marl")}
+        for m in ("ils", "yang", "marl", "lazy")}
 COLD_TARGET_S = 60.0
 
 
@@ -68,10 +69,13 @@ def cold_rows() -> list[dict]:
     rows = []
     for name, cmd in COLD.items():
         with tempfile.TemporaryDirectory() as cache:
-            s = timed(cmd, env=user_env(DCR_OPT_CACHE_DIR=cache))
+            env = user_env(DCR_OPT_CACHE_DIR=cache)
+            s = timed(cmd, env=env)
+            warm = timed(cmd, env=env)
         rows.append({"command": "dcr-opt " + " ".join(cmd), "label": name, "min_s": round(s, 3),
                      "median_s": round(s, 3), "target_s": COLD_TARGET_S,
-                     "meets_target": s <= COLD_TARGET_S})
+                     "meets_target": s <= COLD_TARGET_S, "warm_call_s": round(warm, 3),
+                     "first_over_warm": round(s / warm, 1)})
         print(rows[-1], flush=True)
     return rows
 

@@ -79,7 +79,39 @@ def _method_options(args: argparse.Namespace) -> dict[str, Any]:
     opts = {k: getattr(args, k) for k in names if getattr(args, k, None) is not None}
     if getattr(args, "verbose", False):
         opts["verbose"] = True
+    for name, value in parse_assignments(getattr(args, "option", None) or [], "--option"):
+        if name in opts:
+            raise DcrError(f"--option {name}: given twice (also as its own flag)")
+        opts[name] = value
     return opts
+
+
+def parse_value(text: str) -> Any:
+    """A method option's value from the command line: an integer, a number, true/false,
+    none, or else the text itself (the method's own rules then check it)."""
+    low = text.strip().lower()
+    if low in ("true", "false"):
+        return low == "true"
+    if low == "none":
+        return None
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
+def parse_assignments(items: Sequence[str], flag: str) -> list[tuple[str, Any]]:
+    """``NAME=VALUE`` items (``--option``), names with ``-`` or ``_`` alike."""
+    out = []
+    for item in items:
+        name, eq, value = item.partition("=")
+        name = name.strip().replace("-", "_")
+        if not eq or not name:
+            raise DcrError(f"{flag} must look like NAME=VALUE, got {item!r}")
+        out.append((name, parse_value(value)))
+    return out
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
@@ -167,7 +199,11 @@ def _size(text: str) -> tuple[float, float]:
 def cmd_methods(args: argparse.Namespace) -> int:
     rows = []
     for m in methods().values():
-        notes = ["options: " + (", ".join(sorted(m.options)) or "none")]
+        notes = ["options: " + (", ".join(sorted(m.options)) or "none")
+                 + (" (set any with --option NAME=VALUE)" if m.options else "")]
+        if m.until_limit:
+            notes.append(f"--time-limit without {m.until_limit}: runs until the limit; "
+                         f"neither: {m.default_count} {m.until_limit}")
         if "seed" not in m.options:
             notes.append("deterministic: --seed is accepted and ignored")
         if "time_limit" not in m.options and m.kind is MethodKind.HEURISTIC:
@@ -252,8 +288,29 @@ def cmd_longevity(args: argparse.Namespace) -> int:
     return 0
 
 
-def _csv(text: str | None) -> list[str] | None:
-    return None if text is None else [t.strip() for t in text.split(",") if t.strip()]
+def _csv(text: str | None, flag: str = "") -> list[str] | None:
+    """A comma-separated flag's items; an empty one is an error, never "the default"."""
+    if text is None:
+        return None
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise DcrError(f"{flag} is empty: give at least one item, or leave the flag out "
+                       "for its default")
+    return items
+
+
+def _experiment_options(items: Sequence[str] | None) -> dict[str, dict[str, Any]] | None:
+    """``--option METHOD.NAME=VALUE`` items of gap-report, as an experiment's options."""
+    if not items:
+        return None
+    out: dict[str, dict[str, Any]] = {}
+    for (_key, value), item in zip(parse_assignments(items, "--option"), items, strict=True):
+        method, dot, name = item.partition("=")[0].strip().rpartition(".")
+        if not dot or not method or not name:
+            raise DcrError(f"--option must look like METHOD.NAME=VALUE (e.g. "
+                           f"ils.iterations=5000), got {item!r}")
+        out.setdefault(method, {})[name.replace("-", "_")] = value
+    return out
 
 
 def experiment_from_args(args: argparse.Namespace):
@@ -268,16 +325,19 @@ def experiment_from_args(args: argparse.Namespace):
         exp = Experiment()
     flags = {
         "instances": args.instances or None, "generate": args.generate,
-        "seeds": parse_seeds(args.seeds) if args.seeds else None,
-        "budgets": _csv(args.budgets), "problems": _csv(args.problems),
-        "methods": _csv(args.methods), "solvers": _csv(args.solvers),
-        "warm_starts": _csv(args.warm_starts),
-        "method_seeds": parse_seeds(args.method_seeds) if args.method_seeds else None,
+        "seeds": parse_seeds(args.seeds) if args.seeds is not None else None,
+        "budgets": _csv(args.budgets, "--budgets"), "problems": _csv(args.problems, "--problems"),
+        "methods": _csv(args.methods, "--methods"), "solvers": _csv(args.solvers, "--solvers"),
+        "warm_starts": _csv(args.warm_starts, "--warm-starts"),
+        "method_seeds": (parse_seeds(args.method_seeds) if args.method_seeds is not None
+                         else None),
         "time_limit": args.time_limit, "tr": args.tr,
     }
     for k, v in flags.items():
         if v is not None:
             setattr(exp, k, v)
+    for method, opts in (_experiment_options(args.option) or {}).items():
+        exp.options = {**exp.options, method: {**exp.options.get(method, {}), **opts}}
     for p in exp.problems:
         Problem.parse(p)
     return exp
@@ -292,6 +352,10 @@ def cmd_gap_report(args: argparse.Namespace) -> int:
         return _write_gap_report(args, Path(args.from_dir), rows, errors=0, lost=0)
     if args.jobs is not None and args.jobs < 1:
         raise DcrError(f"--jobs must be >= 1, got {args.jobs}")
+    if args.longevity_rounds < 1:  # checked before the sweep, not after it
+        raise DcrError(f"--longevity-rounds must be >= 1, got {args.longevity_rounds}")
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler)
     if args.preset == "thesis":
         from .gapreport.thesis import thesis_runs
 
@@ -313,6 +377,15 @@ def cmd_gap_report(args: argparse.Namespace) -> int:
         rows = [r for r in store.rows() if r.get("key") in keys]
     errors = sum(r.get("status") == "error" for r in rows)
     return _write_gap_report(args, out, rows, errors=errors, lost=outcome.lost)
+
+
+def check_scheduler_address(address: str) -> None:
+    """A Dask scheduler address: ``tcp://HOST:PORT`` (or another Dask protocol), or
+    ``HOST:PORT``; anything else is refused before the sweep starts."""
+    m = re.fullmatch(r"(?:(tcp|tls|inproc|ucx|ws|wss)://)?([^\s:/]+|\[[0-9a-fA-F:]+\]):"
+                     r"(\d{1,5})", address.strip())
+    if not m or not 0 < int(m.group(3)) < 65536:
+        raise DcrError(f"--scheduler must look like tcp://HOST:PORT, got {address!r}")
 
 
 def _write_gap_report(args: argparse.Namespace, out: Path, rows: list[dict[str, Any]], *,
@@ -366,7 +439,8 @@ def _add_solve(sub: Any) -> None:
                    "methods` lists the solvers)")
     p.add_argument("--time-limit", type=float, metavar="S",
                    help="wall-clock limit in seconds from the solve's start, distance matrix "
-                   "included (methods that take one; default: none)")
+                   "included (methods that take one; default: none); ils and marl without "
+                   "an iteration / episode count run until it")
     p.add_argument("--mip-gap", type=float, metavar="G",
                    help="relative MIP gap to stop at (default 0: prove optimality)")
     p.add_argument("--threads", type=int, metavar="N", help="solver threads (default 1)")
@@ -377,6 +451,10 @@ def _add_solve(sub: Any) -> None:
                    "within a tenth of the time limit; from 200 sensors the whole tenth)")
     p.add_argument("--improve", action="store_const", const=True,
                    help="improve the method's route with local search")
+    p.add_argument("--option", action="append", metavar="NAME=VALUE",
+                   help="any option the method takes (`dcr-opt methods` lists them), e.g. "
+                   "--option iterations=5000 --option agents=5 (repeatable). ils and marl "
+                   "given --time-limit and no iterations / episodes run until the limit")
     p.add_argument("--verbose", action="store_true", help="solver log to stderr")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--pretty", action="store_true", help="with --json: indented")
@@ -466,6 +544,10 @@ def _add_gap_report(sub: Any) -> None:
     p.add_argument("--time-limit", type=float, metavar="S",
                    help="wall-clock limit per run (default 60; the built-in example 10)")
     p.add_argument("--tr", type=float, metavar="METRES", help="override Tr of every instance")
+    p.add_argument("--option", action="append", metavar="METHOD.NAME=VALUE",
+                   help="a further option of one method, e.g. ils.iterations=5000 or "
+                   "marl.agents=5 (repeatable; TOML: [experiment.options.ils]); ils and marl "
+                   "without iterations / episodes run until the time limit")
     p.add_argument("--config", metavar="TOML", help="experiment file (flags override it)")
     p.add_argument("--out", default="out/gap-report", metavar="DIR",
                    help="output folder (default out/gap-report)")
@@ -506,6 +588,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _attach_negative_values(argv: list[str]) -> list[str]:
+    """``--budget -5Wh`` as ``--budget=-5Wh``: argparse takes a value that starts with a
+    dash and is not a plain number for an option, and says "expected one argument"
+    instead of what is wrong with the value."""
+    out: list[str] = []
+    for tok in argv:
+        if (out and re.fullmatch(r"-[\d.].*", tok) and out[-1].startswith("--")
+                and "=" not in out[-1]):
+            out[-1] = f"{out[-1]}={tok}"
+        else:
+            out.append(tok)
+    return out
+
+
 def _one_line(text: str) -> str:
     return " ".join(str(text).split())
 
@@ -516,7 +612,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     Set ``DCR_OPT_DEBUG=1`` to see the traceback of an internal error.
     """
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_attach_negative_values(list(sys.argv[1:] if argv is None
+                                                          else argv)))
     try:
         return args.func(args)
     except DcrError as exc:

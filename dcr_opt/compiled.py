@@ -14,12 +14,13 @@ It is never inside the installed package.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import sys
 import tempfile
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -108,6 +109,46 @@ def _materialize_locked() -> None:
         for attr, value in list(vars(module).items()):
             if isinstance(value, LazyKernel) and value.dispatcher is not None:
                 setattr(module, attr, value.dispatcher)
+
+
+#: The modules that define compiled kernels (relative to the ``dcr_opt`` package): their
+#: sources, numba's and Python's versions decide whether a warm-up will compile.
+KERNEL_MODULES = ("heuristics/granular_kernels.py", "heuristics/kernel_refs.py",
+                  "heuristics/marl.py", "models/min_cut.py")
+
+
+def _kernels_digest() -> str:
+    import hashlib
+    from importlib import metadata
+
+    h = hashlib.sha256(sys.version.encode())
+    with contextlib.suppress(metadata.PackageNotFoundError):
+        h.update(metadata.version("numba").encode())
+    base = Path(__file__).resolve().parent
+    for rel in KERNEL_MODULES:
+        for root in (base, base.parent):  # installed (dcr_opt/models) or a checkout (models/)
+            path = root / rel
+            if path.exists():
+                h.update(path.read_bytes())
+                break
+    return h.hexdigest()[:16]
+
+
+@contextlib.contextmanager
+def compile_notice(what: str) -> Iterator[None]:
+    """Say once on stderr that the kernels of ``what`` are being compiled, when this
+    machine has not compiled these sources before (a marker beside numba's cache), so a
+    first run's 10-30 s of compilation does not look like a hang; silent afterwards."""
+    folder = Path(configure_numba())
+    marker = folder / f"compiled-{what}-{_kernels_digest()}"
+    if marker.exists():
+        yield
+        return
+    print(f"dcr-opt: compiling the {what} kernels (first run with this version only; "
+          f"cached in {folder})", file=sys.stderr, flush=True)
+    yield
+    with contextlib.suppress(OSError):
+        marker.write_text("")
 
 
 def jit(func: Callable[..., Any]) -> Any:

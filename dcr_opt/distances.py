@@ -115,3 +115,15 @@ def matrix(rule: str, xy: np.ndarray) -> np.ndarray:
         rows = np.arange(block.shape[0])
         block[rows, lo + rows] = 0.0  # a location and itself
     return out
+
+
+def pairs(rule: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``d(a[k], b[k])`` for two ``(M, 2)`` coordinate arrays, equal to the entries of
+    :func:`matrix` (the same arithmetic), in O(M * ROW_BLOCK) time: a route's edges without
+    the whole matrix."""
+    fn = RULES[rule]
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    out = np.empty(a.shape[0])
+    for lo in range(0, a.shape[0], ROW_BLOCK):
+        out[lo:lo + ROW_BLOCK] = np.diagonal(fn(a[lo:lo + ROW_BLOCK], b[lo:lo + ROW_BLOCK]))
+    return out

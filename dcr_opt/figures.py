@@ -9,6 +9,8 @@ solver and a marker per warm start, so that 12 or more labels stay apart.
 from __future__ import annotations
 
 import re
+import sys
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +19,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-__all__ = ["plt", "save", "style", "hatch"]
+__all__ = ["plt", "save", "style", "hatch", "file_stem"]
 
 #: Colours of the method families; an unknown family takes the next free one.
 FAMILY_COLOURS = {
@@ -55,9 +57,38 @@ def hatch(label: str) -> str:
     return SOLVER_HATCHES.get(parse_label(label)[1], "oo")
 
 
-def save(fig, path: Path, dpi: int = 110) -> Path:
-    """Lay out, write and close a figure."""
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
+def save(fig, path: Path, dpi: int = 110, rect: tuple[float, ...] | None = None) -> Path:
+    """Lay out (within ``rect``, when given), write and close a figure. Characters that the
+    font lacks (a CJK instance name in DejaVu Sans) are drawn as boxes, and said once per
+    process on stderr instead of one matplotlib warning per glyph."""
+    global _missing_said
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        fig.tight_layout(**({} if rect is None else {"rect": rect}))
+        fig.savefig(path, dpi=dpi)
     plt.close(fig)
+    missing = [w for w in caught if _MISSING_GLYPH.search(str(w.message))]
+    for w in caught:
+        if w not in missing:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if missing and not _missing_said:
+        _missing_said = True
+        print(f"dcr-opt: note: some characters of the figure labels are not in the font "
+              f"{plt.rcParams['font.family'][0]!r} and are drawn as boxes (first: "
+              f"{path.name})", file=sys.stderr)
     return path
+
+
+_MISSING_GLYPH = re.compile(r"Glyph \d+ .*missing from")
+_missing_said = False
+
+
+def file_stem(text: str, limit: int = 60) -> str:
+    """``text`` as part of a file name: letters, digits and ``-_.`` kept, the rest ``_``;
+    longer than ``limit`` characters, cut and made unique by a hash of the whole."""
+    import hashlib
+
+    out = "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in text)
+    if len(out) <= limit:
+        return out
+    return out[:limit - 11] + "-" + hashlib.sha256(text.encode()).hexdigest()[:10]

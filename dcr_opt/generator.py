@@ -11,8 +11,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import DcrError, UnknownNameError
-from .instance import Instance
+from .instance import MAX_TOTAL_PACKETS, Instance
 from .options import check_int, check_real, check_seed
+
+#: Sensors a generated field has at most: its JSON file is about 100 MB at this size.
+MAX_SENSORS = 1_000_000
 
 
 @dataclass(frozen=True)
@@ -62,7 +65,7 @@ def generate(n: int, length: float, width: float, *, packets: tuple[int, int] = 
     >>> bool((a.xy == b.xy).all() and (a.packets == b.packets).all())
     True
     """
-    n = check_int("number of sensors", n, low=0)
+    n = check_int("number of sensors", n, low=0, high=MAX_SENSORS)
     seed = check_seed(seed)
     length = check_real("field length", length, low=0.0, low_open=True)
     width = check_real("field width", width, low=0.0, low_open=True)
@@ -71,6 +74,13 @@ def generate(n: int, length: float, width: float, *, packets: tuple[int, int] = 
     check_int("packets high", hi)
     if lo < 0 or hi < lo:
         raise DcrError(f"packet range must satisfy 0 <= lo <= hi, got {lo}:{hi}")
+    if hi * max(n, 1) > MAX_TOTAL_PACKETS:
+        raise DcrError(f"packet range {lo}:{hi}: {n} sensors could hold more than 2**53 "
+                       "packets in all (sums must stay exact); lower the high end")
+    if budget is not None:
+        from .energy import budget_distance
+
+        budget_distance(budget, "m")  # a budget that solve would refuse is refused now
     rng = np.random.Generator(np.random.PCG64(seed))
     xy = np.column_stack([rng.uniform(0.0, length, n), rng.uniform(0.0, width, n)])
     pk = rng.integers(lo, hi, size=n, endpoint=True)

@@ -180,6 +180,30 @@ class Instance:
         """``covers[i, j]``: a stop at ``i`` collects sensor ``j`` in BC-CSP (``d <= Tr``)."""
         return _sealed(self.dist <= self.transmission_range + COVER_TOL)
 
+    def edge_lengths(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``dist[a[k], b[k]]`` for index arrays: read from the matrix once it exists, else
+        computed for these pairs alone (checking a route on a 720,000-node file needs its
+        edges, not a matrix of 4 TB)."""
+        a, b = np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64)
+        if "dist" in self.__dict__ or self.distance_rule == "EXPLICIT":
+            return self.dist[a, b]
+        d = distances.pairs(self.distance_rule, self.xy[a], self.xy[b])
+        d[a == b] = 0.0  # a location and itself, as in the matrix
+        return d
+
+    def cover_rows(self, stops: np.ndarray) -> np.ndarray:
+        """``covers[stops]``, from the matrix once it exists, else for these rows alone."""
+        stops = np.asarray(stops, dtype=np.int64)
+        if "covers" in self.__dict__ or "dist" in self.__dict__ or (
+                self.distance_rule == "EXPLICIT"):
+            return self.covers[stops]
+        rows = np.empty((stops.size, self.size), dtype=bool)
+        for k, i in enumerate(stops):
+            d = distances.RULES[self.distance_rule](self.xy[i:i + 1], self.xy)[0]
+            d[i] = 0.0
+            rows[k] = d <= self.transmission_range + COVER_TOL
+        return rows
+
     @property
     def total_packets(self) -> int:
         return int(self.packets.sum())

@@ -9,7 +9,8 @@ Accepted ranges
 - ``seed``: an integer in ``[0, 2**31 - 1]`` (the range HiGHS, CBC and numba all take).
 - ``time_limit``: ``None`` or a finite number of seconds ``> 0``, wall clock.
 - ``threads``, ``iterations``, ``episodes``, ``agents``: integers (``threads``, ``agents``
-  at least 1, the counts at least 0).
+  at least 1, the counts at least 0); ``threads`` at most the machine's cores (a solver
+  asked for 100,000 threads aborted the process).
 - ``mip_gap``: a number in ``[0, 1)`` (checked by the exact driver).
 """
 
@@ -17,6 +18,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from typing import Any
 
 from .errors import DcrError
@@ -63,11 +65,20 @@ def check_real(name: str, value: Any, *, low: float | None = None, high: float |
     return v
 
 
+def check_threads(value: Any) -> int:
+    """A thread count from 1 to the cores of this machine."""
+    cores = os.cpu_count() or 1
+    v = check_int("threads", value, low=1)
+    if v > cores:
+        raise DcrError(f"threads must be <= {cores}, the cores of this machine, got {v}")
+    return v
+
+
 #: Options shared by several methods and how each is checked.
 _COMMON = {
     "seed": check_seed,
     "time_limit": check_time_limit,
-    "threads": lambda v: check_int("threads", v, low=1),
+    "threads": lambda v: check_threads(v),
     "iterations": lambda v: check_int("iterations", v, low=0),
     "episodes": lambda v: check_int("episodes", v, low=0),
     "agents": lambda v: check_int("agents", v, low=1),

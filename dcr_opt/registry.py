@@ -50,6 +50,11 @@ class MethodSpec:
     #: Called by ``solve()`` before the clock starts: compiles or loads compiled kernels,
     #: so that ``runtime_s`` measures the algorithm. Receives the call's options.
     prepare: Callable[[dict[str, Any]], None] | None = None
+    #: The count option of an open-ended search (``"iterations"``, ``"episodes"``): given a
+    #: time limit and no count, the method runs until the limit; with neither, it runs
+    #: ``default_count``.
+    until_limit: str | None = None
+    default_count: int | None = None
 
 
 @dataclass(frozen=True)
@@ -102,9 +107,13 @@ _LOCK = threading.RLock()
 def register_method(name: str, *, kind: MethodKind | str, summary: str,
                     options: tuple[str, ...] = (),
                     randomized: bool = False,
-                    prepare: Callable[[dict[str, Any]], None] | None = None
+                    prepare: Callable[[dict[str, Any]], None] | None = None,
+                    until_limit: str | None = None, default_count: int | None = None
                     ) -> Callable[[Callable], Callable]:
     """Decorator registering ``func`` as method ``name``."""
+    if until_limit is not None and (until_limit not in options or default_count is None):
+        raise ValueError(f"until_limit {until_limit!r} must be one of the options, with a "
+                         "default_count")
     try:
         kind = MethodKind(kind)
     except ValueError:
@@ -115,7 +124,7 @@ def register_method(name: str, *, kind: MethodKind | str, summary: str,
             if name in _METHODS and _METHODS[name].func is not func:
                 raise ValueError(f"method {name!r} is already registered")
             _METHODS[name] = MethodSpec(name, func, kind, summary, frozenset(options),
-                                        randomized, prepare)
+                                        randomized, prepare, until_limit, default_count)
         return func
 
     return deco

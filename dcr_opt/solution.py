@@ -93,7 +93,7 @@ def route_length(instance: Instance, idx: Sequence[int]) -> float:
         return 0.0
     a = np.asarray(idx[:-1])
     b = np.asarray(idx[1:])
-    return float(instance.dist[a, b].sum())
+    return float(instance.edge_lengths(a, b).sum())
 
 
 def collected_mask(instance: Instance, problem: Problem, idx: Iterable[int]) -> np.ndarray:
@@ -103,8 +103,8 @@ def collected_mask(instance: Instance, problem: Problem, idx: Iterable[int]) -> 
     mask[idx] = True
     mask[instance.start] = mask[instance.end] = True
     if problem is Problem.CSP and idx:
-        mask |= instance.covers[np.array(sorted(set(idx) | {instance.start, instance.end}))].any(
-            axis=0)
+        stops = np.array(sorted(set(idx) | {instance.start, instance.end}))
+        mask |= instance.cover_rows(stops).any(axis=0)
     return mask
 
 
@@ -115,7 +115,7 @@ def within_budget(length: float, budget: float) -> bool:
 def start_end_shortfall(instance: Instance, budget: float) -> str | None:
     """Why no route fits ``budget`` (it is shorter than the start-end distance), or
     ``None`` when the direct route fits."""
-    direct = float(instance.dist[instance.start, instance.end])
+    direct = float(instance.edge_lengths([instance.start], [instance.end])[0])
     if within_budget(direct, budget):
         return None
     return f"budget {budget:g} is shorter than the start-end distance {direct:g}"

@@ -74,6 +74,7 @@ def solve(instance: Instance, problem: Problem | str = "tsp",
     # The clock starts here: the distance matrix (computed on first use, a 438 MB array at
     # 7397 nodes), the method and the validation count against the limit and in runtime_s.
     t0 = time.perf_counter()
+    instance.dist  # noqa: B018  (computed here, on the clock, before the method's share)
     shortfall = start_end_shortfall(instance, dist_budget)
     if shortfall is not None:
         return Result.without_route(instance, problem, dist_budget, method=method,

@@ -12,6 +12,13 @@ import numpy as np
 from dcr_opt.instance import Instance
 from dcr_opt.solution import Problem
 
+#: The count of an open-ended search (ILS iterations, MARL episodes) given a time limit and
+#: no count: the limit alone ends the run.
+UNLIMITED = 2**62
+#: Seconds of work per call of a compiled search loop: the deadline is checked, and a
+#: signal handled, between calls.
+CHUNK_S = 0.05
+
 
 class Collector:
     """Tracks what is still uncollected and each location's marginal prize.

@@ -37,6 +37,18 @@ import numpy as np
 from dcr_opt.compiled import jit
 
 EPS = 1e-9
+#: A 2-opt or Or-opt move is taken only when it shortens the route by more than ``EPS``
+#: and by more than ``LENGTH_TOL`` times the sum of the distances it adds and removes. Each
+#: distance is rounded to about 1e-16 of itself, so a change below that sum's 1e-15 may be
+#: noise: with the absolute ``EPS`` alone, coordinates near 1e18 turned rounding into
+#: gains and two moves undid each other forever. With it every move taken truly shortens
+#: the route, so the local search ends at any scale (no route repeats), and a far-away
+#: node does not blunt the moves among near ones.
+LENGTH_TOL = 1e-13
+#: Moves one call of :func:`improve` makes at most, per node of the instance: a bound on
+#: the time of one kernel call (the deadline is checked between calls), never reached by a
+#: search that converges.
+MOVES_PER_NODE = 200
 #: "No position / no node", the two flags and :func:`add_cover`'s two signs as numpy
 #: scalars: numba types a Python literal argument (``-1``, ``True``) as a constant and
 #: compiles the callee once more for it.
@@ -444,14 +456,16 @@ def two_opt_node(D, st, a):
                     continue
                 x, y = r[lo], r[hi]
                 if hi <= k - 2:  # edges (lo, lo+1), (hi, hi+1) -> (lo, hi), (lo+1, hi+1)
-                    d = (D.dist[x, y] + D.dist[r[lo + 1], r[hi + 1]]
-                         - D.dist[x, r[lo + 1]] - D.dist[y, r[hi + 1]])
-                    if d < best:
+                    add = D.dist[x, y] + D.dist[r[lo + 1], r[hi + 1]]
+                    rem = D.dist[x, r[lo + 1]] + D.dist[y, r[hi + 1]]
+                    d = add - rem
+                    if d < best and d < -LENGTH_TOL * (add + rem):
                         best, bi, bj = d, lo + 1, hi
                 if lo >= 1:  # edges (lo-1, lo), (hi-1, hi) -> (lo-1, hi-1), (lo, hi)
-                    d = (D.dist[r[lo - 1], r[hi - 1]] + D.dist[x, y]
-                         - D.dist[r[lo - 1], x] - D.dist[r[hi - 1], y])
-                    if d < best:
+                    add = D.dist[r[lo - 1], r[hi - 1]] + D.dist[x, y]
+                    rem = D.dist[r[lo - 1], x] + D.dist[r[hi - 1], y]
+                    d = add - rem
+                    if d < best and d < -LENGTH_TOL * (add + rem):
                         best, bi, bj = d, lo, hi - 1
     if bi < 0:
         return False
@@ -476,10 +490,12 @@ def or_opt_node(D, st, a):
         f, e = r[i], r[i + seg - 1]
         p, q = r[i - 1], r[i + seg]
         saving = D.dist[p, f] + D.dist[e, q] - D.dist[p, q]
+        mag = D.dist[p, f] + D.dist[e, q] + D.dist[p, q]  # what the rounding scales with
         internal = 0.0  # extra length of the reversed segment (0 when distances are symmetric)
         if not D.sym:
             for s in range(i, i + seg - 1):
                 internal += D.dist[r[s + 1], r[s]] - D.dist[r[s], r[s + 1]]
+                mag += D.dist[r[s + 1], r[s]] + D.dist[r[s], r[s + 1]]
         for end in range(2 if seg > 1 else 1):
             src = f if end == 0 else e
             for t in range(D.near.shape[1]):
@@ -494,9 +510,11 @@ def or_opt_node(D, st, a):
                         base = D.dist[x, y]
                         fwd = D.dist[x, f] + D.dist[e, y] - base - saving
                         rev = D.dist[x, e] + D.dist[f, y] - base + internal - saving
-                        if fwd < best:
+                        noise = LENGTH_TOL * (mag + base + D.dist[x, f] + D.dist[e, y]
+                                              + D.dist[x, e] + D.dist[f, y])
+                        if fwd < best and fwd < -noise:
                             best, bl, bj, bflip = fwd, seg, j, False
-                        if rev < best:
+                        if rev < best and rev < -noise:
                             best, bl, bj, bflip = rev, seg, j, True
     if bj < 0:
         return False
@@ -563,12 +581,15 @@ def improve(D, st, cap, exchanges, relocate):
     """Granular local search from the queued nodes until none of them has an improving
     2-opt, (``relocate``) Or-opt or (``exchanges``) exchange move. Returns the value added."""
     added = 0.0
-    while True:
+    moves = 0
+    limit = MOVES_PER_NODE * D.dist.shape[0]
+    while moves < limit:
         v = pop(st)
         if v < 0:
             break
         if not st.inroute[v]:
             continue
+        moves += 1
         if D.sym and two_opt_node(D, st, v):
             continue
         if relocate and or_opt_node(D, st, v):

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from dcr_opt.compiled import compile_notice
 from dcr_opt.instance import Instance
 from dcr_opt.options import check_int, check_seed, check_time_limit
 from dcr_opt.registry import MethodKind, register_method
@@ -24,13 +25,15 @@ from dcr_opt.solution import (
 from dcr_opt.stats import HeuristicStats
 
 from . import granular_kernels as gk
-from .common import collects, csr
+from .common import CHUNK_S, UNLIMITED, collects, csr
 from .greedy import greedy2_route
 
 #: Neighbours per node of the granular moves and the spatial ruins.
 NEIGHBOURS = 40
 #: Rows of the distance matrix ranked at a time when the neighbour lists are built.
 _ROW_BLOCK = 256
+#: Iterations of ``ils`` (and ``--improve``) when neither a count nor a time limit is given.
+DEFAULT_ITERATIONS = 2000
 #: Restart after this many iterations per node without a new best (500 at 100 nodes: the
 #: 2 s runs below 400 nodes converge and gain from restarts; at 400-1002 nodes a restart
 #: after 500 iterations cost 0.3 points in 10 s runs, after 5 n 0.05, within the noise;
@@ -110,8 +113,18 @@ def local_optimum(instance: Instance, problem: Problem, budget: float,
     return [int(v) for v in arr[:k]]
 
 
+def resolve_iterations(iterations: int | None, time_limit: float | None,
+                       default: int = DEFAULT_ITERATIONS) -> int:
+    """The iteration count of an open-ended search: ``iterations`` when given; else, with
+    a time limit, as many as the limit allows (the limit stops the run, as PyVRP's
+    ``MaxRuntime``); else ``default``."""
+    if iterations is not None:
+        return check_int("iterations", iterations, low=0)
+    return UNLIMITED if time_limit is not None else default
+
+
 def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
-              iterations: int = 2000, time_limit: float | None = None,
+              iterations: int | None = None, time_limit: float | None = None,
               start: Sequence[int] | None = None, max_stale: int | None = None,
               threshold: float = 0.05, accept_stops: float = 1.5,
               tabu: float = 0.5) -> list[int]:
@@ -129,9 +142,18 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     new noisy construction, keeping the best. The result is never worse than
     ``start``. Kernels: :mod:`.granular_kernels` (numba).
     """
-    iterations = check_int("iterations", iterations, low=0)
-    seed = check_seed(seed)
+    return _search(instance, problem, budget, seed, iterations, time_limit, start, max_stale,
+                   threshold, accept_stops, tabu)[0]
+
+
+def _search(instance: Instance, problem: Problem, budget: float, seed: int,
+            iterations: int | None, time_limit: float | None, start: Sequence[int] | None,
+            max_stale: int | None, threshold: float, accept_stops: float,
+            tabu: float) -> tuple[list[int], int]:
+    """:func:`ils_route`'s search: ``(best route, iterations run)``."""
     time_limit = check_time_limit(time_limit)
+    iterations = resolve_iterations(iterations, time_limit)
+    seed = check_seed(seed)
     if max_stale is None:
         max_stale = STALE_PER_NODE * instance.size
     max_stale = check_int("max_stale", max_stale, low=1)
@@ -141,7 +163,7 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
         start = greedy2_route(instance, problem, budget, deadline=t_end) + [instance.end]
     start = [int(v) for v in start]
     if t_end is not None and time.perf_counter() > t_end:
-        return start  # the limit ran out building the start (7397 nodes: 2.5 s)
+        return start, 0  # the limit ran out building the start
     best = np.zeros(instance.size + 2, dtype=np.int64)
     best[:len(start)] = start
     best_k = len(start)
@@ -149,7 +171,7 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     cur = best.copy()
     data = kernel_data(instance, problem)
     if t_end is not None and time.perf_counter() > t_end:
-        return start
+        return start, 0
     st = gk.new_state(data, start[0], start[-1])
     cur_k = gk.polish(data, st, cur, best_k, cap)
     polished = list(cur[:cur_k])
@@ -158,7 +180,10 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
         best[:] = cur
         best_k = cur_k
     stale, done = 0, 0
-    chunk = 1 if time_limit is not None else iterations  # with a limit: chunks of ~0.05 s
+    # Chunks of about CHUNK_S seconds, with or without a limit: the limit is checked, and a
+    # signal handled, between chunks. The chunks change nothing but when control returns
+    # (a chunk starts from the current and best routes the last one left).
+    chunk = 1
     while done < iterations:
         t = time.perf_counter()
         if t_end is not None and t > t_end:
@@ -168,10 +193,9 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
                                             cap, max_stale, threshold, accept_stops, tabu,
                                             gk.RUIN_MAX)
         done += step
-        if time_limit is not None:
-            per = (time.perf_counter() - t) / step
-            chunk = max(1, min(1000, int(0.05 / max(per, 1e-9))))
-    return [int(v) for v in best[:best_k]]
+        per = (time.perf_counter() - t) / step
+        chunk = max(1, min(1000, int(CHUNK_S / max(per, 1e-9))))
+    return [int(v) for v in best[:best_k]], done
 
 
 def warm_up_instance() -> Instance:
@@ -190,18 +214,20 @@ def warm_up(options: dict | None = None) -> None:
     if _warm:
         return
     inst = warm_up_instance()
-    for problem in Problem:
-        ils_route(inst, problem, 3.0, iterations=3)
-        ils_route(inst, problem, 3.0, iterations=3, time_limit=1.0)
-        local_optimum(inst, problem, 3.0, [0, 1, 2, 0])
+    with compile_notice("local search"):
+        for problem in Problem:
+            ils_route(inst, problem, 3.0, iterations=3)
+            ils_route(inst, problem, 3.0, iterations=3, time_limit=1.0)
+            local_optimum(inst, problem, 3.0, [0, 1, 2, 0])
     _warm = True
 
 
 @register_method("ils", kind=MethodKind.HEURISTIC, randomized=True, prepare=warm_up,
-                 options=("seed", "iterations", "time_limit"),
+                 options=("seed", "iterations", "time_limit"), until_limit="iterations",
+                 default_count=DEFAULT_ITERATIONS,
                  summary="Iterated local search: ruin & recreate, 2-opt, Or-opt, insertion")
 def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
-        iterations: int = 2000, time_limit: float | None = None) -> Result:
+        iterations: int | None = None, time_limit: float | None = None) -> Result:
     """Iterated local search for the orienteering problem and its covering variant.
 
     Parameters
@@ -211,11 +237,13 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     seed
         Seed of the (numba) generator; the same seed gives the same route.
     iterations
-        Ruin-and-recreate iterations (default 2000, about a second at 100 sensors).
+        Ruin-and-recreate iterations. Default: with ``time_limit``, as many as fit in it
+        (the run lasts the limit); without, 2000 (about a second at 100 sensors).
     time_limit
         Optional cap in seconds on the whole run (wall clock, Greedy 2's start included),
         checked between chunks of iterations sized to about 0.05 s; with it the result
-        can depend on the machine's speed.
+        can depend on the machine's speed (give both for a run that the seed alone decides
+        whenever the iterations fit in the limit).
 
     Returns
     -------
@@ -252,16 +280,20 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     >>> r.objective >= 0 and r.length <= 2500.0
     True
     """
-    route = ils_route(instance, problem, budget, seed=seed, iterations=iterations,
-                      time_limit=time_limit)
+    route, done = _search(instance, problem, budget, seed, iterations, time_limit, None, None,
+                          0.05, 1.5, 0.5)
+    params = (("iterations", done), ("time_limit", time_limit))
+    notes = () if iterations is not None or time_limit is None else (
+        f"no iteration count: ran {done} iterations until the time limit",)
     return Result.from_route(instance, problem, budget, instance.to_ids(route), method="ils",
-                             stats=HeuristicStats(seed, (("iterations", iterations),)))
+                             stats=HeuristicStats(seed, params), notes=notes)
 
 
 def improve(instance: Instance, problem: Problem, budget: float, result: Result, *,
-            seed: int = 0, iterations: int = 2000, time_limit: float | None = None) -> Result:
-    """Run the ILS from ``result``'s route (for at most ``time_limit`` seconds); the
-    returned route is never worse."""
+            seed: int = 0, iterations: int | None = None,
+            time_limit: float | None = None) -> Result:
+    """Run the ILS from ``result``'s route (``iterations``, or until ``time_limit`` when
+    only that is given, else 2000 iterations); the returned route is never worse."""
     if result.route is None:
         return result
     start = instance.to_indices(result.route)

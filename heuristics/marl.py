@@ -29,7 +29,7 @@ import time
 
 import numpy as np
 
-from dcr_opt.compiled import jit
+from dcr_opt.compiled import compile_notice, jit
 from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
 from dcr_opt.options import check_int, check_real, check_seed, check_time_limit
@@ -37,12 +37,14 @@ from dcr_opt.registry import MethodKind, register_method
 from dcr_opt.solution import Problem, Result, budget_cap, route_length, route_value
 from dcr_opt.stats import HeuristicStats
 
-from .common import collects, csr
+from .common import CHUNK_S, UNLIMITED, collects, csr
 from .ils import local_optimum, warm_up_instance
 
 #: With the thesis's W = 10,000, a route collecting every packet is reinforced by half
 #: the initial Q value (``W / REWARD_SCALE * Q0``).
 REWARD_SCALE = 20_000.0
+#: Learning episodes when neither a count nor a time limit is given (the thesis's value).
+DEFAULT_EPISODES = 10_000
 
 
 @jit
@@ -267,7 +269,7 @@ def _execute(q, dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, sensors
 
 
 def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
-               episodes: int = 10_000, agents: int = 10, alpha: float = 0.1,
+               episodes: int | None = None, agents: int = 10, alpha: float = 0.1,
                gamma: float = 0.3, q0: float = 0.5, delta: float = 1.0, beta: float = 2.0,
                w: float = 10_000.0, reward: str = "scaled", local_search: bool = True,
                time_limit: float | None = None) -> list[int]:
@@ -275,18 +277,20 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
 
     With ``time_limit`` the episodes run in chunks of about 0.05 s and learning stops at
     the limit (the result can then depend on the machine's speed); without it, or when all
-    episodes fit, the route depends on the seed alone.
+    episodes fit, the route depends on the seed alone. ``episodes=None``: until the limit
+    when one is given, else :data:`DEFAULT_EPISODES`.
     """
     if reward not in ("scaled", "thesis"):
         raise DcrError(f"reward must be 'scaled' or 'thesis', got {reward!r}")
-    episodes = check_int("episodes", episodes, low=0)
+    time_limit = check_time_limit(time_limit)
+    episodes = (check_int("episodes", episodes, low=0) if episodes is not None else
+                UNLIMITED if time_limit is not None else DEFAULT_EPISODES)
     agents = check_int("agents", agents, low=1)
     seed = check_seed(seed)
     alpha, gamma, q0 = (check_real(k, v, low=0.0, high=1.0)
                         for k, v in (("alpha", alpha), ("gamma", gamma), ("q0", q0)))
     delta, beta = (check_real(k, v, low=0.0) for k, v in (("delta", delta), ("beta", beta)))
     w = check_real("w", w, low=0.0, low_open=True)
-    time_limit = check_time_limit(time_limit)
     if not isinstance(local_search, bool):
         raise DcrError(f"local_search must be True or False, got {local_search!r}")
     cover = collects(instance, problem)
@@ -304,7 +308,7 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
     best_route = np.empty(instance.size + 2, dtype=np.int64)
     best = np.array([-1.0, 0.0])
     t_end = None if time_limit is None else time.perf_counter() + time_limit
-    chunk = 1 if time_limit is not None else max(1, episodes)  # with a limit: ~0.05 s chunks
+    chunk = 1  # then chunks of about CHUNK_S: the limit and signals are seen between them
     done = 0
     while done < episodes:
         tick = time.perf_counter()
@@ -315,9 +319,8 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
                packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t, cap, step, agents, alpha,
                gamma, q0, delta, w, reward == "thesis")
         done += step
-        if time_limit is not None:
-            per = (time.perf_counter() - tick) / step
-            chunk = max(1, min(1000, int(0.05 / max(per, 1e-9))))
+        per = (time.perf_counter() - tick) / step
+        chunk = max(1, min(1000, int(CHUNK_S / max(per, 1e-9))))
     learned = best_route[:int(best[1])]
     executed, exec_prize = _execute(q, dist, packets, cov_ptr, cov_idx, rev_ptr, rev_idx, s, t,
                                     mask, cap)
@@ -341,17 +344,19 @@ def warm_up(options: dict | None = None) -> None:
     if _warm:
         return
     inst = warm_up_instance()
-    for problem in Problem:
-        marl_route(inst, problem, 3.0, episodes=2, agents=2)
+    with compile_notice("MARL"):
+        for problem in Problem:
+            marl_route(inst, problem, 3.0, episodes=2, agents=2)
     _warm = True
 
 
 @register_method("marl", kind=MethodKind.HEURISTIC, randomized=True, prepare=warm_up,
                  options=("seed", "episodes", "agents", "alpha", "gamma", "q0", "delta", "beta",
-                          "w", "reward", "local_search", "time_limit"),
+                          "w", "reward", "local_search", "time_limit"), until_limit="episodes",
+                 default_count=DEFAULT_EPISODES,
                  summary="Thesis Algorithm 3: multi-agent Q-learning (numba), then local search")
 def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
-         episodes: int = 10_000, agents: int = 10, alpha: float = 0.1, gamma: float = 0.3,
+         episodes: int | None = None, agents: int = 10, alpha: float = 0.1, gamma: float = 0.3,
          q0: float = 0.5, delta: float = 1.0, beta: float = 2.0, w: float = 10_000.0,
          reward: str = "scaled", local_search: bool = True,
          time_limit: float | None = None) -> Result:
@@ -364,7 +369,8 @@ def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     seed
         Seed of numba's generator; the same seed gives the same route.
     episodes, agents, alpha, gamma, q0, delta, beta, w
-        The thesis's parameters (defaults 10,000, 10, 0.1, 0.3, 0.5, 1, 2, 10,000).
+        The thesis's parameters (defaults 10,000, 10, 0.1, 0.3, 0.5, 1, 2, 10,000); with a
+        ``time_limit`` and no ``episodes``, learning runs until the limit.
     reward
         ``"scaled"`` (default): delayed reward ``(W / 20000) * Q0 * P / P_all``;
         ``"thesis"``: the thesis's ``W / P`` (no reward when ``P = 0``).
@@ -409,5 +415,7 @@ def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
                                   ("beta", beta), ("w", w), ("reward", reward),
                                   ("local_search", local_search),
                                   ("time_limit", time_limit)))
+    notes = () if episodes is not None or time_limit is None else (
+        "no episode count: learned until the time limit",)
     return Result.from_route(instance, problem, budget, instance.to_ids(route), method="marl",
-                             stats=stats)
+                             stats=stats, notes=notes)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from dcr_opt.compiled import compile_notice
 from dcr_opt.instance import Instance
 from dcr_opt.registry import MethodKind, register_method
 from dcr_opt.solution import Problem, Result, budget_cap
@@ -70,8 +71,9 @@ def warm_up(options: dict | None = None) -> None:
     from .ils import warm_up_instance
 
     inst = warm_up_instance()
-    for problem in Problem:
-        yang_route(inst, problem, 3.0)
+    with compile_notice("local search"):
+        for problem in Problem:
+            yang_route(inst, problem, 3.0)
 
 
 def _yang(instance: Instance, problem: Problem, budget: float, by_packets: bool,

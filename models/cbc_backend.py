@@ -38,6 +38,9 @@ from .solvers import cbc_probe
 
 #: What writing the model file and starting a CBC process take, kept out of CBC's limit.
 CBC_START_S = 0.3
+#: Less time than this left, no CBC process starts: CBC takes whole seconds (at least 1),
+#: so a solve started with 0.2 s left ran 1.3 s or more past the run's limit.
+CBC_MIN_S = 1.0 + CBC_START_S
 
 
 def cbc_executable() -> str | None:
@@ -133,6 +136,8 @@ class CbcBackend:
 
     def solve_lp(self, time_limit: float | None = None
                  ) -> tuple[float | None, ValueOf | None]:
+        if time_limit is not None and time_limit < CBC_MIN_S:
+            return None, None  # no time for a CBC process (CBC_MIN_S)
         saved = [(v, v.domain, v.lb, v.ub) for v in self._integers]
         for v, _, lb, ub in saved:
             v.domain = pyo.Reals
@@ -155,6 +160,9 @@ class CbcBackend:
                   min_time: float = 0.0) -> MipOutcome:
         """Solve the MIP (CBC has no callbacks here: ``stop_when`` is ignored)."""
         del stop_when, min_time
+        if time_limit is not None and time_limit < CBC_MIN_S:
+            return MipOutcome(MipStatus.LIMIT, None, None, 0, None, [],
+                              message=f"less than {CBC_MIN_S:g} s left: CBC not started")
         opt = self._factory(time_limit)
         opt.options["ratioGap"] = float(self.options.mip_gap)
         opt.options["allowableGap"] = 1.0 - 1e-4  # integer objective

@@ -153,6 +153,9 @@ def resolve_warm_start(instance: Instance, problem: Problem, budget: float, warm
             if get_method(warm_start).kind is not MethodKind.HEURISTIC:
                 raise DcrError(f"warm start {warm_start!r} must be a heuristic")
             name, share, opts, label = warm_start, 0.5, {"seed": 0}, warm_start
+            spec = get_method(warm_start)
+            if spec.until_limit is not None:  # its default count, not the whole share
+                opts[spec.until_limit] = spec.default_count
         if time_limit is not None:
             opts["time_limit"] = share * time_limit
         res = solve(instance, problem, budget, name, **opts)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from dcr_opt.compiled import jit
+from dcr_opt.compiled import compile_notice, jit
 
 #: A residual capacity at or below this is saturated. Every cut a flow suggests is checked
 #: again on the exact values, so the tolerance only decides which sets are tried.
@@ -125,6 +125,7 @@ def min_cut(ptr: np.ndarray, out: np.ndarray, head: np.ndarray, x: np.ndarray, s
 def warm_up() -> None:
     """Compile (or load from numba's cache) the kernels, off any run's clock."""
     a, b = np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64)
-    ptr, out, head = arc_lists(3, a, b)
-    sink = np.array([False, False, True])
-    min_cut(ptr, out, head, np.array([1.0, 0.5]), 0, sink, 2.0)
+    with compile_notice("min-cut"):
+        ptr, out, head = arc_lists(3, a, b)
+        sink = np.array([False, False, True])
+        min_cut(ptr, out, head, np.array([1.0, 0.5]), 0, sink, 2.0)

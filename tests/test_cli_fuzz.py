@@ -230,8 +230,8 @@ def test_fuzz_solve_flags(method, seed, limit, threads, warm, budget, tr):
             "--tr", tr, "--json"]
     if method in ("lazy", "mtz"):
         argv += ["--time-limit", limit, "--threads", threads, "--warm-start", warm]
-    elif method == "ils":
-        argv += ["--time-limit", limit]
+    elif method == "ils":  # a count: a limit alone runs until it (99999999999999999999 s)
+        argv += ["--time-limit", limit, "--option", "iterations=50"]
     code, out, err = run_cli(*argv)
     assert_contract(code, out, err, tuple(argv))
     if code == 0:

@@ -246,13 +246,10 @@ def test_the_default_warm_start_is_ils_with_its_own_defaults(problem, budget):
     ``ils`` alone finds 1877: the default start is now ``ils``'s own defaults (seed 0), so a
     run never returns less than ``ils`` alone when a tenth of its limit lets them finish.
     The field is one where 200 iterations end lower than ils's default count."""
-    import inspect
-
-    from dcr_opt.heuristics import ils
     from dcr_opt.models.driver import DEFAULT_WARM_ITERATIONS, resolve_warm_start
+    from dcr_opt.registry import get_method
 
-    assert inspect.signature(ils.ils).parameters[
-        "iterations"].default == DEFAULT_WARM_ITERATIONS
+    assert get_method("ils").default_count == DEFAULT_WARM_ITERATIONS
     inst = generate(110, 10_000, 10_000, seed=3, transmission_range=600)
     alone = solve(inst, problem, budget, "ils", seed=0)
     assert solve(inst, problem, budget, "ils", seed=0, iterations=200).objective \

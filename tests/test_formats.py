@@ -6,7 +6,7 @@ import pytest
 from dcr_opt import Instance, distances, read_instance, write_json
 from dcr_opt.data import DATA_DIR, network_path
 from dcr_opt.errors import FormatError, InstanceError
-from dcr_opt.formats.oplib import parse_solution
+from dcr_opt.formats.oplib import STALE_GEN3, parse_solution
 from dcr_opt.solution import evaluate
 
 
@@ -68,7 +68,8 @@ def test_schema_file_matches_reader():
 def _ea4op_pairs(bench, max_n=400):
     for sol in sorted((bench / "oplib" / "solutions" / "ea4op").glob("gen*/*.sol")):
         inst_path = bench / "oplib" / "instances" / sol.parent.name / (sol.stem + ".oplib")
-        if inst_path.exists() and sol.stem != "nrw1379-gen3-50":  # stale scores (README)
+        base, gen = sol.stem.split("-")[:2]
+        if inst_path.exists() and not (gen == "gen3" and base in STALE_GEN3):
             yield inst_path, sol
 
 

@@ -14,7 +14,8 @@ from dcr_opt.solution import evaluate, relative_gap
 
 SMALL = Experiment(instances=["@example"], budgets=["30Wh", "45Wh"], problems=["tsp", "csp"],
                    methods=["greedy2", "ils", "lazy", "mtz-dl"], solvers=["highs", "cbc"],
-                   warm_starts=["none", "greedy2"], method_seeds=[0, 1], time_limit=30)
+                   warm_starts=["none", "greedy2"], method_seeds=[0, 1], time_limit=30,
+                   options={"ils": {"iterations": 300}})
 
 
 def test_gap_and_primal_integral_formulas():
@@ -84,6 +85,9 @@ solvers = ["highs", "cbc"]
 warm_starts = ["none", "ils"]
 method_seeds = [0, 1]
 time_limit = 5.0
+
+[experiment.options.marl]
+episodes = 500
 """)
     parser = build_parser()
     a = experiment_from_args(parser.parse_args(["gap-report", "--config", str(toml)]))
@@ -91,7 +95,7 @@ time_limit = 5.0
         "gap-report", "@example", "--generate", "thesis-small", "--seeds", "1-2",
         "--budgets", "30Wh,45Wh", "--problems", "tsp,csp", "--methods", "greedy2,marl,lazy",
         "--solvers", "highs,cbc", "--warm-starts", "none,ils", "--method-seeds", "0,1",
-        "--time-limit", "5"]))
+        "--time-limit", "5", "--option", "marl.episodes=500"]))
     ka, kb = [r.key for r in expand(a)], [r.key for r in expand(b)]
     assert ka == kb and len(ka) == 3 * 2 * 2 * (1 + 2 + 2 * 2)
 
@@ -138,7 +142,8 @@ def test_cli_gap_report_errors(tmp_path, capsys, argv, needle):
 def test_dask_path_matches_local_path(tmp_path):
     distributed = pytest.importorskip("distributed")
     exp = Experiment(instances=["@example"], budgets=["30Wh"], problems=["tsp", "csp"],
-                     methods=["greedy2", "ils", "lazy"], solvers=["highs"], time_limit=30)
+                     methods=["greedy2", "ils", "lazy"], solvers=["highs"], time_limit=30,
+                     options={"ils": {"iterations": 300}})
     runs = expand(exp)
     local = RunStore(tmp_path / "local")
     run_all(runs, local, jobs=1)

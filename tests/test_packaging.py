@@ -88,7 +88,8 @@ def test_readme_commands_in_order_then_cli_from_elsewhere(tmp_path):
     pip = [str(venv / "bin" / "python"), "-m", "pip", "install", "-q"]
     subprocess.run([*pip, "."], check=True, cwd=ROOT, env=env)
     subprocess.run(["dcr-opt", "gap-report", "@example", "--budgets", "30Wh",
-                    "--methods", "greedy2,ils,lazy", "--out", str(tmp_path / "gr"),
+                    "--methods", "greedy2,ils,lazy", "--option", "ils.iterations=300",
+                    "--out", str(tmp_path / "gr"),
                     "--quiet", "--no-plots", "--jobs", "1"], check=True, cwd=tmp_path, env=env,
                    capture_output=True)
     site = Path(subprocess.run([str(venv / "bin" / "python"), "-c", "import sysconfig; "

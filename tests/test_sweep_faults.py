@@ -286,8 +286,9 @@ def test_dask_sweep_survives_a_killed_worker(tmp_path):
         sweep = subprocess.Popen(
             [*CLI, "gap-report", "@example", "@thesis-small:1", "--budgets", "30Wh,45Wh",
              "--problems", "tsp,csp", "--methods", "greedy1,greedy2,ils,lazy",
-             "--time-limit", "20", "--scheduler", addr, "--out", str(out), "--quiet",
-             "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             "--option", "ils.iterations=2000", "--time-limit", "20", "--scheduler", addr,
+             "--out", str(out), "--quiet", "--no-plots"], stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE, text=True)
         wait_for(lambda: len(stored_rows(out)) >= 3 or sweep.poll() is not None, 180,
                  "the first Dask runs")
         killed = procs.pop()  # a whole worker (nanny and worker process) dies

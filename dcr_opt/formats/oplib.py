@@ -9,6 +9,7 @@ GEO, EXPLICIT in FULL_MATRIX / UPPER_ROW / LOWER_ROW / UPPER_DIAG_ROW / LOWER_DI
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 
@@ -22,6 +23,10 @@ SECTIONS = {"NODE_COORD_SECTION", "EDGE_WEIGHT_SECTION", "NODE_SCORE_SECTION",
             "DEPOT_SECTION", "DISPLAY_DATA_SECTION", "NODE_SEQUENCE_SECTION"}
 _UNSUPPORTED = {"FIXED_EDGES_SECTION", "TOUR_SECTION", "DEMAND_SECTION", "EDGE_DATA_SECTION"}
 COORD_RULES = {"EUC_2D", "CEIL_2D", "ATT", "GEO"}
+#: OPLib Gen3 instances whose scores the library changed after EA4OP's solution files (and
+#: the 2019 best-known table) were made: a value or a route score published for them is
+#: for the old scores, and a route of theirs re-scores lower on the current file.
+STALE_GEN3 = frozenset({"a280", "fnl4461", "nrw1379", "rat195", "rat575", "rat783", "tsp225"})
 MATRIX_FORMATS = {"FULL_MATRIX", "UPPER_ROW", "LOWER_ROW", "UPPER_DIAG_ROW", "LOWER_DIAG_ROW"}
 
 
@@ -173,9 +178,11 @@ def parse(text: str, default_name: str = "instance") -> Instance:
     budget = h.get("COST_LIMIT")
     if budget is not None:
         try:
-            float(budget)
+            value = float(budget)
         except ValueError:
             raise FormatError(f"invalid COST_LIMIT {budget!r}") from None
+        if not (math.isfinite(value) and value >= 0):
+            raise FormatError(f"COST_LIMIT must be a finite number >= 0, got {budget!r}")
     # Named after the file (att48-gen1-50): the NAME field is shared by all generations.
     return Instance(name=default_name, ids=tuple(ids),
                     xy=xy[perm], packets=np.array(packets), budget=budget,

@@ -83,6 +83,9 @@ class Experiment:
     method_seeds: list[int] = field(default_factory=lambda: [0])
     time_limit: float | None = 60.0
     tr: float | None = None
+    #: Further options per method, e.g. ``{"ils": {"iterations": 5000}}`` (TOML table
+    #: ``[experiment.options.ils]``, flag ``--option ils.iterations=5000``).
+    options: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Experiment:
@@ -113,16 +116,12 @@ class Experiment:
 
 
 def _names(key: str, value: Any) -> list[str]:
-    if isinstance(value, str):
-        value = [value]
     if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-        raise DcrError(f"{key} must be a list of names, got {value!r}")
+        raise DcrError(f"{key} must be a list of names such as [\"greedy2\"], got {value!r}")
     return list(value)
 
 
 def _budgets(key: str, value: Any) -> list[str]:
-    if isinstance(value, str | int | float) and not isinstance(value, bool):
-        value = [value]
     if not isinstance(value, list) or not all(
             isinstance(v, str | int | float) and not isinstance(v, bool) for v in value):
         raise DcrError(f"{key} must be a list of quantities such as \"40Wh\", got {value!r}")
@@ -148,8 +147,37 @@ _TOML_TYPES = {
     "seeds": lambda k, v: parse_seeds(v, k), "budgets": _budgets, "problems": _names,
     "methods": _names, "solvers": _names, "warm_starts": _names,
     "method_seeds": lambda k, v: parse_seeds(v, k), "time_limit": _optional_number,
-    "tr": _optional_number,
+    "tr": _optional_number, "options": lambda k, v: _method_options(k, v),
 }
+
+#: Options an experiment sets through its own fields, never through ``options``.
+_OWN_FIELDS = {"solver": "solvers", "warm_start": "warm_starts", "seed": "method_seeds",
+               "time_limit": "time_limit"}
+
+
+def _method_options(key: str, value: Any) -> dict[str, dict[str, Any]]:
+    if not isinstance(value, dict) or not all(isinstance(v, dict) for v in value.values()):
+        raise DcrError(f"{key} must be a table of tables, e.g. [experiment.options.ils] "
+                       f"with iterations = 5000; got {value!r}")
+    return {str(m): dict(v) for m, v in value.items()}
+
+
+def check_method_options(options: dict[str, dict[str, Any]]) -> None:
+    """Each method's further options: a registered method, options it takes, the shared
+    option rules (:func:`dcr_opt.options.check_common`)."""
+    from ..options import check_common
+
+    for method, opts in options.items():
+        spec = get_method(method)
+        for name in opts:
+            if name in _OWN_FIELDS:
+                raise DcrError(f"options of {method}: set {name} with the experiment's "
+                               f"{_OWN_FIELDS[name]}, not as a method option")
+            if name not in spec.options:
+                accepted = ", ".join(sorted(set(spec.options) - set(_OWN_FIELDS))) or "none"
+                raise DcrError(f"method {method!r} does not take option {name!r} "
+                               f"(accepted: {accepted})")
+        check_common(opts)
 
 
 def builtin_experiment() -> Experiment:
@@ -160,7 +188,10 @@ def builtin_experiment() -> Experiment:
         problems=["tsp", "csp"],
         methods=["greedy1", "greedy2", "ils", "marl", "mtz", "mtz-dl", "scf", "mcf", "lazy"],
         solvers=["highs", "cbc", "scip"], warm_starts=["none", "ils"], method_seeds=[0],
-        time_limit=10.0)
+        time_limit=10.0,
+        # Fixed counts: the heuristics' rows depend on the seed alone, and take a second or
+        # less each instead of the whole 10 s limit of the exact runs.
+        options={"ils": {"iterations": 2000}, "marl": {"episodes": 10_000}})
 
 
 def parse_seeds(value: Any, what: str = "seeds") -> list[int]:
@@ -211,6 +242,7 @@ def check_experiment(exp: Experiment) -> None:
     for name, values in (("problems", exp.problems), ("methods", exp.methods)):
         if not values:
             raise DcrError(f"no {name} given")
+    check_method_options(exp.options)
 
 
 def expand(exp: Experiment) -> list[RunSpec]:
@@ -243,6 +275,7 @@ def expand(exp: Experiment) -> list[RunSpec]:
                     solvers = exp.solvers if exact else [None]
                     warms = exp.warm_starts if exact else ["none"]
                     seeds = exp.method_seeds if spec.randomized else [None]
+                    extra = tuple(sorted(exp.options.get(method, {}).items()))
                     for solver in solvers:
                         for warm in warms:
                             for seed in seeds:
@@ -251,7 +284,7 @@ def expand(exp: Experiment) -> list[RunSpec]:
                                     problem, str(b), method, solver,
                                     None if warm == "none" else warm, seed,
                                     exp.time_limit if "time_limit" in spec.options else None,
-                                    exp.tr))
+                                    exp.tr, options=extra))
     return runs
 
 

@@ -13,11 +13,13 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from datetime import datetime, timezone
 from typing import Any
 
 from ..errors import DcrError
 from ..registry import get_method
 from ..stats import ExactStats, HeuristicStats
+from .environment import describe
 from .experiment import RunSpec
 from .store import RunStore
 
@@ -28,6 +30,8 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     from ..sources import load_instance
 
     row = _base_row(spec)
+    row["environment"] = describe()
+    row["started_at"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
     t0 = time.perf_counter()
     try:
         inst = load_instance(spec.instance, spec.fmt, spec.tr)
@@ -160,7 +164,7 @@ def _run_dask(todo: Sequence[RunSpec], scheduler: str, record: Callable[[int, di
         raise DcrError("--scheduler needs Dask: pip install 'dcr-opt[dask]'") from None
     try:
         client = Client(scheduler, timeout=10)
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError, ValueError, TypeError) as exc:
         raise DcrError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
     try:
         # Each run in a process of its own: Dask runs tasks on several threads of a worker,
@@ -214,7 +218,7 @@ def _base_row(spec: RunSpec) -> dict[str, Any]:
             "problem": spec.problem, "budget": spec.budget, "method": spec.method,
             "solver": spec.solver, "warm_start": spec.warm_start or "none", "seed": spec.seed,
             "source": spec.instance, "tr": spec.tr, "options": dict(spec.options),
-            "group": spec.group}
+            "group": spec.group, "time_limit": spec.time_limit}
 
 
 def _error_row(spec: RunSpec, error: str) -> dict[str, Any]:
