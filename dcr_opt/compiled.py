@@ -8,8 +8,9 @@ and once shadowed a later editable install. Here the cache goes where a user cac
 2. else ``$NUMBA_CACHE_DIR`` when the user set numba's own variable;
 3. else ``$XDG_CACHE_HOME/dcr-opt/numba`` (default ``~/.cache/dcr-opt/numba``);
 
-and, when that folder cannot be written, a per-user folder in the temporary directory.
-It is never inside the installed package.
+and, when that folder cannot be written, a per-user folder in the temporary directory;
+within it, a folder named after the kernels' sources (:func:`kernels_digest`). It is never
+inside the installed package.
 """
 
 from __future__ import annotations
@@ -60,7 +61,8 @@ def configure_numba() -> str:
         path = cache_dir()
         if not _writable(path):
             path = Path(tempfile.gettempdir()) / f"dcr-opt-numba-{os.getuid()}"
-            path.mkdir(parents=True, exist_ok=True)
+        path = path / f"k-{kernels_digest()}"  # see kernels_digest
+        path.mkdir(parents=True, exist_ok=True)
         config.CACHE_DIR = str(path)
         _configured = str(path)
     return _configured
@@ -111,13 +113,18 @@ def _materialize_locked() -> None:
                 setattr(module, attr, value.dispatcher)
 
 
-#: The modules that define compiled kernels (relative to the ``dcr_opt`` package): their
-#: sources, numba's and Python's versions decide whether a warm-up will compile.
-KERNEL_MODULES = ("heuristics/granular_kernels.py", "heuristics/kernel_refs.py",
-                  "heuristics/marl.py", "models/min_cut.py")
+#: The modules that define compiled kernels (globs relative to the ``dcr_opt`` package, or
+#: to a checkout's root): their sources, numba's and Python's versions name the cache folder.
+KERNEL_MODULES = ("heuristics/kernels/*.py", "heuristics/marl.py", "models/min_cut.py")
 
 
-def _kernels_digest() -> str:
+def kernels_digest() -> str:
+    """A digest of every kernel module's source, numba's and Python's versions.
+
+    numba keys a cached kernel by its own file only: a kernel that calls a kernel of another
+    module would be loaded stale after that module changed. The cache lives in a folder
+    named after this digest, so any change of any kernel compiles them all again.
+    """
     import hashlib
     from importlib import metadata
 
@@ -125,11 +132,13 @@ def _kernels_digest() -> str:
     with contextlib.suppress(metadata.PackageNotFoundError):
         h.update(metadata.version("numba").encode())
     base = Path(__file__).resolve().parent
-    for rel in KERNEL_MODULES:
+    for pattern in KERNEL_MODULES:
         for root in (base, base.parent):  # installed (dcr_opt/models) or a checkout (models/)
-            path = root / rel
-            if path.exists():
-                h.update(path.read_bytes())
+            found = sorted(root.glob(pattern))
+            if found:
+                for path in found:
+                    h.update(path.name.encode())
+                    h.update(path.read_bytes())
                 break
     return h.hexdigest()[:16]
 
@@ -137,10 +146,11 @@ def _kernels_digest() -> str:
 @contextlib.contextmanager
 def compile_notice(what: str) -> Iterator[None]:
     """Say once on stderr that the kernels of ``what`` are being compiled, when this
-    machine has not compiled these sources before (a marker beside numba's cache), so a
-    first run's 10-30 s of compilation does not look like a hang; silent afterwards."""
+    machine has not compiled these sources before (a marker in numba's cache folder, which
+    is named after the sources), so a first run's 10-30 s of compilation does not look
+    like a hang; silent afterwards."""
     folder = Path(configure_numba())
-    marker = folder / f"compiled-{what}-{_kernels_digest()}"
+    marker = folder / f"compiled-{what}"
     if marker.exists():
         yield
         return

@@ -2,7 +2,7 @@
 
 Route lengths, values and the budget cap live with the validator in
 :mod:`dcr_opt.solution` (``route_length``, ``route_value``, ``budget_cap``); the route moves
-(2-opt, Or-opt, insertion) live in :mod:`.granular_kernels`.
+(2-opt, Or-opt, insertion) live in :mod:`.kernels`.
 """
 
 from __future__ import annotations

@@ -24,7 +24,7 @@ from dcr_opt.solution import (
 )
 from dcr_opt.stats import HeuristicStats
 
-from . import granular_kernels as gk
+from . import kernels as gk
 from .common import CHUNK_S, UNLIMITED, collects, csr
 from .greedy import greedy2_route
 
@@ -72,7 +72,7 @@ def _transpose(ptr: np.ndarray, idx: np.ndarray, n: int) -> tuple[np.ndarray, np
 
 def kernel_data(instance: Instance, problem: Problem, neighbours: int | None = None
                 ) -> Any:
-    """What the granular kernels need of ``instance`` (:data:`granular_kernels.Data`)."""
+    """What the granular kernels need of ``instance`` (:data:`.kernels.layout.Data`)."""
     n = instance.size
     if problem is Problem.CSP:
         cov_ptr, cov_idx = csr(collects(instance, problem))
@@ -91,7 +91,7 @@ def kernel_data(instance: Instance, problem: Problem, neighbours: int | None = N
     near = nearest(dist, NEIGHBOURS if neighbours is None else neighbours)
     near_ptr = np.arange(n + 1, dtype=np.int64) * near.shape[1]
     rev_ptr, rev_idx = _transpose(near_ptr, near.ravel(), n)
-    from .kernel_refs import make_data  # imports numba
+    from .kernels.refs import make_data  # imports numba
 
     return make_data(gk.Data(dist, sym, cand, is_cand, near, rev_ptr, rev_idx, cov_ptr,
                              cov_idx, by_ptr, by_idx, packets))
@@ -102,7 +102,7 @@ def local_optimum(instance: Instance, problem: Problem, budget: float,
     """``route`` (indices, start to end) dropped to the budget, then locally optimal.
 
     Stops with the smallest loss / saving ratio go first; then 2-opt, Or-opt, exchanges
-    and insertion run while the value grows (:func:`granular_kernels.polish`).
+    and insertion run while the value grows (:func:`.kernels.moves.polish`).
     The exact cut loop uses it to repair a MIP solution's depot cycle.
     """
     arr = np.zeros(instance.size + 2, dtype=np.int64)
@@ -140,7 +140,7 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     (about ``accept_stops`` stops' worth of packets); after ``max_stale`` iterations
     without a new best (default ``STALE_PER_NODE = 5`` per node) the search restarts from a
     new noisy construction, keeping the best. The result is never worse than
-    ``start``. Kernels: :mod:`.granular_kernels` (numba).
+    ``start``. Kernels: :mod:`.kernels` (numba).
     """
     return _search(instance, problem, budget, seed, iterations, time_limit, start, max_stale,
                    threshold, accept_stops, tabu)[0]
@@ -252,7 +252,7 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
 
     Notes
     -----
-    The granular kernels (:mod:`.granular_kernels`) try each move only against a node's
+    The granular kernels (:mod:`.kernels`) try each move only against a node's
     ``K = 40`` nearest neighbours, evaluate it in O(1) from stop positions, cache every
     candidate's cheapest insertion and re-examine only the nodes a ruin touched; a ruin
     removes at most 60 stops, so an iteration costs about :math:`O(r (n + K^2))` for

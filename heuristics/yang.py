@@ -6,7 +6,7 @@ next point minimises ``cost / |newly covered sensors|`` (``yang``) or
 ``cost / newly covered packets`` (``yang-packets``, the thesis's criterion). Each
 chosen point is inserted into the tour at its cheapest position (2-opt shortens the
 tour after every fifth point and at the end; both are the compiled moves of
-:mod:`.granular_kernels` that the ILS uses, with every node a neighbour, so the insertion
+:mod:`.kernels` that the ILS uses, with every node a neighbour, so the insertion
 is the exact cheapest one); a candidate whose insertion would break
 the budget is passed over,
 and the algorithm stops when no candidate fits. For BC-TSP a point covers only itself.
@@ -21,7 +21,7 @@ from dcr_opt.instance import Instance
 from dcr_opt.registry import MethodKind, register_method
 from dcr_opt.solution import Problem, Result, budget_cap
 
-from . import granular_kernels as gk
+from . import kernels as gk
 from .common import Collector, collects
 
 

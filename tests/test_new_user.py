@@ -298,10 +298,11 @@ def test_compiling_is_said_once_per_version(tmp_path, monkeypatch, capsys):
             pass
     err = capsys.readouterr().err
     assert err.count("compiling the local search kernels") == 1
-    monkeypatch.setattr(compiled, "_kernels_digest", lambda: "other-sources")
+    (tmp_path / "k-other").mkdir()
+    monkeypatch.setattr(compiled, "configure_numba", lambda: str(tmp_path / "k-other"))
     with compiled.compile_notice("local search"):
         pass
-    assert "compiling" in capsys.readouterr().err  # changed sources compile again
+    assert "compiling" in capsys.readouterr().err  # changed sources: another folder
     with pytest.raises(RuntimeError), compiled.compile_notice("MARL"):
         raise RuntimeError("a failed warm-up leaves no marker")
     capsys.readouterr()

@@ -149,7 +149,7 @@ def test_runtime_excludes_compilation(tmp_path):
     assert list((tmp_path / "cache" / "numba").rglob("*.nbi"))  # it did compile, there
     assert runtime < 0.25 * wall, (runtime, wall)
     signatures = json.loads(out.stderr.strip().splitlines()[-1])
-    kernels = {k: n for k, n in signatures.items() if ".granular_kernels." in k}
+    kernels = {k: n for k, n in signatures.items() if ".kernels." in k}
     assert len(kernels) > 20 and set(kernels.values()) == {1}, signatures
 
 

@@ -1,8 +1,8 @@
 """The granular kernels' instance and state as numba structrefs (imported on first use).
 
 A structref passes to a compiled kernel as one pointer, where the namedtuples of
-:mod:`.granular_kernels` passed 12 and 19 arrays: compiling a kernel with 31 array
-arguments took about a second, the whole set 2-2.5 minutes on a fresh cache. A structref
+:mod:`.layout` would pass 12 and 19 arrays: a kernel with 31 array arguments takes about
+a second to compile, and the whole set several minutes on a fresh cache. A structref
 here holds the namedtuple's own arrays (no copies); Python reads the fields from that
 namedtuple, kept on the proxy, so no compiled getter runs outside the kernels.
 """
@@ -16,7 +16,7 @@ from numba.experimental import structref
 
 from dcr_opt.compiled import jit
 
-from .granular_kernels import Data, State
+from .layout import Data, State
 
 
 class _Unliteral(types.StructRef):
@@ -48,11 +48,11 @@ class _Fields(structref.StructRefProxy):
 
 
 class DataRef(_Fields):
-    """The kernels' :data:`.granular_kernels.Data`."""
+    """The kernels' :data:`.layout.Data`."""
 
 
 class StateRef(_Fields):
-    """The kernels' :data:`.granular_kernels.State`."""
+    """The kernels' :data:`.layout.State`."""
 
 
 structref.define_proxy(DataRef, DataType, list(Data._fields))
@@ -81,10 +81,10 @@ def _made(ctor: Any, arrays: Any) -> Any:
 
 
 def make_data(data: Data) -> DataRef:
-    """The structref of a :data:`.granular_kernels.Data` (its arrays shared, not copied)."""
+    """The structref of a :data:`.layout.Data` (its arrays shared, not copied)."""
     return _made(_data_ref, data)
 
 
 def make_state(state: State) -> StateRef:
-    """The structref of a :data:`.granular_kernels.State` (its arrays shared, not copied)."""
+    """The structref of a :data:`.layout.State` (its arrays shared, not copied)."""
     return _made(_state_ref, state)

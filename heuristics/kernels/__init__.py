@@ -1,0 +1,101 @@
+"""Compiled (numba) granular route moves and the ruin-and-recreate loop behind ``ils``,
+one family to a module:
+
+- :mod:`.layout`: constants and the data layout (:data:`~.layout.Data`,
+  :data:`~.layout.State`), no numba;
+- :mod:`.refs`: the two as numba structrefs (one pointer per kernel argument);
+- :mod:`.state`: bookkeeping and primitive route edits;
+- :mod:`.insertion`: insertion costs, fill, drop to the budget;
+- :mod:`.moves`: 2-opt, Or-opt, exchanges, the local search, ``polish``;
+- :mod:`.ils_loop`: ruins, restarts and a chunk of ILS iterations.
+
+This package re-exports them (``from dcr_opt.heuristics import kernels as gk``).
+
+numba's cache is keyed by a kernel's own file: a kernel here calls kernels of the sibling
+modules, so :func:`dcr_opt.compiled.configure_numba` keeps the cache in a folder named
+after a digest of every kernel module's source, and any change compiles them all again.
+"""
+
+from .ils_loop import ils_chunk, restart, ruin, seed_rng
+from .insertion import (
+    best_insertion,
+    cached_insertion,
+    drop_to,
+    edge_extra,
+    fill,
+    insertion,
+    insertions,
+)
+from .layout import (
+    EPS,
+    IN,
+    LEN,
+    LENGTH_TOL,
+    LINEAR_RATIO_SHARE,
+    MOVES_PER_NODE,
+    NO,
+    NONE,
+    NT,
+    OR_OPT_SEGMENT,
+    OUT,
+    POLISH_ROUNDS,
+    QH,
+    QN,
+    RECREATE_NOISE,
+    RESTART_NOISE,
+    RUIN_MAX,
+    RUIN_OVERFILL,
+    RUIN_RANDOM,
+    RUIN_SEGMENT,
+    RUIN_SHARE_MIN,
+    RUIN_SHARE_SPREAD,
+    RUIN_SPATIAL,
+    VAL,
+    YES,
+    Data,
+    K,
+    State,
+)
+from .moves import (
+    exchange_node,
+    improve,
+    local_search,
+    or_opt_node,
+    polish,
+    two_opt_all,
+    two_opt_node,
+)
+from .state import (
+    add_cover,
+    clear,
+    clear_queue,
+    copy_prefix,
+    flush,
+    init_state,
+    insert,
+    load_route,
+    loss_of,
+    move_segment,
+    new_state,
+    other_end,
+    pop,
+    position,
+    queue_all,
+    remove,
+    reverse,
+    route_length_of,
+    touch,
+)
+
+__all__ = [
+    "EPS", "LENGTH_TOL", "MOVES_PER_NODE", "NONE", "YES", "NO", "IN", "OUT", "POLISH_ROUNDS",
+    "OR_OPT_SEGMENT", "RUIN_SEGMENT", "RUIN_RANDOM", "RUIN_SPATIAL", "RUIN_OVERFILL",
+    "RUIN_SHARE_MIN", "RUIN_SHARE_SPREAD", "RUIN_MAX", "RECREATE_NOISE", "RESTART_NOISE",
+    "LINEAR_RATIO_SHARE", "Data", "State", "K", "NT", "QH", "QN", "LEN", "VAL", "new_state",
+    "copy_prefix", "clear", "init_state", "add_cover", "loss_of", "touch", "pop", "clear_queue",
+    "flush", "position", "other_end", "route_length_of", "insert", "remove", "reverse",
+    "move_segment", "load_route", "queue_all", "edge_extra", "best_insertion", "cached_insertion",
+    "insertion", "insertions", "fill", "drop_to", "two_opt_node", "or_opt_node", "exchange_node",
+    "improve", "two_opt_all", "local_search", "polish", "ruin", "restart", "ils_chunk",
+    "seed_rng"
+]

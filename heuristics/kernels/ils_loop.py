@@ -1,0 +1,180 @@
+"""The ruin-and-recreate loop of ``ils``: one chunk of iterations from the current and
+best routes, the ruins, and the restarts from a new noisy construction."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dcr_opt.compiled import jit
+
+from .insertion import drop_to, fill, insertion
+from .layout import (
+    EPS,
+    LEN,
+    LINEAR_RATIO_SHARE,
+    NO,
+    RECREATE_NOISE,
+    RESTART_NOISE,
+    RUIN_OVERFILL,
+    RUIN_RANDOM,
+    RUIN_SEGMENT,
+    RUIN_SHARE_MIN,
+    RUIN_SHARE_SPREAD,
+    RUIN_SPATIAL,
+    VAL,
+    YES,
+    K,
+)
+from .moves import improve, local_search
+from .state import clear, clear_queue, copy_prefix, flush, insert, load_route, queue_all, remove
+
+
+@jit
+def _better(val, length, ref_val, ref_len):
+    return val > ref_val + EPS or (val > ref_val - EPS and length < ref_len - 1e-7)
+
+
+@jit
+def ruin(D, st, cap, tabu, ruin_max):
+    """One random ruin of the state's route (see :func:`ils_chunk`)."""
+    r = st.route
+    k = st.meta[K]
+    m = k - 2
+    kind = np.random.random()
+    use_tabu = np.random.random() < tabu
+    share = RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * np.random.random()
+    size = 1 + np.random.randint(0, max(1, int(np.ceil(share * max(m, 1)))))
+    size = min(size, ruin_max)
+    if kind < RUIN_SPATIAL:
+        if m <= 0:
+            return
+        size = min(size, m)
+        if kind < RUIN_SEGMENT:  # a random segment
+            first = 1 + np.random.randint(0, m - size + 1)
+            for _ in range(size):
+                st.blocked[remove(D, st, first)] = use_tabu
+        elif kind < RUIN_RANDOM:  # random stops
+            for _ in range(size):
+                p = 1 + np.random.randint(0, st.meta[K] - 2)
+                st.blocked[remove(D, st, p)] = use_tabu
+        else:  # the stops nearest to a random stop
+            c = r[1 + np.random.randint(0, m)]
+            removed = 0
+            for a in range(-1, D.near.shape[1]):
+                if removed >= size:
+                    break
+                v = c if a < 0 else D.near[c, a]
+                if st.pos[v] < 1:
+                    continue
+                remove(D, st, st.pos[v])
+                st.blocked[v] = use_tabu
+                removed += 1
+        return
+    # over-fill with random nodes (or a random node's neighbours), then drop to the budget
+    free = st.buf
+    nf = 0
+    for u in D.cand:
+        if not st.inroute[u] and st.gain[u] > 0.0:
+            free[nf] = u
+            nf += 1
+    if nf == 0:
+        return
+    size = min(nf, 1 + np.random.randint(0, max(1, m // 3 + 2)), ruin_max)
+    if kind < RUIN_OVERFILL:
+        for t in range(size):
+            x = t + np.random.randint(0, nf - t)
+            free[t], free[x] = free[x], free[t]
+    else:
+        c = free[np.random.randint(0, nf)]
+        free[0] = c
+        got = 1
+        for a in range(D.near.shape[1]):
+            if got >= size:
+                break
+            u = D.near[c, a]
+            if D.is_cand[u] and not st.inroute[u]:
+                free[got] = u
+                got += 1
+        size = got
+    for t in range(size):
+        u = free[t]
+        if st.inroute[u]:
+            continue
+        flush(D, st)
+        _, p = insertion(D, st, u)
+        insert(D, st, p, u)
+    improve(D, st, cap, NO, YES)
+    drop_to(D, st, cap)
+
+
+@jit
+def restart(D, st, cap):
+    """Replace the state's route by a new noisy construction from the bare start-end trip,
+    polished. Returns its ``k``."""
+    clear_queue(st)
+    clear(st.blocked)
+    while st.meta[K] > 2:
+        remove(D, st, st.meta[K] - 2)
+    power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
+    fill(D, st, cap, RESTART_NOISE, power)
+    queue_all(st)
+    local_search(D, st, cap)
+    return st.meta[K]
+
+
+@jit
+def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, threshold,
+              accept_stops, tabu, ruin_max):
+    """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
+
+    Each iteration loads the current route, ruins it (removes a random segment, random
+    stops or the stops nearest a random stop, each with probability 0.2, at most
+    ``ruin_max``; or over-fills it with random nodes, or a random node and its
+    neighbours, each 0.2, shortens it and drops back to the budget); with probability
+    ``tabu`` the removed nodes may not return in that iteration. It recreates by noisy
+    ratio insertion and runs :func:`local_search` from the touched nodes. The result
+    replaces the current route when it is better, or within ``threshold`` (relative) of
+    the best; after ``max_stale`` iterations without a new best the search restarts from a
+    new construction (:func:`restart`), the best kept. Returns ``(cur_k, best_k, stale)``;
+    the arrays are updated in place.
+    """
+    load_route(D, st, best, best_k)
+    best_val, best_len = st.fmeta[VAL], st.fmeta[LEN]
+    load_route(D, st, cur, cur_k)
+    cur_val, cur_len = st.fmeta[VAL], st.fmeta[LEN]
+    for _ in range(iters):
+        load_route(D, st, cur, cur_k)
+        clear_queue(st)
+        clear(st.blocked)
+        ruin(D, st, cap, tabu, ruin_max)
+        power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
+        fill(D, st, cap, RECREATE_NOISE, power)
+        local_search(D, st, cap)
+        k, value, length = st.meta[K], st.fmeta[VAL], st.fmeta[LEN]
+        if length > cap:  # only if even the direct start-end trip breaks the budget
+            continue
+        if _better(value, length, best_val, best_len):
+            copy_prefix(best, st.route, k)
+            best_k, best_val, best_len = k, value, length
+            stale = 0
+        else:
+            stale += 1
+        slack = min(threshold, accept_stops / max(best_k - 2, 1))
+        if _better(value, length, cur_val, cur_len) or value >= best_val * (1.0 - slack):
+            copy_prefix(cur, st.route, k)
+            cur_k, cur_val, cur_len = k, value, length
+        if stale >= max_stale and stale % max_stale == 0:
+            k = restart(D, st, cap)
+            copy_prefix(cur, st.route, k)
+            cur_k, cur_val, cur_len = k, st.fmeta[VAL], st.fmeta[LEN]
+            if _better(cur_val, cur_len, best_val, best_len):
+                copy_prefix(best, cur, k)
+                best_k, best_val, best_len = k, cur_val, cur_len
+                stale = 0
+    return cur_k, best_k, stale
+
+
+@jit
+def seed_rng(seed):
+    """Seed numba's generator (one per thread, shared by every kernel)."""
+    np.random.seed(seed)

@@ -1,0 +1,146 @@
+"""Insertion costs (each candidate's cheapest position among the edges next to its
+neighbours and the two end edges, cached until an edge it looks at changes), the
+ratio-greedy fill of the free budget, and the drop of stops back to the budget."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dcr_opt.compiled import jit
+
+from .layout import EPS, LEN, NONE, VAL, K
+from .state import flush, insert, loss_of, remove
+
+
+@jit
+def edge_extra(dist, route, u, p):
+    """Extra length of ``u`` between ``route[p]`` and ``route[p + 1]``."""
+    a, b = route[p], route[p + 1]
+    return dist[a, u] + dist[u, b] - dist[a, b]
+
+
+@jit
+def best_insertion(D, st, u, skip):
+    """Cheapest insertion of ``u`` over the two end edges and the edges at its neighbours
+    that are stops; edges at stop ``skip`` (or none, -1) are left out. ``(extra, p)``."""
+    r, pos, dist, near = st.route, st.pos, D.dist, D.near
+    k = st.meta[K]
+    best, bp = np.inf, NONE
+    for p in (0, k - 2):
+        if r[p] == skip or r[p + 1] == skip:
+            continue
+        e = edge_extra(dist, r, u, p)
+        if e < best:
+            best, bp = e, p
+    for a in range(near.shape[1]):
+        w = near[u, a]
+        pw = pos[w]
+        if pw < 1 or w == skip:
+            continue
+        for p in (pw - 1, pw):
+            if r[p] == skip or r[p + 1] == skip:
+                continue
+            e = edge_extra(dist, r, u, p)
+            if e < best:
+                best, bp = e, p
+    return best, bp
+
+
+@jit
+def cached_insertion(dist, route, pos, k, ext, ea, eb, dirty, u):
+    """The cached cheapest insertion of ``u`` (the end edges looked at afresh), or
+    ``(inf, -1)`` when the cache is stale: its edge is gone or a neighbour was touched."""
+    if dirty[u]:
+        return np.inf, -1
+    a = ea[u]
+    pa = 0 if a == route[0] else pos[a]
+    if pa < 0 or pa + 1 >= k or route[pa + 1] != eb[u]:
+        return np.inf, -1
+    best, bp = ext[u], pa
+    for p in (0, k - 2):  # the end edges are not watched: look at them each time
+        e = edge_extra(dist, route, u, p)
+        if e < best:
+            best, bp = e, p
+    return best, bp
+
+
+@jit
+def insertion(D, st, u):
+    """:func:`best_insertion` of ``u``, from the cache while its edge and neighbours hold."""
+    r = st.route
+    best, bp = cached_insertion(D.dist, r, st.pos, st.meta[K], st.ext, st.ea, st.eb,
+                                st.dirty, u)
+    if bp >= 0:
+        return best, bp
+    best, bp = best_insertion(D, st, u, NONE)
+    st.dirty[u] = False
+    st.ext[u] = best
+    st.ea[u] = r[bp]
+    st.eb[u] = r[bp + 1]
+    return best, bp
+
+
+@jit
+def insertions(D, st, cand):
+    """:func:`insertion` of every node of ``cand``: (extra lengths, positions)."""
+    flush(D, st)
+    extra = np.empty(cand.shape[0])
+    pos = np.empty(cand.shape[0], dtype=np.int64)
+    for c in range(cand.shape[0]):
+        extra[c], pos[c] = insertion(D, st, cand[c])
+    return extra, pos
+
+
+@jit
+def fill(D, st, cap, noise, power):
+    """Insert by best ``gain**power / extra`` (times a per-candidate ``U(1-noise, 1+noise)``
+    drawn once per call) while something fits. Returns the value added."""
+    if noise > 0.0:
+        for u in D.cand:
+            st.noise[u] = 1.0 + noise * (2.0 * np.random.random() - 1.0)
+    added = 0.0
+    while True:
+        flush(D, st)
+        best_r, best_u, best_p = -1.0, NONE, NONE
+        length = st.fmeta[LEN]
+        dist, r, pos, k = D.dist, st.route, st.pos, st.meta[K]
+        inroute, blocked, gain = st.inroute, st.blocked, st.gain
+        ext, ea, eb, dirty = st.ext, st.ea, st.eb, st.dirty
+        for u in D.cand:
+            if inroute[u] or blocked[u]:
+                continue
+            g = gain[u]
+            if g <= 0.0:
+                continue
+            extra, p = cached_insertion(dist, r, pos, k, ext, ea, eb, dirty, u)
+            if p < 0:
+                extra, p = insertion(D, st, u)
+            if length + extra > cap:
+                continue
+            ratio = g ** power / max(extra, EPS)
+            if noise > 0.0:
+                ratio *= st.noise[u]
+            if ratio > best_r:
+                best_r, best_u, best_p = ratio, u, p
+        if best_u < 0:
+            break
+        before = st.fmeta[VAL]
+        insert(D, st, best_p, best_u)
+        added += st.fmeta[VAL] - before
+    return added
+
+
+@jit
+def drop_to(D, st, cap):
+    """Remove the stop with the smallest loss / saving ratio until the route fits."""
+    r = st.route
+    while st.fmeta[LEN] > cap and st.meta[K] > 2:
+        k = st.meta[K]
+        best_r, best_p = np.inf, NONE
+        for p in range(1, k - 1):
+            v = r[p]
+            saving = D.dist[r[p - 1], v] + D.dist[v, r[p + 1]] - D.dist[r[p - 1], r[p + 1]]
+            ratio = loss_of(D.cov_ptr, D.cov_idx, D.packets, st.cnt, v) / max(saving, EPS)
+            if ratio < best_r:
+                best_r, best_p = ratio, p
+        remove(D, st, best_p)
