@@ -97,6 +97,7 @@ class SolverSpec:
 
 
 _METHODS: dict[str, MethodSpec] = {}
+_REPAIR: list[tuple[Callable[..., Any], Callable[[], None] | None]] = []
 _SOLVERS: dict[str, SolverSpec] = {}
 _loaded = False
 #: Held while the built-ins are imported: a Dask worker runs tasks on several threads, and a
@@ -152,6 +153,37 @@ def register_solver_entry(name: str, entry: str, *, probe: Callable[[], str | No
         if name in _SOLVERS and _SOLVERS[name].entry != entry:
             raise ValueError(f"solver {name!r} is already registered")
         _SOLVERS[name] = SolverSpec(name, None, probe, summary, entry, in_tree)
+
+
+def register_route_repair(prepare: Callable[[], None] | None = None
+                          ) -> Callable[[Callable], Callable]:
+    """Decorator registering the route repair of the exact methods' cut loop and primal
+    heuristic: ``func(instance, problem, budget, route)`` returns ``route`` (indices, or
+    None) dropped to the budget and made locally optimal; ``prepare()`` compiles what it
+    needs, off the clock. The heuristics register theirs; the exact driver asks for it
+    here, so it never imports the heuristics itself."""
+
+    def deco(func: Callable) -> Callable:
+        with _LOCK:
+            _REPAIR[:] = [(func, prepare)]
+        return func
+
+    return deco
+
+
+def route_repair() -> Callable[..., Any]:
+    """The registered route repair (see :func:`register_route_repair`)."""
+    _load_builtins()
+    if not _REPAIR:
+        raise LookupError("no route repair is registered (dcr_opt.heuristics registers one)")
+    return _REPAIR[0][0]
+
+
+def prepare_route_repair() -> None:
+    """Compile (or load) the registered route repair's kernels."""
+    _load_builtins()
+    if _REPAIR and _REPAIR[0][1] is not None:
+        _REPAIR[0][1]()
 
 
 def _load_builtins() -> None:

@@ -12,7 +12,7 @@ import numpy as np
 from dcr_opt.compiled import compile_notice
 from dcr_opt.instance import Instance
 from dcr_opt.options import check_int, check_seed, check_time_limit
-from dcr_opt.registry import MethodKind, register_method
+from dcr_opt.registry import MethodKind, register_method, register_route_repair
 from dcr_opt.solution import (
     Problem,
     Result,
@@ -111,6 +111,13 @@ def local_optimum(instance: Instance, problem: Problem, budget: float,
     st = gk.new_state(data, int(route[0]), int(route[-1]))
     k = gk.polish(data, st, arr, len(route), budget_cap(budget))
     return [int(v) for v in arr[:k]]
+
+
+@register_route_repair(prepare=lambda: warm_up())
+def repair_route(instance: Instance, problem: Problem, budget: float,
+                 route: Sequence[int] | None) -> list[int] | None:
+    """The exact methods' route repair: :func:`local_optimum`, None for None."""
+    return None if route is None else local_optimum(instance, problem, budget, route)
 
 
 def resolve_iterations(iterations: int | None, time_limit: float | None,

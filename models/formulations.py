@@ -16,7 +16,7 @@ if TYPE_CHECKING:
     from dcr_opt.instance import Instance
     from dcr_opt.solution import Problem, Result
 
-    from .driver import Formulation
+    from .exact_run import Formulation
 
 #: Options every exact method takes (see :func:`.driver.solve_exact`).
 EXACT_OPTIONS = ("solver", "time_limit", "mip_gap", "threads", "seed", "verbose", "warm_start",
@@ -38,7 +38,7 @@ def builtin(name: str) -> Formulation:
     from functools import partial
 
     from . import cutset_branching, flow, lazy, mtz
-    from .driver import Formulation
+    from .exact_run import Formulation
     from .separation import separate_lazy
 
     if name == "lazy":
@@ -67,7 +67,7 @@ def register_exact(name: str, formulation: Callable[[], Formulation], summary: s
         from dcr_opt.errors import DcrError
         from dcr_opt.registry import get_method, get_solver
 
-        from .driver import DEFAULT_WARM_START
+        from .warm_start import DEFAULT_WARM_START
 
         # The run itself reports an unknown or missing solver.
         with contextlib.suppress(DcrError, ImportError):
@@ -82,17 +82,23 @@ def register_exact(name: str, formulation: Callable[[], Formulation], summary: s
             if spec.prepare is not None:
                 spec.prepare({})
         if form.add_cut is not None:
-            from dcr_opt.heuristics.ils import warm_up
+            from dcr_opt.registry import prepare_route_repair
 
             from .min_cut import warm_up as warm_up_cuts
 
-            warm_up()
+            prepare_route_repair()
             warm_up_cuts()
 
     run.__name__ = f"solve_{name.replace('-', '_')}"
     run.__doc__ = f"Exact method {name!r}: see :func:`dcr_opt.models.driver.solve_exact`."
     register_method(name, kind=MethodKind.EXACT, summary=summary, options=EXACT_OPTIONS,
                     prepare=prepare)(run)
+
+
+def register_formulation(form: Formulation, summary: str) -> None:
+    """Register ``form`` as an exact method under its name (it runs on the shared driver,
+    with every exact option)."""
+    register_exact(form.name, lambda: form, summary)
 
 
 for _name, _summary in SUMMARIES.items():

@@ -226,7 +226,7 @@ def test_from_200_sensors_the_default_warm_start_runs_for_its_whole_share():
     the limit; below, and without a limit, it runs ils's own 2000 iterations."""
     import time
 
-    from dcr_opt.models.driver import resolve_warm_start
+    from dcr_opt.models.warm_start import resolve_warm_start
 
     big = generate(200, 10_000, 10_000, seed=3)
     t0 = time.perf_counter()
@@ -246,7 +246,7 @@ def test_the_default_warm_start_is_ils_with_its_own_defaults(problem, budget):
     ``ils`` alone finds 1877: the default start is now ``ils``'s own defaults (seed 0), so a
     run never returns less than ``ils`` alone when a tenth of its limit lets them finish.
     The field is one where 200 iterations end lower than ils's default count."""
-    from dcr_opt.models.driver import DEFAULT_WARM_ITERATIONS, resolve_warm_start
+    from dcr_opt.models.warm_start import DEFAULT_WARM_ITERATIONS, resolve_warm_start
     from dcr_opt.registry import get_method
 
     assert get_method("ils").default_count == DEFAULT_WARM_ITERATIONS

@@ -61,9 +61,9 @@ def test_the_handlers_rows_are_cuts_of_scips_pool_not_constraints(
 
 
 def test_a_failing_callback_is_an_error_not_a_proof(monkeypatch, grid_cases):
-    import dcr_opt.models.driver as driver
+    from dcr_opt.models import in_tree
 
-    real = driver._separation
+    real = in_tree.separation
 
     def broken(run):
         def violated(val):
@@ -71,7 +71,7 @@ def test_a_failing_callback_is_an_error_not_a_proof(monkeypatch, grid_cases):
 
         return dataclasses.replace(real(run), violated=violated)
 
-    monkeypatch.setattr(driver, "_separation", broken)
+    monkeypatch.setattr(in_tree, "separation", broken)
     inst, budget = grid_cases["n12-s1"]
     r = solve(inst, "tsp", budget, "lazy", solver="scip", warm_start="none")
     assert r.status is not Status.OPTIMAL
@@ -92,9 +92,10 @@ def test_the_primal_heuristic_repairs_each_lp_rounding_once(monkeypatch):
     of them new, when this test was written)."""
     import dcr_opt.models.driver as driver
     from dcr_opt import generate
+    from dcr_opt.models import exact_run
 
     rounded, repaired = [], []
-    real_round, real_repair = driver._lp_route, driver._repair
+    real_round, real_repair = exact_run.lp_route, driver.route_repair()
 
     def lp_route(run, val):
         route = real_round(run, val)
@@ -105,8 +106,8 @@ def test_the_primal_heuristic_repairs_each_lp_rounding_once(monkeypatch):
         repaired.append(None if route is None else tuple(route))
         return real_repair(instance, problem, budget, route)
 
-    monkeypatch.setattr(driver, "_lp_route", lp_route)
-    monkeypatch.setattr(driver, "_repair", repair)
+    monkeypatch.setattr(exact_run, "lp_route", lp_route)
+    monkeypatch.setattr(driver, "route_repair", lambda: repair)
     r = solve(generate(20, 1000, 1000, seed=1), "tsp", 2500, "lazy", solver="scip",
               warm_start="none")
     assert r.status is Status.OPTIMAL
@@ -120,14 +121,13 @@ def test_a_route_that_scip_has_fixed_out_is_not_offered(monkeypatch, grid_cases)
     """kroB150-gen2: the LP-rounding route used an edge SCIP had fixed to 0, setSolVal
     failed ("error in input data") and the run ended at 168 s of 300 with 0 nodes. Such a
     route is no solution of SCIP's presolved problem: it is skipped, and the solve goes on."""
-    import dcr_opt.models.driver as driver
-    from dcr_opt.models import scip_backend
+    from dcr_opt.models import in_tree, scip_backend
 
     inst, budget = grid_cases["n12-s0"]
     route = list(solve(inst, "tsp", budget, "greedy2").solution.route)
     first = tuple(sorted(route[:2]))
     offered = []
-    real = driver._separation
+    real = in_tree.separation
 
     def offering(run):
         def primal(val):  # offers `route` every time, as if it were better
@@ -143,7 +143,7 @@ def test_a_route_that_scip_has_fixed_out_is_not_offered(monkeypatch, grid_cases)
         shipped(self, separation)  # the route's first edge fixed to 0 before presolve
         self.translation.scip.chgVarUb(self.translation.var(self.model.x[first]), 0.0)
 
-    monkeypatch.setattr(driver, "_separation", offering)
+    monkeypatch.setattr(in_tree, "separation", offering)
     monkeypatch.setattr(scip_backend.ScipBackend, "set_separation", set_separation)
     r = solve(inst, "tsp", budget, "lazy", solver="scip", warm_start="none")
     assert offered
