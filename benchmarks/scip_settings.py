@@ -34,10 +34,10 @@ in its own child process only:
   instead of 5: ``branching/relpscost/initcand``, ``maxlookahead``, ``maxreliable``);
 - ``estimate-nodes``: SCIP's default node selection (``estimate``, with plunging) instead
   of the shipped best bound first without plunging
-  (``models.scip_backend.NODE_SELECTION_PARAMS`` empty); the results named ``best-bound``
+  (``models.scip_params.NODE_SELECTION_PARAMS`` empty); the results named ``best-bound``
   were run when best bound first was this script's setting and ``shipped`` had SCIP's
   default;
-- ``no-dual-reds``: SCIP's dual reductions off (``models.scip_backend.DUAL_REDUCTIONS``),
+- ``no-dual-reds``: SCIP's dual reductions off (``models.scip_params.DUAL_REDUCTIONS``),
   as before 18 December; SCIP's reduced-cost fixing is one of them, so it does not run;
 - ``no-restarts``: no restart of SCIP after its root fixings (``presolving/maxrestarts``
   0);
@@ -50,7 +50,7 @@ in its own child process only:
   (``conflict/useprop`` false);
 - ``constraint-rows``: the handler's rows as SCIP linear constraints (removable) that
   SCIP's linear handler does not separate, not as cuts in SCIP's global cut pool
-  (``models.scip_backend.POOL_CUTS``); the results of 19 December named
+  (``models.scip_params.POOL_CUTS``); the results of 19 December named
   ``pool-cuts`` were run when the constraints of ``constraint-rows`` were separated by
   SCIP on BC-CSP (``separate=True``) and not on BC-TSP, as shipped before pool cuts (on
   BC-TSP the two are the same); the
@@ -112,25 +112,25 @@ _RUN = """
 import json, sys
 from dcr_opt import solve
 from dcr_opt.energy import budget_distance
-from dcr_opt.models import cutset_branching, lazy, linear, scip_backend, separation
+from dcr_opt.models import cutset_branching, lazy, linear, scip_params, separation
 from dcr_opt.sources import load_instance
 spec, tr, budget, problem, limit, setting, params = sys.argv[1:]
 parts = setting.split("+")
 if "gomory-on" in parts:
-    scip_backend.SEPARATION_PARAMS = {}
-scip_backend.SEPARATION_PARAMS = {**scip_backend.SEPARATION_PARAMS, **json.loads(params)}
+    scip_params.SEPARATION_PARAMS = {}
+scip_params.SEPARATION_PARAMS = {**scip_params.SEPARATION_PARAMS, **json.loads(params)}
 if "no-conflicts" in parts:
     lazy.CONFLICT_ROWS = False
 if "eager-logic" in parts:
     lazy.LAZY_LOGICAL_ROWS = False
 if "estimate-nodes" in parts:
-    scip_backend.NODE_SELECTION_PARAMS = {}
+    scip_params.NODE_SELECTION_PARAMS = {}
 if "no-dual-reds" in parts:
-    scip_backend.DUAL_REDUCTIONS = False
+    scip_params.DUAL_REDUCTIONS = False
 if "paths" in parts:
     separation.PATH_CUTS = True
 if "constraint-rows" in parts:
-    scip_backend.POOL_CUTS = False
+    scip_params.POOL_CUTS = False
 if "no-cutset-branching" in parts:
     cutset_branching.CUTSET_BRANCHING = False
 if "no-priority" in parts:

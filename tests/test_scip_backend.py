@@ -38,10 +38,10 @@ def test_the_handlers_rows_are_cuts_of_scips_pool_not_constraints(
         monkeypatch, grid_cases, optimum, problem):
     # As constraints, SCIP's linear and knapsack handlers propagated and separated every
     # GSEC at every node (pr107-gen3: 228 s against 137 s as pool cuts).
-    from dcr_opt.models import scip_backend
+    from dcr_opt.models import scip_handler, scip_translation
 
     constraints, cuts = [], []
-    real_row, real_cut = scip_backend._Translation.add_row, scip_backend.GsecHandler._pool_cut
+    real_row, real_cut = scip_translation.Translation.add_row, scip_handler.GsecHandler._pool_cut
 
     def add_row(self, c, **kw):
         constraints.append(kw)
@@ -51,8 +51,8 @@ def test_the_handlers_rows_are_cuts_of_scips_pool_not_constraints(
         cuts.append(cuts_off)
         return real_cut(self, c, row, cuts_off)
 
-    monkeypatch.setattr(scip_backend._Translation, "add_row", add_row)
-    monkeypatch.setattr(scip_backend.GsecHandler, "_pool_cut", pool_cut)
+    monkeypatch.setattr(scip_translation.Translation, "add_row", add_row)
+    monkeypatch.setattr(scip_handler.GsecHandler, "_pool_cut", pool_cut)
     inst, budget = grid_cases["n12-s0"]
     r = solve(inst, problem, budget, "lazy", solver="scip", warm_start="none")
     assert r.status is Status.OPTIMAL and r.objective == optimum(inst, problem, budget)
