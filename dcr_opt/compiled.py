@@ -115,7 +115,7 @@ def _materialize_locked() -> None:
 
 #: The modules that define compiled kernels (globs relative to the ``dcr_opt`` package, or
 #: to a checkout's root): their sources, numba's and Python's versions name the cache folder.
-KERNEL_MODULES = ("heuristics/kernels/*.py", "heuristics/marl.py", "models/min_cut.py")
+KERNEL_MODULES = ("heuristics/kernels/*.py", "heuristics/marl_kernels.py", "models/min_cut.py")
 
 
 def kernels_digest() -> str:

@@ -9,15 +9,17 @@ import functools
 import math
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from pyscipopt import SCIP_EVENTTYPE, SCIP_RESULT, Branchrule, Conshdlr, Eventhdlr, Model
 
 from . import linear, scip_params
 from .backend import Incumbent, ValueOf, model_value
 
-if TYPE_CHECKING:
-    from .scip_backend import ScipBackend
+#: The :class:`.scip_backend.ScipBackend` that owns a callback (not imported: the back end
+#: imports this module). A callback reads its ``separation``, ``translation``,
+#: ``failure``, ``lp_mode``, ``root_lp``, ``tree_rows``, ``incumbents`` and ``t0``.
+ScipBackend = Any
 
 
 def _guarded(fallback: str) -> Callable:

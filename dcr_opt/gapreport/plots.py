@@ -1,4 +1,4 @@
-"""The gap report's figures: packets per budget, bounds over time, performance profile, routes.
+"""The gap report's figures: gaps to best, bounds over time, performance profile, routes.
 
 Every method label has one style (:func:`dcr_opt.figures.style`): a colour per method
 family, a line style or bar hatch per solver, a marker when warm-started.
@@ -12,20 +12,41 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
-from ..figures import hatch, plt, save, style
+from ..figures import file_stem, parse_label, plt, save, style
+from .labels import method_label
 from .metrics import performance_profile
-from .report import method_label
 
-#: Cases drawn in the bounds-over-time figure (one panel each) and route figures at most.
+#: Panels of one page of the bounds-over-time figure (every case is drawn, on as many
+#: pages as it takes), and route figures at most.
 MAX_BOUND_PANELS = 6
 MAX_ROUTE_FIGURES = 24
 
+#: What each kind of figure shows, printed under it in the report.
+CAPTIONS = {
+    "gap": "Gap to the best known value of each case (one dot per case and seed), per "
+           "method label, grouped by method family (colour). 0% on the left is the best "
+           "any run found (or the published value); further right is worse.",
+    "bounds": "Best route (thick) and dual bound (thin) against time, one panel per case, "
+              "log time. The y-range is set by the runs that end near the case's best "
+              "value; runs ending outside it are counted in the panel's title.",
+    "profile": "Dolan-More performance profile of the time to proof: the share of cases "
+               "each exact label proved within tau times the fastest label's time on that "
+               "case. Higher and further left is better; colour by method family, line "
+               "style by solver, markers for a warm start.",
+    "strength": "Root gap to the best known value against the number of sensors, mean per "
+                "formulation: a stronger formulation sits lower.",
+    "route": "The best route found for the case, drawn from the named run; the title also "
+             "counts the other labels that reached the same value.",
+}
 
-def plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
-    """Write every figure of the report into ``out``; ``{caption: path}``."""
-    figs: dict[str, Path] = {}
-    for part in (packet_plots, bounds_plot, profile_plot, strength_plot, route_plots):
-        figs.update(part(rows, out))
+
+def plots(rows: list[dict[str, Any]], out: Path) -> dict[str, tuple[Path, str]]:
+    """Write every figure of the report into ``out``; ``{title: (path, caption)}``."""
+    figs: dict[str, tuple[Path, str]] = {}
+    for kind, part in (("gap", gap_plots), ("bounds", bounds_plot),
+                       ("profile", profile_plot), ("strength", strength_plot),
+                       ("route", route_plots)):
+        figs.update({title: (path, CAPTIONS[kind]) for title, path in part(rows, out).items()})
     return figs
 
 
@@ -33,53 +54,79 @@ def _legend(ax: Any, n: int) -> None:
     ax.legend(fontsize=7 if n <= 8 else 6, ncol=1 if n <= 8 else 2, frameon=False)
 
 
-def packet_plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
-    """Packets against budget per method (the thesis's bar charts), per instance/problem."""
+def gap_plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
+    """Per problem: each method label's gap to the best known value of every case (a strip
+    of dots), labels grouped by method family. A bar chart of packets from 0 hid a 10%
+    difference; a gap axis shows it."""
     figs: dict[str, Path] = {}
-    by_ip: dict[tuple, list] = defaultdict(list)
+    by_problem: dict[str, list[dict]] = defaultdict(list)
     for r in rows:
-        if r.get("objective") is not None:
-            by_ip[(r["instance"], r["problem"])].append(r)
-    for (inst, prob), rs in sorted(by_ip.items()):
-        budgets = list(dict.fromkeys(r["budget"] for r in rs))
-        labels = sorted({method_label(r) for r in rs})
-        fig, ax = plt.subplots(figsize=(8.5, 4.2))
-        width = 0.8 / max(1, len(labels))
+        if r.get("gap_to_best") is not None:
+            by_problem[r["problem"]].append(r)
+    for prob, rs in sorted(by_problem.items()):
+        labels = sorted({method_label(r) for r in rs},
+                        key=lambda lab: (parse_label(lab)[0], lab))
+        fig, ax = plt.subplots(figsize=(7.5, 1.2 + 0.28 * len(labels)))
         for k, lab in enumerate(labels):
-            vals = []
-            for b in budgets:
-                objs = [r["objective"] for r in rs if r["budget"] == b and method_label(r) == lab]
-                vals.append(sum(objs) / len(objs) if objs else 0)
-            warm = style(lab)["marker"] is not None  # warm-started: lighter
-            ax.bar([i + k * width for i in range(len(budgets))], vals, width, label=lab,
-                   color=style(lab)["color"], hatch=hatch(lab), edgecolor="white",
-                   linewidth=0.3, alpha=0.55 if warm else 1.0)
-        ax.set_xticks([i + 0.4 - width / 2 for i in range(len(budgets))], budgets)
-        ax.set_xlabel("budget per tour")
-        ax.set_ylabel("packets collected (mean over seeds)")
-        ax.set_title(f"{inst} ({prob.upper()})")
-        ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.0, 1.0),
-                  ncol=1 if len(labels) <= 14 else 2)
-        figs[f"packets {inst} {prob}"] = save(fig, out / f"packets_{safe(inst)}_{prob}.png")
+            gaps = [100 * r["gap_to_best"] for r in rs if method_label(r) == lab]
+            jitter = [k + 0.25 * ((t * 0.618) % 1.0 - 0.5) for t in range(len(gaps))]
+            st = style(lab)
+            ax.scatter(gaps, jitter, s=14, color=st["color"], alpha=0.8, zorder=3,
+                       marker="o" if st["marker"] is None else "D",
+                       edgecolors="none")
+            ax.plot([sum(gaps) / len(gaps)] * 2, [k - 0.35, k + 0.35], color=st["color"],
+                    lw=1.5, zorder=2)  # the mean
+        ax.set_yticks(range(len(labels)), labels, fontsize=7)
+        for tick, lab in zip(ax.get_yticklabels(), labels, strict=True):
+            tick.set_color(style(lab)["color"])
+        ax.invert_yaxis()
+        ax.axvline(0, color="0.6", lw=0.8)
+        ax.set_xlim(left=-0.5)
+        ax.set_xlabel("gap to the case's best known value (%); bar: mean")
+        ax.set_title(f"BC-{prob.upper()}: {len({(r['instance'], r['budget']) for r in rs})} "
+                     "cases", fontsize=9)
+        ax.grid(axis="x", color="0.9", zorder=0)
+        figs[f"gap to best, {prob.upper()}"] = save(fig, out / f"gap_to_best_{prob}.png")
     return figs
 
 
 def bounds_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
-    """Best route (thick) and bound (thin) against time, one panel per case, log time."""
+    """Best route (thick) and bound (thin) against time, one panel per case, log time;
+    every case, :data:`MAX_BOUND_PANELS` to a page."""
     cases: dict[tuple, list] = defaultdict(list)
     for r in rows:
         if r.get("trace"):
             cases[(r["instance"], r["problem"], r["budget"], r.get("seed"))].append(r)
-    if not cases:
-        return {}
-    picked = sorted(cases.items(), key=lambda kv: str(kv[0]))[:MAX_BOUND_PANELS]
-    ncol = min(3, len(picked))
-    nrow = math.ceil(len(picked) / ncol)
+    ordered = sorted(cases.items(), key=lambda kv: str(kv[0]))
+    pages = [ordered[k:k + MAX_BOUND_PANELS] for k in range(0, len(ordered), MAX_BOUND_PANELS)]
+    figs = {}
+    for number, page in enumerate(pages, 1):
+        name = "bounds_over_time.png" if number == 1 else f"bounds_over_time_{number}.png"
+        title = "bounds over time" + (f" ({number} of {len(pages)})" if len(pages) > 1 else "")
+        figs[title] = _bounds_page(page, out / name)
+    return figs
+
+
+def _y_range(primal: list[float], dual: list[float]) -> tuple[float, float, int]:
+    """A panel's y-range from its runs' final values, around the best route's value:
+    values more than half of it away do not stretch it (they are counted instead)."""
+    best = max(primal) if primal else max(dual)
+    scale = max(abs(best), 1.0)
+    inside = [v for v in primal + dual if abs(v - best) <= 0.5 * scale]
+    lo, hi = min(inside), max(inside)
+    pad = max(1.0, 0.1 * (hi - lo), 0.02 * scale)
+    return max(0.0, lo - pad), hi + pad, len(primal) + len(dual) - len(inside)
+
+
+def _bounds_page(page: list, path: Path) -> Path:
+    ncol = min(3, len(page))
+    nrow = math.ceil(len(page) / ncol)
     fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.2 * nrow + 0.9),
                              squeeze=False)
     handles: dict[str, Any] = {}
-    for ax, ((inst, prob, budget, seed), rs) in zip(axes.flat, picked, strict=False):
-        finals: list[float] = []
+    for ax, ((inst, prob, budget, seed), rs) in zip(axes.flat, page, strict=False):
+        primal: list[float] = []
+        dual: list[float] = []
         for r in rs:
             lab = method_label(r)
             st = style(lab)
@@ -87,30 +134,29 @@ def bounds_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
             d = [(max(t, 1e-3), b) for t, _, b in r["trace"] if b is not None]
             if p:
                 handles[lab], = ax.step(*zip(*p, strict=True), where="post", lw=1.8, **st)
-                finals.append(p[-1][1])
+                primal.append(p[-1][1])
             if d:
                 ax.step(*zip(*d, strict=True), where="post", lw=0.9, alpha=0.6,
                         color=st["color"], linestyle=st["linestyle"])
-                finals.append(d[-1][1])
-        if finals:  # the end game, not the first LP bound or the empty route
-            lo, hi = min(finals), max(finals)
-            pad = max(1.0, 0.15 * hi)
-            ax.set_ylim(max(0.0, lo - pad), hi + pad)
+                dual.append(d[-1][1])
+        outside = 0
+        if primal or dual:
+            lo, hi, outside = _y_range(primal, dual)
+            ax.set_ylim(lo, hi)
         ax.set_xscale("log")
-        ax.set_title(f"{inst} {prob.upper()} {budget}" + ("" if seed is None else f" s{seed}"),
-                     fontsize=8)
+        ax.set_title(f"{inst} {prob.upper()} {budget}" + ("" if seed is None else f" s{seed}")
+                     + (f" ({outside} off the range)" if outside else ""), fontsize=8)
         ax.set_xlabel("time (s, log scale)")
         ax.set_ylabel("packets")
-    for ax in list(axes.flat)[len(picked):]:
+    for ax in list(axes.flat)[len(page):]:
         ax.set_visible(False)
     fig.suptitle("best route (thick) and bound (thin) over time", fontsize=9)
-    labels = sorted(handles)
+    labels = sorted(handles, key=lambda lab: (parse_label(lab)[0], lab))
     fig.legend([handles[k] for k in labels], labels, loc="lower center", fontsize=7,
                ncol=min(6, len(labels)), frameon=False)
-    fig.tight_layout(rect=(0, 0.9 / (3.2 * nrow + 0.9) + 0.02, 1, 1))
-    fig.savefig(out / "bounds_over_time.png", dpi=110)
-    plt.close(fig)
-    return {"bounds over time": out / "bounds_over_time.png"}
+    rows_of_legend = math.ceil(len(labels) / 6)
+    return save(fig, path, rect=(0, (0.25 + 0.18 * rows_of_legend) / (3.2 * nrow + 0.9),
+                                 1, 1))
 
 
 def profile_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
@@ -125,16 +171,17 @@ def profile_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
         return {}
     taus = [2 ** (k / 8) for k in range(0, 8 * 12 + 1)]  # 1 .. 4096
     prof = performance_profile(times, taus)
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    for lab, ys in sorted(prof.items()):
+    fig, ax = plt.subplots(figsize=(8.4, 4.2))
+    for lab in sorted(prof, key=lambda lab: (parse_label(lab)[0], lab)):
         st = style(lab)
         st.pop("markevery")
-        ax.step(taus, ys, where="post", label=lab, markevery=12, **st)
+        ax.step(taus, prof[lab], where="post", label=lab, markevery=12, **st)
     ax.set_xscale("log", base=2)
     ax.set_xlabel("tau: time to proof / fastest time to proof (log2 scale)")
     ax.set_ylabel("share of cases proved within tau")
     ax.set_ylim(0, 1.02)
-    _legend(ax, len(prof))
+    ax.legend(fontsize=7 if len(prof) <= 16 else 6, ncol=1 if len(prof) <= 16 else 2,
+              frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))  # off the curves
     return {"performance profile": save(fig, out / "performance_profile.png")}
 
 
@@ -199,13 +246,17 @@ def _route_figure(inst: Any, r: dict[str, Any], labels: list[str], out: Path) ->
     unit = f" ({inst.unit})" if getattr(inst, "unit", None) else ""
     ax.set_xlabel(f"x{unit}")
     ax.set_ylabel(f"y{unit}")
-    reached = textwrap.fill("reached by " + ", ".join(labels), 72)
-    ax.set_title(f"{r['instance']} {r['problem'].upper()} {r['budget']}: {r['objective']} "
-                 f"packets\n{reached}", fontsize=8)
+    drawn = method_label(r)
+    others = [lab for lab in labels if lab != drawn]
+    also = f"; {len(others)} other labels reached it too" if others else ""
+    ax.set_title(textwrap.fill(f"{r['instance']} {r['problem'].upper()} {r['budget']}: "
+                               f"{r['objective']} packets, route of {drawn}{also}", 60),
+                 fontsize=8)
     ax.legend(fontsize=7, loc="best", frameon=False)
     return save(fig, out / f"route_{safe(r['instance'])}_{r['problem']}_"
                           f"{safe(str(r['budget']))}.png")
 
 
 def safe(text: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "-_." else "_" for ch in text)
+    """A file-name part (bounded length: see :func:`dcr_opt.figures.file_stem`)."""
+    return file_stem(text)

@@ -9,78 +9,17 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
-from ..data import DATA_DIR
-from ..solution import relative_gap
-from .metrics import primal_integral, shifted_geometric_mean
+from .derived import derive, published_values
+from .labels import method_label
+from .metrics import shifted_geometric_mean
+
+__all__ = ["derive", "method_label", "published_values", "summarise", "write"]
 
 CSV_COLUMNS = ["instance", "n", "problem", "budget", "method", "options", "solver", "warm_start",
                "seed",
                "status", "objective", "bound", "gap", "root_bound", "root_gap", "runtime_s",
                "time_to_first_s", "time_to_best_s", "nodes", "cuts", "primal_integral",
                "gap_to_best", "validated", "best_known", "best_known_source", "length", "error"]
-
-
-def published_values() -> dict[tuple[str, float], float]:
-    """Published values of library instances (``known_values.csv``), by (name, budget)."""
-    out = {}
-    with open(DATA_DIR / "known_values.csv", encoding="utf-8") as fh:
-        for rec in csv.DictReader(fh):
-            out[(rec["instance"], float(rec["budget"]))] = float(rec["value"])
-    return out
-
-
-def method_label(row: dict[str, Any]) -> str:
-    label = row["method"]
-    if row.get("options"):
-        label += "[" + ",".join(f"{k}={v}" for k, v in sorted(row["options"].items())) + "]"
-    if row.get("solver"):
-        label += f"/{row['solver']}"
-    if row.get("warm_start") not in (None, "none"):
-        label += f"+{row['warm_start']}"
-    return label
-
-
-def derive(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Add best_known, gap_to_best, root_gap and primal_integral to every row.
-
-    The best known value of a case is the best objective of any run of it, or the
-    published value for a library instance (BC-TSP at the file's budget) if higher.
-    """
-    pub = published_values()
-    best: dict[tuple, tuple[float, str]] = {}
-    for r in rows:
-        if r.get("objective") is None:
-            continue
-        c = (r["instance"], r["problem"], r["budget"])
-        if c not in best or r["objective"] > best[c][0]:
-            best[c] = (float(r["objective"]), "runs")
-    for r in rows:
-        c = (r["instance"], r["problem"], r["budget"])
-        try:
-            key = (r["instance"], float(r["budget"]))
-        except (TypeError, ValueError):
-            key = None
-        if r["problem"] == "tsp" and key in pub and pub[key] > best.get(c, (-1, ""))[0]:
-            best[c] = (pub[key], "published")
-    out = []
-    for r in rows:
-        r = dict(r)
-        c = (r["instance"], r["problem"], r["budget"])
-        bk, src = best.get(c, (None, None))
-        r["best_known"], r["best_known_source"] = bk, src
-        obj = r.get("objective")
-        r["gap_to_best"] = None if bk is None or obj is None else relative_gap(bk, obj)
-        r["root_gap"] = (None if bk is None or r.get("root_bound") is None
-                         else relative_gap(r["root_bound"], bk))
-        if bk is not None and r.get("runtime_s") is not None:
-            trace = [(p[0], p[1]) for p in r.get("trace") or []]
-            if not trace and obj is not None:
-                trace = [(r["runtime_s"], obj)]
-            r["primal_integral"] = primal_integral(trace, max(r["runtime_s"], 1e-9), bk)
-        else:
-            r["primal_integral"] = None
-        out.append(r)
-    return out
 
 
 def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -178,21 +117,22 @@ def _table(cols: list[str], rows: list[dict[str, Any]]) -> list[str]:
 
 
 def _markdown(rows, summary, figs, sections=(), analyses=()) -> str:
-    """The page a reader opens: what the runs say first (the extra sections, such as the
-    thesis's claims, and the per-method summary), then errors, the analyses (formulation
-    strength) and figures; the per-run table last, collapsed (every figure of every run is
-    also in results.csv)."""
-    n_cases = len({(r["instance"], r["problem"], r["budget"]) for r in rows})
-    lines = ["# Gap report", "",
-             f"{len(rows)} runs over {n_cases}"
-             " cases. Gap: |bound - objective| / max(|bound|, |objective|) (MIPLIB). Gap to best:"
-             " the same against the best known value of the case (best objective of any run, or"
-             " the published value of a library instance). Primal integral: Berthold's, in"
-             " seconds over the run's own runtime. Runtime mean: shifted geometric mean, shift"
-             " 10 s."]
+    """The page a reader opens: the headline (what won, per problem) and the settings
+    first, then the extra sections (such as the thesis's claims) and the per-method
+    summary, then errors, the analyses (formulation strength) and figures; the per-run
+    table last, collapsed (every figure of every run is also in results.csv)."""
+    from .headline import compared, headline, settings
+
+    lines = ["# Gap report", "", compared(rows), "", headline(rows).rstrip(), "",
+             settings(rows).rstrip()]
     for section in sections:
         lines += ["", section.rstrip()]
-    lines += ["", "## Per method", "", *_table(
+    lines += ["", "## Per method", "",
+              "Gap: |bound - objective| / max(|bound|, |objective|) (MIPLIB). Gap to best: the"
+              " same against the best known value of the case (best objective of any run, or"
+              " the published value of a library instance). Primal integral: Berthold's, in"
+              " seconds over the run's own runtime. Runtime mean: shifted geometric mean,"
+              " shift 10 s.", "", *_table(
         ["method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap", "max_gap",
          "mean_gap_to_best"], summary)]
     errors = [r for r in rows if r.get("status") == "error"]
@@ -203,8 +143,13 @@ def _markdown(rows, summary, figs, sections=(), analyses=()) -> str:
     for section in analyses:
         lines += ["", section.rstrip()]
     if figs:
-        lines += ["", "## Figures", ""]
-        lines += [f"![{name}]({path.name})" for name, path in figs.items()]
+        lines += ["", "## Figures"]
+        said: set[str] = set()
+        for name, (path, caption) in figs.items():
+            lines += ["", f"![{name}]({path.name})", ""]
+            # a caption once per kind of figure; the later ones of a kind say their title
+            lines.append(f"*{name}.* {caption}" if caption not in said else f"*{name}.*")
+            said.add(caption)
     per_run = [dict(r, method=method_label(r)) for r in rows]
     lines += ["", "## Per run", "", f'<details markdown="1"><summary>{len(rows)} runs (also in '
               "results.csv)</summary>", "", *_table(

@@ -63,7 +63,7 @@ def strength_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per case and formulation (see the module docstring)."""
     from ..models.lp_bounds import LP_BOUNDS
     from ..sources import load_instance
-    from .report import derive
+    from .derived import derive
 
     out = []
     cases = _rows_by_case(derive(rows))  # best_known: published, else the best run

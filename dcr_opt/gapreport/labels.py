@@ -1,0 +1,23 @@
+"""How a stored run is named in tables and figures (shared by the report, its headline
+and its figures)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def method_label(row: dict[str, Any]) -> str:
+    """``method[options]/solver+warm_start``, e.g. ``lazy/scip+ils``, ``ils[iterations=9]``."""
+    label = row["method"]
+    if row.get("options"):
+        label += "[" + ",".join(f"{k}={v}" for k, v in sorted(row["options"].items())) + "]"
+    if row.get("solver"):
+        label += f"/{row['solver']}"
+    if row.get("warm_start") not in (None, "none"):
+        label += f"+{row['warm_start']}"
+    return label
+
+
+def is_exact(row: dict[str, Any]) -> bool:
+    """Whether the run was an exact method's (it ran on a MIP solver)."""
+    return row.get("solver") is not None
