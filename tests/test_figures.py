@@ -39,11 +39,20 @@ def test_example_report_rows_draw_every_figure(tmp_path):
 
     rows = [json.loads(line) for line in
             (ROOT / "docs" / "example-report" / "results.jsonl").read_text().splitlines()]
+    from dcr_opt.gapreport.plots import MAX_BOUND_PANELS
+
     figs = plots(rows, tmp_path)
-    assert {"bounds over time", "performance profile"} <= set(figs)
+    assert "performance profile" in figs
     cases = {(r["instance"], r["problem"], r["budget"]) for r in rows if r.get("route")}
     assert sum(k.startswith("route ") for k in figs) == len(cases)
-    assert all(p.stat().st_size > 5000 for p in figs.values())
+    # every case with a trace is drawn (it stopped at 6 of 8 without saying so)
+    traced = {(r["instance"], r["problem"], r["budget"], r.get("seed")) for r in rows
+              if r.get("trace")}
+    pages = [k for k in figs if k.startswith("bounds over time")]
+    assert len(traced) > MAX_BOUND_PANELS and len(pages) == -(-len(traced) // MAX_BOUND_PANELS)
+    problems = {r["problem"] for r in rows}
+    assert {f"gap to best, {p.upper()}" for p in problems} <= set(figs)
+    assert all(path.stat().st_size > 5000 and caption for path, caption in figs.values())
 
 
 def test_the_strength_section_compares_every_formulation_that_ran():
