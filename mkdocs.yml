@@ -39,6 +39,7 @@ nav:
       - Deviations from the thesis: deviations.md
       - Network longevity: longevity.md
       - The gap report: gap_report.md
+      - Benchmarks and decisions: benchmarks.md
       - Python API: reference/api.md
       - Command line: reference/cli.md
   - Reports:

@@ -64,7 +64,8 @@ def greedy1(instance: Instance, problem: Problem, budget: float) -> Result:
 
     References
     ----------
-    Thesis, chapter 4, Algorithm 1 (``../shared/seed``).
+    *Data preservation in robotic sensor networks: a budget-constrained covering salesman
+    approach* (the source thesis), chapter 4, Algorithm 1.
 
     Examples
     --------
@@ -129,7 +130,7 @@ def greedy2(instance: Instance, problem: Problem, budget: float) -> Result:
 
     References
     ----------
-    Thesis, chapter 4, Algorithm 2 (``../shared/seed``).
+    Thesis, chapter 4, Algorithm 2.
 
     Examples
     --------

@@ -34,10 +34,9 @@ NEIGHBOURS = 40
 _ROW_BLOCK = 256
 #: Iterations of ``ils`` (and ``--improve``) when neither a count nor a time limit is given.
 DEFAULT_ITERATIONS = 2000
-#: Restart after this many iterations per node without a new best (500 at 100 nodes: the
-#: 2 s runs below 400 nodes converge and gain from restarts; at 400-1002 nodes a restart
-#: after 500 iterations cost 0.3 points in 10 s runs, after 5 n 0.05, within the noise;
-#: see docs/deviations.md).
+#: Restart after this many iterations per node without a new best: short runs below 400
+#: nodes converge and gain from restarts, while at 400-1002 nodes a fixed restart interval
+#: cut the search short (docs/deviations.md has the runs).
 STALE_PER_NODE = 5
 
 

@@ -171,7 +171,7 @@ def marl(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
 
     References
     ----------
-    Thesis, chapter 5 (``../shared/seed``); L. M. Gambardella and M. Dorigo, *Ant-Q: a
+    Thesis, chapter 5; L. M. Gambardella and M. Dorigo, *Ant-Q: a
     reinforcement learning approach to the traveling salesman problem*, ICML 1995;
     M. Dorigo and L. M. Gambardella, *Ant colony system: a cooperative learning approach
     to the traveling salesman problem*, IEEE Trans. Evolutionary Computation 1 (1997)

@@ -142,7 +142,7 @@ def yang_packets(instance: Instance, problem: Problem, budget: float) -> Result:
 
     References
     ----------
-    Thesis, chapter 4 (``../shared/seed``).
+    Thesis, chapter 4.
 
     Examples
     --------

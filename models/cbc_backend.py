@@ -39,7 +39,7 @@ from .solvers import cbc_probe
 #: What writing the model file and starting a CBC process take, kept out of CBC's limit.
 CBC_START_S = 0.3
 #: Less time than this left, no CBC process starts: CBC takes whole seconds (at least 1),
-#: so a solve started with 0.2 s left ran 1.3 s or more past the run's limit.
+#: so a solve started with less left would run past the run's limit.
 CBC_MIN_S = 1.0 + CBC_START_S
 
 
@@ -128,8 +128,8 @@ class CbcBackend:
         if time_limit is not None:
             # CBC's own limit on wall clock (its default counts CPU seconds); Pyomo's
             # ``timelimit`` would also kill the process on overrun.
-            # Whole seconds: CBC 2.10.3 exited abnormally in 2 of 6 runs given fractional ones
-            # (0 of 6 with whole); writing the model and starting CBC take part of the limit.
+            # Whole seconds: CBC 2.10.3 exits abnormally now and then given fractional ones;
+            # writing the model and starting CBC take part of the limit.
             opt.options["sec"] = max(1, int(time_limit - CBC_START_S))
             opt.options["timeMode"] = "elapsed"
         return opt

@@ -16,7 +16,7 @@ The sets tried are fixed by the instance: the stops farthest from the start and 
 clustering of the stops (the components of the minimum spanning tree without its edges
 above a threshold, every threshold). The set branched on has a fractional crossing and
 the most LP prize at stake, ``sum p_i y_i`` over ``S`` times the crossing's distance to
-``{0, 2}``. ``docs/models.md`` has what it bought.
+``{0, 2}``. ``docs/benchmarks.md`` has what it bought.
 
 References
 ----------

@@ -127,7 +127,7 @@ OVERRUN_NOTE_S, OVERRUN_NOTE_FRACTION = 1.0, 0.02
 def note_overrun(run: RunState, step: str, took: float, limit: float | None) -> None:
     """Say so in the notes when ``step`` took longer than its time limit: a solver that does
     not check its limit in every phase overruns it (HiGHS's analytic centre did, on 80,000
-    columns, until the ``highs`` back end switched it off; see docs/models.md), and the
+    columns, until the ``highs`` back end switched it off), and the
     run's time is then not what was asked for."""
     if limit is None:
         return

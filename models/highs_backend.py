@@ -25,9 +25,8 @@ from .backend import Incumbent, MipOutcome, MipStatus, SolverOptions, ValueOf
 
 #: HiGHS options set on every run beside threads, seed and gaps. HiGHS's MIP solver computes
 #: the analytic centre of the LP (an interior-point solve, for its central rounding
-#: heuristic) without checking its time limit: on rd400-gen3's model after 30 rounds of
-#: root cuts a MIP solve with a 35 s limit took 89 s with it and 36 s without
-#: (benchmarks/highs_settings.py --overrun; docs/models.md has the measurements). A HiGHS
+#: heuristic) without checking its time limit, so on large models a MIP solve overran its
+#: limit by more than the limit (``benchmarks/highs_settings.py --overrun``). A HiGHS
 #: without one of these options refuses it (an error status, not an exception).
 MIP_OPTIONS: dict[str, Any] = {"mip_find_analytic_centre": False}
 

@@ -31,10 +31,8 @@ from .data import FormulationData
 from .objective import add_objective, set_cover_start
 
 #: Branching priority of the stops ``y`` (edges have 0): a solver that honours the model's
-#: ``branch_priority`` suffix branches on a fractional stop before any edge. On ``scip``,
-#: 12 OPLib Gen3 files at 120 s side by side (benchmarks/scip_settings.py, docs/models.md),
-#: 8 were proved with it against 7 without, and the bound of the open pr107-gen3 fell from
-#: 2985 to 2733.
+#: ``branch_priority`` suffix branches on a fractional stop before any edge, which settles
+#: whether a stop is visited before how it is reached (docs/benchmarks.md).
 STOP_PRIORITY = 10
 
 #: State the stops' conflict cliques (:attr:`FormulationData.conflict_cliques`) as rows
@@ -42,12 +40,11 @@ STOP_PRIORITY = 10
 #: measure them side by side (``benchmarks/scip_settings.py --settings shipped,no-conflicts``).
 CONFLICT_ROWS = True
 
-#: Mark the logical rows ``x[e] <= y[v]`` (two per edge between stops: 22,090 of
-#: pr152-gen3's 22,576 rows) in the local suffix ``lazy_row``: a back end may keep such a
-#: row out of its first LP and add it when an LP solution violates it
-#: (:func:`.linear.lazy_rows`; ``scip`` does, the others state every row). A switch so that
-#: benchmarks can measure it side by side (``benchmarks/scip_settings.py --settings
-#: shipped,eager-logic``; docs/models.md).
+#: Mark the logical rows ``x[e] <= y[v]`` (two per edge between stops: nearly all of the
+#: model's rows) in the local suffix ``lazy_row``: a back end may keep such a row out of its
+#: first LP and add it when an LP solution violates it (:func:`.linear.lazy_rows`; ``scip``
+#: does, the others state every row). A switch so that benchmarks can measure it side by
+#: side (``benchmarks/scip_settings.py --settings shipped,eager-logic``).
 LAZY_LOGICAL_ROWS = True
 
 

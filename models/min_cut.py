@@ -7,9 +7,8 @@ reverse, both starting with capacity ``x[e]``: pushing ``d`` along one takes ``d
 residual capacity and gives ``d`` to its reverse's, which is the undirected edge's flow.
 
 The kernels take plain arrays, so that one call costs microseconds and a separation
-round of a hundred flows no more than the LP it cuts (scipy's ``maximum_flow`` took about
-0.4 ms a flow on pr107's support graph, mostly in building and differencing sparse
-matrices, and needs integer capacities).
+round of a hundred flows no more than the LP it cuts (scipy's ``maximum_flow`` spends its
+time building and differencing sparse matrices, and needs integer capacities).
 """
 
 from __future__ import annotations

@@ -233,9 +233,9 @@ def fractional_path_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-2,
 
 
 #: Separate the infeasible-path inequalities (:func:`fractional_path_cuts`) when no GSEC is
-#: violated. Off: on ``scip``, six Gen3 files at 150 s side by side, they moved the bounds
-#: both ways by at most 2% and the proofs by at most 4% (docs/models.md); a switch so that
-#: benchmarks can measure them (``benchmarks/scip_settings.py --settings shipped,paths``).
+#: violated. Off: measured side by side they proved nothing sooner and moved the bounds both
+#: ways (docs/benchmarks.md); a switch so that benchmarks can measure them
+#: (``benchmarks/scip_settings.py --settings shipped,paths``).
 PATH_CUTS = False
 
 
