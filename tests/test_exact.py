@@ -58,7 +58,16 @@ def test_time_limited_run_returns_incumbent_and_valid_bound(solver):
     assert r.status in (Status.TIME_LIMIT, Status.OPTIMAL)
     assert r.objective >= heuristic.objective  # never worse than its warm start
     assert r.bound is not None and r.bound >= r.objective
-    assert r.stats.trace and r.stats.time_to_first_s is not None
+    # the trace: times in order, routes never worse, bounds never looser, ending at the
+    # result's own route and bound; the first route came when the warm start did
+    trace = r.stats.trace
+    times = [t for t, _, _ in trace]
+    routes = [p for _, p, _ in trace if p is not None]
+    bounds = [b for _, _, b in trace if b is not None]
+    assert times == sorted(times) and routes == sorted(routes)
+    assert bounds == sorted(bounds, reverse=True)
+    assert routes[-1] == r.objective and bounds[-1] == r.bound
+    assert 0 <= r.stats.time_to_first_s <= r.stats.time_to_best_s <= r.runtime_s
 
 
 def test_warm_start_given_as_route_and_never_worse(grid_cases):

@@ -114,11 +114,19 @@ def test_cli_gap_report_outputs_and_rebuild(tmp_path, capsys):
     rows = [json.loads(x) for x in (out / "results.jsonl").read_text().splitlines()]
     assert len(rows) == 4 and all(r["validated"] for r in rows)
     report = (out / "report.md").read_text()
-    assert "## Per method" in report and "performance_profile.png" in report
-    assert (out / "performance_profile.png").exists()
+    assert report.index("## Headline") < report.index("## Settings") < report.index(
+        "## Per method")
+    assert "performance_profile.png" in report
+    png = (out / "performance_profile.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000
     (out / "report.md").unlink()
     assert main(["gap-report", "--from", str(out), "--no-plots"]) == 0
-    assert (out / "report.md").exists()
+    rebuilt = (out / "report.md").read_text()
+    # the same runs give the same answer: everything up to the figures is identical
+    def answer(text):
+        return text.split("## Figures")[0].split("## Per run")[0]
+
+    assert "## Headline" in rebuilt and answer(rebuilt) == answer(report)
     assert main(["gap-report", "--from", str(tmp_path / "nothing")]) == 2
     capsys.readouterr()
 

@@ -67,10 +67,16 @@ def test_heuristics_below_optimum_and_ils_reaches_it(problem):
 
 @pytest.mark.parametrize("method", ["greedy1", "greedy2"])
 def test_improve_never_worse(method):
+    """Never worse, and better where the greedy route leaves packets within reach (an
+    ``improve`` that returned its input would fail the second assertion)."""
+    gained = 0
     for inst in SMALL[:3]:
         base = solve(inst, "tsp", 1800.0, method)
         better = solve(inst, "tsp", 1800.0, method, improve=True)
         assert better.objective >= base.objective and better.method == f"{method}+ils"
+        assert better.stats.to_dict()["improved_from"] == base.objective
+        gained += better.objective > base.objective
+    assert gained >= 2
 
 
 def test_improve_keeps_an_exact_result_proved():

@@ -33,7 +33,7 @@ def test_wheel_ships_namespaced_packages(tmp_path):
     assert "dcr_opt/data/example.json" in names and "dcr_opt/data/networks/N1.txt" in names
     assert "dcr_opt/data/oplib/ea4op/eil51-gen1-50.sol" in names  # the tests' EA4OP routes
     assert "dcr_opt/data/tsiligirides/tsiligirides_problem_1_budget_05.txt" in names
-    # setup.py finds the packages: every folder with an __init__.py ships, under dcr_opt/
+    # pyproject.toml lists the packages: every folder with an __init__.py ships, under dcr_opt/
     for top, inside in (("dcr_opt", "dcr_opt"), ("models", "dcr_opt/models"),
                         ("heuristics", "dcr_opt/heuristics")):
         for init in (ROOT / top).rglob("__init__.py"):

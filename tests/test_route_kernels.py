@@ -194,11 +194,13 @@ def test_kernel_value_counts_each_sensor_once():
 
 
 def test_marl_local_search_never_worse():
+    """Never worse, and strictly better here (200 episodes leave room): a local search that
+    returned the learned route would fail."""
     inst = generate(30, 1000, 1000, seed=2, transmission_range=150)
     for problem in ("tsp", "csp"):
         raw = solve(inst, problem, 3000.0, "marl", seed=1, episodes=200, local_search=False)
         polished = solve(inst, problem, 3000.0, "marl", seed=1, episodes=200)
-        assert polished.objective >= raw.objective
+        assert polished.objective > raw.objective
 
 
 def test_negative_iterations_and_episodes_are_clear_errors():
