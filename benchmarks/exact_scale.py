@@ -35,10 +35,10 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+from _results import add_data_option, data_dir, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = Path(os.environ.get("DCR_OPT_SHARED", ROOT.parent / "shared")) / "benchmarks"
+SHARED = data_dir()
 GEN3 = ("rat99", "kroA100", "rd100", "eil101", "lin105", "pr107", "gr120", "pr124", "bier127",
         "pr136", "gr137", "pr144")
 CSP = [(f"@T{i}", "200", b) for i in range(1, 6) for b in ("200Wh", "600Wh")] + [
@@ -151,6 +151,7 @@ def summary(rows: list[dict], solvers: list[str]) -> str:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_data_option(ap)
     ap.add_argument("--parts", default="gen3,kroA150,csp")
     ap.add_argument("--solvers", default="scip,highs")
     ap.add_argument("--time-limit", type=float, default=180.0)

@@ -29,11 +29,10 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
 import time
 from pathlib import Path
 
-from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+from _results import add_data_option, data_dir, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
 
 from dcr_opt import generate, read_instance, solve
 from dcr_opt.models import lazy, mtz
@@ -41,7 +40,7 @@ from dcr_opt.models.lp_bounds import LP_BOUNDS
 from dcr_opt.solution import Problem, relative_gap
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = Path(os.environ.get("DCR_OPT_SHARED", ROOT.parent / "shared")) / "benchmarks"
+SHARED = data_dir()
 
 
 def _cases(quick: bool) -> list[tuple]:
@@ -130,6 +129,7 @@ def main() -> None:
         exact_scale.main([a for a in sys.argv[1:] if a != "--scale"])
         return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_data_option(ap)
     ap.add_argument("--quick", action="store_true", help="3 random seeds, 4 OPLib instances")
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--formulations", action="store_true",

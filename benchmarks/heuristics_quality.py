@@ -47,14 +47,14 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+from _results import add_data_option, data_dir, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
 
 from dcr_opt import evaluate, generate, generate_preset, read_instance, solve
 from dcr_opt.data import network_path
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_PARTS = "speed,marl-network1,marl-small,ils-random,ils-oplib"
-SHARED = Path(os.environ.get("DCR_OPT_SHARED", ROOT.parent / "shared")) / "benchmarks"
+SHARED = data_dir()
 
 
 def timed(*args, **kw):
@@ -217,6 +217,7 @@ def main() -> None:
         _child(sys.argv[2], sys.argv[3], float(sys.argv[4]))
         return
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_data_option(ap)
     ap.add_argument("--quick", action="store_true", help="fewer seeds and instances")
     ap.add_argument("--parts", default=DEFAULT_PARTS,
                     help="comma-separated parts to run (default: all)")

@@ -28,12 +28,11 @@ import sys
 import time
 from pathlib import Path
 
-from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+from _results import add_data_option, data_dir, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
 from scip_settings import CASES, compare, parse_settings
 
 ROOT = Path(__file__).resolve().parents[1]
-RD400 = ROOT.parent / "shared" / "benchmarks" / "oplib" / "instances" / "gen3" / (
-    "rd400-gen3-50.oplib")
+RD400 = data_dir() / "oplib" / "instances" / "gen3" / "rd400-gen3-50.oplib"
 SETTINGS = ("shipped", "analytic-centre")
 
 #: One run in its own process, with scip_settings.py's arguments; prints JSON.
@@ -87,6 +86,7 @@ def overrun(limit: float, rounds: int = 30) -> list[dict]:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_data_option(ap)
     ap.add_argument("cases", nargs="*", default=CASES)
     ap.add_argument("--settings", default="shipped,analytic-centre",
                     help=f"comma-separated, from {', '.join(SETTINGS)}")

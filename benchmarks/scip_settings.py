@@ -72,10 +72,10 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from _results import write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+from _results import add_data_option, data_dir, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
 
 ROOT = Path(__file__).resolve().parents[1]
-GEN3 = ROOT.parent / "shared" / "benchmarks" / "oplib" / "instances" / "gen3"
+GEN3 = data_dir() / "oplib" / "instances" / "gen3"
 CASES = [f"{GEN3 / (name + '-gen3-50.oplib')},-,-,tsp" for name in (
     "kroA100", "lin105", "bier127", "pr136", "rat99", "pr124", "pr107", "pr144", "gr137")] + [
     "@T1,200,200Wh,csp", "@T3,200,200Wh,csp"]
@@ -189,6 +189,7 @@ def parse_settings(ap: argparse.ArgumentParser, text: str, known: tuple[str, ...
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_data_option(ap)
     ap.add_argument("cases", nargs="*", default=CASES)
     ap.add_argument("--settings", default="shipped,no-priority",
                     help=f"comma-separated, from {', '.join(SETTINGS)} (join with + to combine)")
