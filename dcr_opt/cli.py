@@ -13,6 +13,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from . import __version__
+from .cli_gap_report import _cell, cmd_gap_report, experiment_from_args, terminal_table
 from .cli_parser import (
     attach_negative_values,
     build_parser,
@@ -24,7 +26,7 @@ from .folders import out_dir
 from .formats.json_format import dumps
 from .generator import PRESETS, generate, generate_preset
 from .registry import MethodKind, methods, solvers
-from .solution import Problem, Status, evaluate
+from .solution import Status, evaluate
 from .solve import resolve_budget, solve
 from .sources import load_instance
 
@@ -57,6 +59,8 @@ def cmd_solve(args: argparse.Namespace) -> int:
                    **_method_options(args))
     if result.status is Status.INFEASIBLE:  # the budget: a user error, as bad input is
         raise DcrError("; ".join(result.notes))
+    if args.save_route:
+        _save_route(inst, result, args)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2 if args.pretty else None))
     else:
@@ -64,20 +68,65 @@ def cmd_solve(args: argparse.Namespace) -> int:
     return 1 if result.status is Status.ERROR else 0
 
 
+def _save_route(inst: Any, result: Any, args: argparse.Namespace) -> None:
+    """``--save-route``: the result's route as an OPLib solution file."""
+    from .formats.oplib import format_solution
+
+    if result.route is None:
+        raise DcrError(f"--save-route {args.save_route}: the run found no route to save")
+    target = Path(args.save_route)
+    if target.is_dir() or not target.parent.is_dir():
+        raise DcrError(f"--save-route {target}: give a file in an existing folder")
+    opts = " ".join(f"--{k.replace('_', '-')} {v}" for k, v in sorted(
+        _method_options(args).items()) if k not in ("verbose", "improve"))
+    comment = (f"dcr-opt {__version__} solve {args.instance} --problem {args.problem} "
+               f"--budget {args.budget or 'instance'} --method {result.method} {opts}; "
+               f"status {result.status.value}")
+    target.write_text(format_solution(inst, result.route, result.objective, result.length,
+                                      result.budget, comment), encoding="utf-8")
+
+
 def cmd_validate(args: argparse.Namespace) -> int:
     inst = load_instance(args.instance, args.format, args.tr)
     budget = resolve_budget(inst, args.budget, _robot(args))
-    tokens = [t for chunk in args.route for t in re.split(r"[,\s]+", chunk) if t]
-    try:
-        route = [int(t) for t in tokens]
-    except ValueError:
-        raise DcrError(f"route must be node ids, got {' '.join(tokens)!r}") from None
+    stated = None
+    if args.route_file:
+        if args.route:
+            raise DcrError("give the route as node ids or as --route FILE.sol, not both")
+        from .formats.oplib import parse_solution
+
+        path = Path(args.route_file)
+        try:
+            sol = parse_solution(path.read_text(encoding="utf-8"))
+        except DcrError as exc:
+            raise DcrError(f"{path}: {exc}") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise DcrError(f"{path}: cannot read ({exc})") from None
+        route, stated = list(sol.route), sol
+    else:
+        tokens = [t for chunk in args.route for t in re.split(r"[,\s]+", chunk) if t]
+        if not tokens:
+            raise DcrError("give the route as node ids (0 4 2 0) or as --route FILE.sol")
+        try:
+            route = [int(t) for t in tokens]
+        except ValueError:
+            raise DcrError(f"route must be node ids, got {' '.join(tokens)!r}") from None
     ev = evaluate(inst, args.problem, budget, route)
-    out = {"valid": True, "objective": ev.objective, "length": ev.length, "budget": budget,
-           "collected": list(ev.collected)}
-    print(json.dumps(out) if args.json else
-          f"valid: {ev.objective} packets, length {ev.length:.6g} of budget {budget:.6g}")
-    return 0
+    out: dict[str, Any] = {"valid": True, "objective": ev.objective, "length": ev.length,
+                           "budget": budget, "collected": list(ev.collected)}
+    agrees = True
+    if stated is not None:
+        agrees = (stated.score == ev.objective
+                  and abs(stated.cost - ev.length) <= 1e-6 * max(1.0, abs(ev.length)))
+        out.update(file_score=stated.score, file_cost=stated.cost, agrees=agrees)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"valid: {ev.objective} packets, length {ev.length:.6g} of budget {budget:.6g}")
+        if stated is not None:
+            print(f"  the file says ROUTE_SCORE {stated.score:g}, ROUTE_COST {stated.cost:g}: "
+                  + ("agrees" if agrees else "DISAGREES with the recomputed route"))
+    return 0 if agrees else 1
 
 
 def cmd_generate(args: argparse.Namespace) -> int:
@@ -216,134 +265,11 @@ def cmd_longevity(args: argparse.Namespace) -> int:
     return 0
 
 
-def _csv(text: str | None, flag: str = "") -> list[str] | None:
-    """A comma-separated flag's items; an empty one is an error, never "the default"."""
-    if text is None:
-        return None
-    items = [t.strip() for t in text.split(",") if t.strip()]
-    if not items:
-        raise DcrError(f"{flag} is empty: give at least one item, or leave the flag out "
-                       "for its default")
-    return items
-
-
-def _experiment_options(items: Sequence[str] | None) -> dict[str, dict[str, Any]] | None:
-    """``--option METHOD.NAME=VALUE`` items of gap-report, as an experiment's options."""
-    if not items:
-        return None
-    out: dict[str, dict[str, Any]] = {}
-    for (_key, value), item in zip(parse_assignments(items, "--option"), items, strict=True):
-        method, dot, name = item.partition("=")[0].strip().rpartition(".")
-        if not dot or not method or not name:
-            raise DcrError(f"--option must look like METHOD.NAME=VALUE (e.g. "
-                           f"ils.iterations=5000), got {item!r}")
-        out.setdefault(method, {})[name.replace("-", "_")] = value
-    return out
-
-
-def experiment_from_args(args: argparse.Namespace):
-    """The experiment of a gap-report command line: TOML first, flags on top."""
-    from .gapreport.experiment import Experiment, builtin_experiment, parse_seeds
-
-    if args.config:
-        exp = Experiment.from_toml(args.config)
-    elif not args.instances and not args.generate:
-        exp = builtin_experiment()
-    else:
-        exp = Experiment()
-    flags = {
-        "instances": args.instances or None, "generate": args.generate,
-        "seeds": parse_seeds(args.seeds) if args.seeds is not None else None,
-        "budgets": _csv(args.budgets, "--budgets"), "problems": _csv(args.problems, "--problems"),
-        "methods": _csv(args.methods, "--methods"), "solvers": _csv(args.solvers, "--solvers"),
-        "warm_starts": _csv(args.warm_starts, "--warm-starts"),
-        "method_seeds": (parse_seeds(args.method_seeds) if args.method_seeds is not None
-                         else None),
-        "time_limit": args.time_limit, "tr": args.tr,
-    }
-    for k, v in flags.items():
-        if v is not None:
-            setattr(exp, k, v)
-    for method, opts in (_experiment_options(args.option) or {}).items():
-        exp.options = {**exp.options, method: {**exp.options.get(method, {}), **opts}}
-    for p in exp.problems:
-        Problem.parse(p)
-    return exp
-
-
-def cmd_gap_report(args: argparse.Namespace) -> int:
-    from . import gapreport
-
-    rounds = args.longevity_rounds if args.longevity else None
-    if args.longevity_rounds < 1:  # checked before the sweep, not after it
-        raise DcrError(f"--longevity-rounds must be >= 1, got {args.longevity_rounds}")
-    if args.from_dir:
-        return _print_report(gapreport.rebuild(args.from_dir, plots=not args.no_plots,
-                                               longevity_rounds=rounds))
-    if args.jobs is not None and args.jobs < 1:
-        raise DcrError(f"--jobs must be >= 1, got {args.jobs}")
-    if args.scheduler is not None:
-        check_scheduler_address(args.scheduler)
-    if args.preset == "thesis":
-        from .gapreport.thesis import thesis_runs
-
-        experiment: Any = thesis_runs()
-    else:
-        experiment = experiment_from_args(args)
-    from .gapreport.runner import progress_bar
-
-    def started(total: int, already: int, store: Path) -> None:
-        print(f"{total} runs, {already} already in {store}", file=sys.stderr)
-
-    return _print_report(gapreport.run(
-        experiment, args.out, jobs=args.jobs, scheduler=args.scheduler, fresh=args.fresh,
-        plots=not args.no_plots, longevity_rounds=rounds,
-        progress=None if args.quiet else progress_bar, on_start=started))
-
-
-def check_scheduler_address(address: str) -> None:
-    """A Dask scheduler address: ``tcp://HOST:PORT`` (or another Dask protocol), or
-    ``HOST:PORT``; anything else is refused before the sweep starts."""
-    m = re.fullmatch(r"(?:(tcp|tls|inproc|ucx|ws|wss)://)?([^\s:/]+|\[[0-9a-fA-F:]+\]):"
-                     r"(\d{1,5})", address.strip())
-    if not m or not 0 < int(m.group(3)) < 65536:
-        raise DcrError(f"--scheduler must look like tcp://HOST:PORT, got {address!r}")
-
-
-def _print_report(report: Any) -> int:
-    """The terminal table of a written report; 1 when a run ended in error or was lost."""
-    cols = ("method", "runs", "optimal", "errors", "sgm_runtime_s", "mean_gap",
-            "mean_gap_to_best")
-    print(terminal_table(cols, [[_cell(s[c]) for c in cols] for s in report.summary]))
-    files = report.files
-    print(f"wrote {files['md']}, {files['csv']}, {files['jsonl']}")
-    if report.errors:
-        print(f"dcr-opt: {report.errors} of {report.runs} runs ended in error (column 'error' "
-              f"of {files['csv']}); a resume runs them again", file=sys.stderr)
-    if report.lost:
-        print(f"dcr-opt: {report.lost} runs were lost with a failed worker; run the same "
-              "command again to run them", file=sys.stderr)
-    return 0 if report.ok else 1
-
-
-def terminal_table(cols: Sequence[str], rows: Sequence[Sequence[str]], width: int = 100) -> str:
-    """Columns as wide as their widest cell; a first column that would push the table past
-    ``width`` characters is cut with an ellipsis (the files keep the full labels)."""
-    widths = [max([len(c), *(len(r[k]) for r in rows)]) for k, c in enumerate(cols)]
-    rest = sum(widths[1:]) + 2 * (len(cols) - 1)
-    first = max(len(cols[0]), min(widths[0], width - rest))
-
-    def line(cells: Sequence[str]) -> str:
-        head = cells[0] if len(cells[0]) <= first else cells[0][:first - 1] + "\u2026"
-        return "  ".join([f"{head:<{first}}", *(f"{c:>{w}}" for c, w in
-                                                  zip(cells[1:], widths[1:], strict=True))])
-
-    return "\n".join([line(list(cols)), *(line(list(r)) for r in rows)])
-
-
-def _cell(v: Any, none: str = "", digits: str = ".4g") -> str:
-    """A terminal-table cell."""
-    return none if v is None else f"{v:{digits}}" if isinstance(v, float) else str(v)
+#: The command of each subcommand (``cli_parser`` names them by these keys).
+COMMANDS = {"cmd_solve": cmd_solve, "cmd_validate": cmd_validate, "cmd_generate": cmd_generate,
+            "cmd_longevity": cmd_longevity, "cmd_gap_report": cmd_gap_report,
+            "cmd_methods": cmd_methods}
+__all__ = ["COMMANDS", "build_parser", "experiment_from_args", "main", "terminal_table"]
 
 
 def _one_line(text: str) -> str:
@@ -359,7 +285,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(attach_negative_values(list(sys.argv[1:] if argv is None
                                                           else argv)))
     try:
-        return globals()[args.command_func](args)
+        return COMMANDS[args.command_func](args)
     except DcrError as exc:
         print(f"dcr-opt: error: {_one_line(exc)}", file=sys.stderr)
         return 2

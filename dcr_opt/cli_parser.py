@@ -112,6 +112,10 @@ def _add_solve(sub: Any) -> None:
     p.add_argument("--verbose", action="store_true", help="solver log to stderr")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
     p.add_argument("--pretty", action="store_true", help="with --json: indented")
+    p.add_argument("--save-route", metavar="FILE.sol",
+                   help="write the route as an OPLib solution file (NAME, TYPE : OP, "
+                   "ROUTE_SCORE, ROUTE_COST, NODE_SEQUENCE_SECTION), which validate --route "
+                   "checks")
     p.set_defaults(command_func="cmd_solve")
 
 
@@ -120,7 +124,12 @@ def _add_validate(sub: Any) -> None:
     case = [_instance_parent(), _case_parent(), _robot_parent()]
     p = sub.add_parser("validate", help="check a route and recompute its packets and length",
                        parents=case)
-    p.add_argument("route", nargs="+", help="node ids from start to end, e.g. 0 4 2 0")
+    p.add_argument("route", nargs="*", help="node ids from start to end, e.g. 0 4 2 0")
+    p.add_argument("--route", dest="route_file", metavar="FILE.sol",
+                   help="an OPLib solution file instead (ours from solve --save-route, or a "
+                   "published one): its route is checked with the instance's distance rule "
+                   "and its ROUTE_SCORE and ROUTE_COST against the recomputed ones (exit 1 "
+                   "when they disagree)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(command_func="cmd_validate")
 

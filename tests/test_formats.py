@@ -190,3 +190,60 @@ def test_blocked_distance_matrix_equals_the_direct_one(rule):
     direct = distances.RULES[rule](xy, xy)
     np.fill_diagonal(direct, 0.0)
     assert np.array_equal(distances.matrix(rule, xy), direct)
+
+
+# ------------------------------------------------------------------ routes as files
+def _cli(capsys, *argv):
+    from dcr_opt.cli import main
+
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:
+        code = exc.code
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+@pytest.mark.parametrize("source, extra", [
+    (str(DATA_DIR / "oplib" / "eil51-gen2-50.oplib"), []),        # OPLib ids, depot 1
+    ("@example", ["--budget", "40Wh", "--problem", "csp"]),        # ids 0..n, depot 0
+    ("@N1", ["--budget", "60Wh"]),
+])
+def test_saved_routes_validate_and_round_trip(tmp_path, capsys, source, extra):
+    """``solve --save-route`` writes an OPLib solution that ``validate --route`` accepts,
+    with the same route, score and cost as the run reported."""
+    sol = tmp_path / "r.sol"
+    code, out, err = _cli(capsys, "solve", source, "--method", "ils", "--option",
+                          "iterations=100", *extra, "--save-route", str(sol), "--json")
+    assert code == 0, err
+    result = json.loads(out)
+    parsed = parse_solution(sol.read_text())
+    assert list(parsed.route) == result["route"] and parsed.score == result["objective"]
+    assert parsed.cost == pytest.approx(result["length"])
+    code, out, err = _cli(capsys, "validate", source, *extra, "--route", str(sol), "--json")
+    assert code == 0, err
+    checked = json.loads(out)
+    assert checked["agrees"] and checked["objective"] == result["objective"]
+
+
+def test_a_path_route_round_trips(tmp_path):
+    from dcr_opt.formats.oplib import format_solution
+
+    inst = Instance.from_points("p", (0, 0), [(1, 3, 4, 10), (2, 6, 8, 5)], end=(10, 0))
+    route = (0, 1, 2, inst.ids[inst.end])
+    ev = evaluate(inst, "tsp", 40.0, route)
+    text = format_solution(inst, route, ev.objective, ev.length, 40.0)
+    assert "TOUR_TYPE : path" in text and parse_solution(text).route == route
+
+
+def test_a_file_that_disagrees_exits_1(tmp_path, capsys):
+    src = DATA_DIR / "oplib" / "eil51-gen1-50.oplib"
+    text = (DATA_DIR / "oplib" / "ea4op" / "eil51-gen1-50.sol").read_text()
+    bad = tmp_path / "bad.sol"
+    bad.write_text(text.replace("ROUTE_SCORE : 29", "ROUTE_SCORE : 30"))
+    code, out, _ = _cli(capsys, "validate", str(src), "--route", str(bad))
+    assert code == 1 and "DISAGREES" in out
+    code, _, err = _cli(capsys, "validate", str(src), "--route", str(tmp_path / "none.sol"))
+    assert code == 2 and "none.sol" in err
+    code, _, err = _cli(capsys, "validate", str(src), "0", "--route", str(bad))
+    assert code == 2 and "not both" in err

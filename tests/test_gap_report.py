@@ -8,6 +8,7 @@ from dcr_opt.cli import build_parser, experiment_from_args, main
 from dcr_opt.formats import read_instance
 from dcr_opt.gapreport.experiment import Experiment, expand, parse_seeds
 from dcr_opt.gapreport.metrics import performance_profile, primal_gap, primal_integral
+from dcr_opt.gapreport.rows import RunRow
 from dcr_opt.gapreport.runner import run_all
 from dcr_opt.gapreport.store import RunStore
 from dcr_opt.solution import evaluate, relative_gap
@@ -54,19 +55,19 @@ def test_store_resumes_after_interruption(tmp_path):
     executed = run_all(runs, store, jobs=2).executed
     assert executed == len(runs) - 5
     rows = store.rows()
-    assert len(rows) == len(runs) and len({r["key"] for r in rows}) == len(runs)
+    assert len(rows) == len(runs) and len({r.key for r in rows}) == len(runs)
     assert run_all(runs, store, jobs=1).executed == 0  # nothing left to do
     inst = read_instance(__import__("dcr_opt.data", fromlist=["x"]).example_path())
     optimal: dict = {}
     for r in rows:
-        assert r["status"] != "error", r.get("error")
-        assert r["validated"]
-        if r["bound"] is not None:
-            assert r["objective"] <= r["bound"] + 1e-9
-        ev = evaluate(inst, r["problem"], r["budget_distance"], r["route"])
-        assert ev.objective == r["objective"]
-        if r["status"] == "optimal":
-            optimal.setdefault((r["problem"], r["budget"]), set()).add(r["objective"])
+        assert r.status != "error", r.error
+        assert r.validated
+        if r.bound is not None:
+            assert r.objective <= r.bound + 1e-9
+        ev = evaluate(inst, r.problem, r.budget_distance, r.route)
+        assert ev.objective == r.objective
+        if r.status == "optimal":
+            optimal.setdefault((r.problem, r.budget), set()).add(r.objective)
     assert optimal and all(len(v) == 1 for v in optimal.values())
     store.close()
 
@@ -161,7 +162,7 @@ def test_dask_path_matches_local_path(tmp_path):
         assert run_all(runs, remote, scheduler=cluster.scheduler_address).executed == len(runs)
 
     def essence(store):
-        return sorted((r["key"], r["status"], r["objective"], tuple(r["route"]))
+        return sorted((r.key, r.status, r.objective, tuple(r.route))
                       for r in store.rows())
 
     assert essence(local) == essence(remote)
@@ -186,17 +187,16 @@ def test_thesis_preset_plan_and_claims():
     assert groups == {"fig12": 120, "fig21": 256, "fig24": 150, "fig25": 40, "fig18": 16}
     assert len({r.key for r in runs}) == len(runs)
     assert {dict(r.options).get("agents") for r in runs if r.group == "fig18"} == {1, 5, 10, 15}
+    def row(group, method, objective, instance="Network1", budget="1kWh", problem="tsp",
+            **kw):
+        return RunRow(f"{group}-{method}-{problem}", instance, 20, problem, budget, method,
+                      group=group, objective=objective, **kw)
+
     rows = [
-        {"group": "fig21", "instance": "N1", "budget": "50Wh", "method": "lazy",
-         "status": "optimal", "objective": 100},
-        {"group": "fig21", "instance": "N1", "budget": "50Wh", "method": "marl", "objective": 99},
-        {"group": "fig12", "method": "greedy2", "objective": 130},
-        {"group": "fig12", "method": "yang", "objective": 100},
-        {"group": "fig12", "method": "marl", "objective": 140},
-        {"group": "fig24", "instance": "T1", "budget": "1kWh", "method": "greedy2",
-         "problem": "tsp", "objective": 100},
-        {"group": "fig24", "instance": "T1", "budget": "1kWh", "method": "greedy2",
-         "problem": "csp", "objective": 141},
+        row("fig21", "lazy", 100, "N1", "50Wh", status="optimal"),
+        row("fig21", "marl", 99, "N1", "50Wh"),
+        row("fig12", "greedy2", 130), row("fig12", "yang", 100), row("fig12", "marl", 140),
+        row("fig24", "greedy2", 100, "T1"), row("fig24", "greedy2", 141, "T1", problem="csp"),
     ]
     c = claims(rows)
     assert [x["holds"] for x in c] == [False, True, True, True, None]
@@ -222,3 +222,22 @@ def test_progress_is_plain_lines_when_stderr_is_not_a_terminal(capsys):
     lines = err.splitlines()
     assert "\r" not in err and len(lines) == 20  # every 5% of the runs, one line each
     assert lines[-1].startswith("40/40 runs") and "ETA 0.0 s" in lines[-1]
+
+
+def test_run_rows_round_trip_and_keep_unknown_keys(tmp_path):
+    """A RunRow survives the store as JSON; keys this version does not know (a newer
+    store's) are kept and written back; an older row without the newer keys loads."""
+    row = RunRow("k1", "example-12", 12, "tsp", "30Wh", "lazy", solver="scip",
+                 options={"root_rounds": 5}, status="optimal", objective=7, bound=7.0,
+                 route=[0, 3, 0], trace=[[0.1, 7.0, 9.0]],
+                 extra={"from_the_future": {"x": 1}})
+    assert RunRow.from_dict(row.to_dict()) == row
+    with RunStore(tmp_path) as store:
+        store.put(row.key, row)
+        (back,) = store.rows()
+    assert back == row and back.extra == {"from_the_future": {"x": 1}} and back.exact
+    old = {"key": "k0", "instance": "a", "n": 1, "problem": "csp", "budget": "1",
+           "method": "greedy2", "options": None, "route": None}
+    r = RunRow.from_dict(old)
+    assert r.options == {} and r.route == [] and r.environment is None and not r.exact
+    assert r.case == ("a", "csp", "1")

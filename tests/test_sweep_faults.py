@@ -16,6 +16,7 @@ from pathlib import Path
 import pytest
 
 from dcr_opt.gapreport.experiment import Experiment, expand
+from dcr_opt.gapreport.rows import RunRow
 from dcr_opt.gapreport.runner import run_all
 from dcr_opt.gapreport.store import RunStore
 
@@ -179,7 +180,8 @@ def test_damaged_or_foreign_store_is_a_one_line_error(tmp_path, damage):
     elif damage == "truncated":
         with RunStore(out) as store:
             for k in range(200):
-                store.put(f"k{k}", {"key": f"k{k}", "status": "feasible", "pad": "x" * 200})
+                store.put(f"k{k}", RunRow(f"k{k}", "x", 0, "tsp", "1", "greedy2",
+                                          status="feasible", extra={"pad": "x" * 200}))
         for suffix in ("-wal", "-shm"):
             Path(str(path) + suffix).unlink(missing_ok=True)
         data = path.read_bytes()
@@ -229,10 +231,11 @@ def test_resume_skips_results_but_reruns_errors(tmp_path):
     exp = Experiment(instances=["@example"], budgets=["30Wh"], methods=["greedy1", "greedy2"])
     runs = expand(exp)
     with RunStore(tmp_path) as store:
-        store.put(runs[0].key, {"key": runs[0].key, "status": "error", "error": "boom"})
+        store.put(runs[0].key, RunRow(runs[0].key, "x", 0, "tsp", "1", "greedy2",
+                                      status="error", error="boom"))
         outcome = run_all(runs, store, jobs=1)
         assert outcome.executed == 2 and outcome.errors == 0
-        assert {r["status"] for r in store.rows()} == {"feasible"}
+        assert {r.status for r in store.rows()} == {"feasible"}
         assert run_all(runs, store, jobs=1).executed == 0
 
 

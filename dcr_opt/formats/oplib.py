@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -199,17 +200,49 @@ class OplibSolution:
     cost: float
 
 
-def parse_solution(text: str, depot_file_id: int = 1) -> OplibSolution:
-    """Read an OPLib solution file; the depot's file number is mapped to id 0."""
+def parse_solution(text: str, depot_file_id: int | None = None) -> OplibSolution:
+    """Read an OPLib solution file; the depot's file number (its ``DEPOT_SECTION``, else
+    ``depot_file_id``, else 1) is mapped to id 0. A closed tour's sequence may leave the
+    return to the depot out (EA4OP's files do); a path's ends are as written."""
     raw = _split(text, SECTIONS)
     seq = [int(float(t)) for t in raw.sections.get("NODE_SEQUENCE_SECTION", []) if t != "-1"]
     if not seq:
         raise FormatError("missing NODE_SEQUENCE_SECTION")
+    if depot_file_id is None:
+        listed = raw.sections.get("DEPOT_SECTION")
+        depot_file_id = _depot(listed) if listed else 1
     route = tuple(0 if v == depot_file_id else v for v in seq)
-    if route[-1] != 0:
+    if route[-1] != 0 and raw.header.get("TOUR_TYPE", "closed") != "path":
         route = route + (0,)
     try:
         return OplibSolution(raw.header.get("NAME", ""), route,
                              float(raw.header["ROUTE_SCORE"]), float(raw.header["ROUTE_COST"]))
     except (KeyError, ValueError):
         raise FormatError("missing or invalid ROUTE_SCORE / ROUTE_COST") from None
+
+
+def format_solution(instance: Instance, route: Sequence[int], score: int, cost: float,
+                    budget: float, comment: str = "") -> str:
+    """An OPLib solution file of ``route`` (toolkit ids, start to end) on ``instance``.
+
+    The layout of EA4OP's files (``NAME``, ``TYPE : OP``, ``ROUTE_SCORE``, ``ROUTE_COST``,
+    ``NODE_SEQUENCE_SECTION`` without the return to the depot, ``DEPOT_SECTION``). Ids are
+    the instance's own, which for an OPLib file are its node numbers: the depot is written
+    as 1 when no other node has id 1 (OPLib's numbering), else as 0. A path (start != end)
+    is written whole, with ``TOUR_TYPE : path``.
+    """
+    ids = list(route)
+    depot = 1 if 1 not in instance.ids else 0
+    closed = not instance.end_is_distinct
+    seq = [depot if v == 0 else v for v in (ids[:-1] if closed else ids)]
+    lines = [f"NAME : {instance.name}", "TYPE : OP"]
+    if comment:
+        lines.append(f"COMMENT : {' '.join(comment.split())}")
+    lines += [f"DIMENSION : {instance.size}", f"COST_LIMIT : {budget:.10g}",
+              f"ROUTE_NODES : {len(seq)}", f"ROUTE_SCORE : {score}",
+              f"ROUTE_COST : {cost:.10g}"]
+    if not closed:
+        lines.append("TOUR_TYPE : path")
+    lines += ["NODE_SEQUENCE_SECTION", *map(str, seq), "-1", "DEPOT_SECTION", str(depot), "-1",
+              "EOF"]
+    return "\n".join(lines) + "\n"

@@ -4,20 +4,21 @@ settings the numbers were measured under."""
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import Any
+from collections.abc import Sequence
 
 from .labels import is_exact, method_label
 from .metrics import shifted_geometric_mean
+from .rows import RunRow
 
 
-def _case(r: dict[str, Any]) -> tuple:
-    return (r["instance"], r["problem"], r["budget"])
+def _case(r: RunRow) -> tuple:
+    return (r.instance, r.problem, r.budget)
 
 
-def compared(rows: list[dict[str, Any]]) -> str:
+def compared(rows: Sequence[RunRow]) -> str:
     """One line: how many runs of what (instances, problems, budgets, method labels)."""
     def names(key: str, limit: int = 6) -> str:
-        vals = list(dict.fromkeys(str(r[key]) for r in rows))
+        vals = list(dict.fromkeys(str(getattr(r, key)) for r in rows))
         return ", ".join(vals[:limit]) + (f" and {len(vals) - limit} more"
                                           if len(vals) > limit else "")
 
@@ -28,51 +29,58 @@ def compared(rows: list[dict[str, Any]]) -> str:
             f"{names('problem').upper()}; budgets {names('budget')}.")
 
 
-def headline(rows: list[dict[str, Any]]) -> str:
+def headline(rows: Sequence[RunRow]) -> str:
     """Per problem: the exact label that proved the most cases (and the fastest of those),
     and the heuristic closest to the proved optima. ``rows`` carry ``gap_to_best``
     (:func:`.derived.derive`)."""
     lines = ["## Headline", ""]
     by_problem: dict[str, list[dict]] = defaultdict(list)
     for r in rows:
-        by_problem[r["problem"]].append(r)
+        by_problem[r.problem].append(r)
     for problem, rs in sorted(by_problem.items()):
         cases = {_case(r) for r in rs}
-        proved = {_case(r) for r in rs if r.get("status") == "optimal"}
+        proved = {_case(r) for r in rs if r.status == "optimal"}
         parts = [f"**BC-{problem.upper()}** ({len(cases)} cases, {len(proved)} proved "
                  "optimal by some run):"]
-        exact: dict[str, list[dict]] = defaultdict(list)
-        heur: dict[str, list[dict]] = defaultdict(list)
+        exact: dict[str, list[RunRow]] = defaultdict(list)
+        heur: dict[str, list[RunRow]] = defaultdict(list)
         for r in rs:
             (exact if is_exact(r) else heur)[method_label(r)].append(r)
         if exact:
-            wins = {lab: {_case(r) for r in runs if r.get("status") == "optimal"}
+            wins = {lab: {_case(r) for r in runs if r.status == "optimal"}
                     for lab, runs in exact.items()}
             top = max(len(v) for v in wins.values())
             leaders = sorted(lab for lab, v in wins.items() if len(v) == top)
-            speed = {lab: shifted_geometric_mean(r["runtime_s"] for r in exact[lab]
-                                                 if r.get("status") == "optimal"
-                                                 and r.get("runtime_s") is not None)
+            speed = {lab: shifted_geometric_mean(r.runtime_s for r in exact[lab]
+                                                 if r.status == "optimal"
+                                                 and r.runtime_s is not None)
                      for lab in leaders}
-            shown = ", ".join(leaders[:4]) + (f" and {len(leaders) - 4} more"
-                                              if len(leaders) > 4 else "")
-            parts.append(f"most proofs: {top} of {len(cases)} cases, by {shown}.")
+            leaders.sort(key=lambda lab: (speed[lab] if speed[lab] is not None else 0.0, lab))
+            who = (f"all {len(cases)} cases" if top == len(cases) else
+                   f"{top} of {len(cases)} cases, the most")
+            parts.append(f"{len(leaders)} exact label{'s' if len(leaders) > 1 else ''} "
+                         f"proved {who}.")
             if top:
-                fastest = min(leaders, key=lambda lab: speed[lab] or 0.0)
-                parts.append(f"Fastest of those: {fastest} (shifted geometric mean "
-                             f"{speed[fastest]:.3g} s over its {top} proofs).")
+                fastest = ", ".join(f"{lab} {speed[lab]:.3g} s" for lab in leaders[:3])
+                parts.append(f"Fastest of those (shifted geometric mean over their proofs): "
+                             f"{fastest}.")
         if heur and proved:
             gaps = {}
             for lab, runs in heur.items():
-                g = [r["gap_to_best"] for r in runs if _case(r) in proved
-                     and r.get("gap_to_best") is not None]
+                g = [r.gap_to_best for r in runs if _case(r) in proved
+                     and r.gap_to_best is not None]
                 if g:
                     gaps[lab] = (sum(g) / len(g), max(g), len(g))
             if gaps:
                 best = min(gaps, key=lambda lab: (gaps[lab][0], gaps[lab][1], lab))
                 mean, worst, n = gaps[best]
-                parts.append(f"Best heuristic: {best}, {100 * mean:.2f}% below the optimum on "
-                             f"average, {100 * worst:.2f}% at worst ({n} runs on proved cases).")
+                if worst == 0:
+                    parts.append(f"Best heuristic: {best}, at the optimum in all {n} of its "
+                                 "runs on proved cases.")
+                else:
+                    parts.append(f"Best heuristic: {best}, {100 * mean:.2f}% below the optimum "
+                                 f"on average, {100 * worst:.2f}% at worst ({n} runs on "
+                                 "proved cases).")
         elif heur:
             parts.append("No case was proved optimal: the heuristics' gaps are to the best "
                          "route found (column gap_to_best).")
@@ -80,17 +88,17 @@ def headline(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def settings(rows: list[dict[str, Any]]) -> str:
+def settings(rows: Sequence[RunRow]) -> str:
     """Time limits, threads, seeds, versions, machine and dates of the runs."""
     def distinct(values) -> list:
         return sorted({v for v in values if v is not None}, key=str)
 
-    limits = distinct(r.get("time_limit") for r in rows)
-    threads = distinct((r.get("options") or {}).get("threads", 1) for r in rows
+    limits = distinct(r.time_limit for r in rows)
+    threads = distinct((r.options or {}).get("threads", 1) for r in rows
                        if is_exact(r)) or [1]
-    seeds = distinct(r.get("seed") for r in rows)
-    envs = [r["environment"] for r in rows if isinstance(r.get("environment"), dict)]
-    dates = distinct(r.get("started_at") for r in rows)
+    seeds = distinct(r.seed for r in rows)
+    envs = [r.environment for r in rows if isinstance(r.environment, dict)]
+    dates = distinct(r.started_at for r in rows)
     lines = ["## Settings", "", "| setting | value |", "|---|---|",
              f"| time limit per run | {', '.join(f'{t:g} s' for t in limits) or 'none'} "
              "(wall clock; methods without a limit run to completion) |",

@@ -3,21 +3,24 @@ and its figures)."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .rows import RunRow
 
 
-def method_label(row: dict[str, Any]) -> str:
+def method_label(row: RunRow) -> str:
     """``method[options]/solver+warm_start``, e.g. ``lazy/scip+ils``, ``ils[iterations=9]``."""
-    label = row["method"]
-    if row.get("options"):
-        label += "[" + ",".join(f"{k}={v}" for k, v in sorted(row["options"].items())) + "]"
-    if row.get("solver"):
-        label += f"/{row['solver']}"
-    if row.get("warm_start") not in (None, "none"):
-        label += f"+{row['warm_start']}"
+    label = row.method
+    if row.options:
+        label += "[" + ",".join(f"{k}={v}" for k, v in sorted(row.options.items())) + "]"
+    if row.solver:
+        label += f"/{row.solver}"
+    if row.warm_start not in (None, "none"):
+        label += f"+{row.warm_start}"
     return label
 
 
-def is_exact(row: dict[str, Any]) -> bool:
+def is_exact(row: RunRow) -> bool:
     """Whether the run was an exact method's (it ran on a MIP solver)."""
-    return row.get("solver") is not None
+    return row.solver is not None

@@ -9,12 +9,14 @@ from __future__ import annotations
 import math
 import textwrap
 from collections import defaultdict
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from ..figures import file_stem, parse_label, plt, save, style
 from .labels import method_label
 from .metrics import performance_profile
+from .rows import RunRow, as_rows
 
 #: Panels of one page of the bounds-over-time figure (every case is drawn, on as many
 #: pages as it takes), and route figures at most.
@@ -40,8 +42,10 @@ CAPTIONS = {
 }
 
 
-def plots(rows: list[dict[str, Any]], out: Path) -> dict[str, tuple[Path, str]]:
-    """Write every figure of the report into ``out``; ``{title: (path, caption)}``."""
+def plots(rows: Sequence[RunRow], out: Path) -> dict[str, tuple[Path, str]]:
+    """Write every figure of the report into ``out``; ``{title: (path, caption)}``. ``rows``:
+    derived :class:`.RunRow` s (or their dicts, as ``results.jsonl`` holds them)."""
+    rows = as_rows(rows)
     figs: dict[str, tuple[Path, str]] = {}
     for kind, part in (("gap", gap_plots), ("bounds", bounds_plot),
                        ("profile", profile_plot), ("strength", strength_plot),
@@ -54,21 +58,21 @@ def _legend(ax: Any, n: int) -> None:
     ax.legend(fontsize=7 if n <= 8 else 6, ncol=1 if n <= 8 else 2, frameon=False)
 
 
-def gap_plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
+def gap_plots(rows: Sequence[RunRow], out: Path) -> dict[str, Path]:
     """Per problem: each method label's gap to the best known value of every case (a strip
     of dots), labels grouped by method family. A bar chart of packets from 0 hid a 10%
     difference; a gap axis shows it."""
     figs: dict[str, Path] = {}
     by_problem: dict[str, list[dict]] = defaultdict(list)
     for r in rows:
-        if r.get("gap_to_best") is not None:
-            by_problem[r["problem"]].append(r)
+        if r.gap_to_best is not None:
+            by_problem[r.problem].append(r)
     for prob, rs in sorted(by_problem.items()):
         labels = sorted({method_label(r) for r in rs},
                         key=lambda lab: (parse_label(lab)[0], lab))
         fig, ax = plt.subplots(figsize=(7.5, 1.2 + 0.28 * len(labels)))
         for k, lab in enumerate(labels):
-            gaps = [100 * r["gap_to_best"] for r in rs if method_label(r) == lab]
+            gaps = [100 * r.gap_to_best for r in rs if method_label(r) == lab]
             jitter = [k + 0.25 * ((t * 0.618) % 1.0 - 0.5) for t in range(len(gaps))]
             st = style(lab)
             ax.scatter(gaps, jitter, s=14, color=st["color"], alpha=0.8, zorder=3,
@@ -83,20 +87,20 @@ def gap_plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
         ax.axvline(0, color="0.6", lw=0.8)
         ax.set_xlim(left=-0.5)
         ax.set_xlabel("gap to the case's best known value (%); bar: mean")
-        ax.set_title(f"BC-{prob.upper()}: {len({(r['instance'], r['budget']) for r in rs})} "
+        ax.set_title(f"BC-{prob.upper()}: {len({(r.instance, r.budget) for r in rs})} "
                      "cases", fontsize=9)
         ax.grid(axis="x", color="0.9", zorder=0)
         figs[f"gap to best, {prob.upper()}"] = save(fig, out / f"gap_to_best_{prob}.png")
     return figs
 
 
-def bounds_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
+def bounds_plot(rows: Sequence[RunRow], out: Path) -> dict[str, Path]:
     """Best route (thick) and bound (thin) against time, one panel per case, log time;
     every case, :data:`MAX_BOUND_PANELS` to a page."""
     cases: dict[tuple, list] = defaultdict(list)
     for r in rows:
-        if r.get("trace"):
-            cases[(r["instance"], r["problem"], r["budget"], r.get("seed"))].append(r)
+        if r.trace:
+            cases[(r.instance, r.problem, r.budget, r.seed)].append(r)
     ordered = sorted(cases.items(), key=lambda kv: str(kv[0]))
     pages = [ordered[k:k + MAX_BOUND_PANELS] for k in range(0, len(ordered), MAX_BOUND_PANELS)]
     figs = {}
@@ -130,8 +134,8 @@ def _bounds_page(page: list, path: Path) -> Path:
         for r in rs:
             lab = method_label(r)
             st = style(lab)
-            p = [(max(t, 1e-3), v) for t, v, _ in r["trace"] if v is not None]
-            d = [(max(t, 1e-3), b) for t, _, b in r["trace"] if b is not None]
+            p = [(max(t, 1e-3), v) for t, v, _ in r.trace if v is not None]
+            d = [(max(t, 1e-3), b) for t, _, b in r.trace if b is not None]
             if p:
                 handles[lab], = ax.step(*zip(*p, strict=True), where="post", lw=1.8, **st)
                 primal.append(p[-1][1])
@@ -159,13 +163,13 @@ def _bounds_page(page: list, path: Path) -> Path:
                                  1, 1))
 
 
-def profile_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
+def profile_plot(rows: Sequence[RunRow], out: Path) -> dict[str, Path]:
     """Dolan-More performance profile of the time to proof, on a log2 tau axis."""
     times: dict[str, dict[str, float | None]] = defaultdict(dict)
     for r in rows:
-        if r.get("trace") is not None and r.get("solver"):
-            case = f"{r['instance']}|{r['problem']}|{r['budget']}|{r.get('seed')}"
-            times[method_label(r)][case] = (r["runtime_s"] if r.get("status") == "optimal"
+        if r.trace is not None and r.solver:
+            case = f"{r.instance}|{r.problem}|{r.budget}|{r.seed}"
+            times[method_label(r)][case] = (r.runtime_s if r.status == "optimal"
                                             else None)
     if not times:
         return {}
@@ -185,15 +189,15 @@ def profile_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
     return {"performance profile": save(fig, out / "performance_profile.png")}
 
 
-def strength_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
+def strength_plot(rows: Sequence[RunRow], out: Path) -> dict[str, Path]:
     """Root gap against the number of sensors, one line per formulation (mean over runs)."""
     from .strength import exact_methods
 
     exact = exact_methods()
     gaps: dict[str, dict[int, list[float]]] = defaultdict(lambda: defaultdict(list))
     for r in rows:
-        if r.get("solver") and r["method"] in exact and r.get("root_gap") is not None:
-            gaps[r["method"]][int(r["n"])].append(float(r["root_gap"]))
+        if r.solver and r.method in exact and r.root_gap is not None:
+            gaps[r.method][int(r.n)].append(float(r.root_gap))
     if len(gaps) < 2:
         return {}
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
@@ -208,35 +212,35 @@ def strength_plot(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
     return {"root gap by formulation": save(fig, out / "root_gap_by_formulation.png")}
 
 
-def route_plots(rows: list[dict[str, Any]], out: Path) -> dict[str, Path]:
+def route_plots(rows: Sequence[RunRow], out: Path) -> dict[str, Path]:
     """The best route of each case, naming every method that reached its value."""
     from ..sources import load_instance
 
     figs = {}
-    best: dict[tuple, dict] = {}
+    best: dict[tuple, RunRow] = {}
     reached: dict[tuple, set[str]] = defaultdict(set)
     for r in rows:
-        c = (r["instance"], r["problem"], r["budget"])
-        if r.get("route") and (c not in best or r["objective"] > best[c]["objective"]):
+        c = (r.instance, r.problem, r.budget)
+        if r.route and (c not in best or r.objective > best[c].objective):
             best[c] = r
     for r in rows:
-        c = (r["instance"], r["problem"], r["budget"])
-        if c in best and r.get("objective") == best[c]["objective"]:
+        c = (r.instance, r.problem, r.budget)
+        if c in best and r.objective == best[c].objective:
             reached[c].add(method_label(r))
     for c, r in sorted(best.items())[:MAX_ROUTE_FIGURES]:
-        if r.get("source"):
+        if r.source:
             figs[f"route {c[0]} {c[1]} {c[2]}"] = _route_figure(
-                load_instance(r["source"], None, r.get("tr")), r, sorted(reached[c]), out)
+                load_instance(r.source, None, r.tr), r, sorted(reached[c]), out)
     return figs
 
 
-def _route_figure(inst: Any, r: dict[str, Any], labels: list[str], out: Path) -> Path:
+def _route_figure(inst: Any, r: RunRow, labels: list[str], out: Path) -> Path:
     fig, ax = plt.subplots(figsize=(5.2, 5.6))
     xy = inst.xy
     ax.scatter(xy[inst.sensors, 0], xy[inst.sensors, 1], s=12, c="0.5", zorder=2,
                label="sensor")
-    idx = inst.to_indices(r["route"])
-    if r["problem"] == "csp":
+    idx = inst.to_indices(r.route)
+    if r.problem == "csp":
         for i in idx:
             ax.add_patch(plt.Circle(xy[i], inst.transmission_range, alpha=0.12,
                                     color="tab:orange", zorder=1))
@@ -249,12 +253,12 @@ def _route_figure(inst: Any, r: dict[str, Any], labels: list[str], out: Path) ->
     drawn = method_label(r)
     others = [lab for lab in labels if lab != drawn]
     also = f"; {len(others)} other labels reached it too" if others else ""
-    ax.set_title(textwrap.fill(f"{r['instance']} {r['problem'].upper()} {r['budget']}: "
-                               f"{r['objective']} packets, route of {drawn}{also}", 60),
+    ax.set_title(textwrap.fill(f"{r.instance} {r.problem.upper()} {r.budget}: "
+                               f"{r.objective} packets, route of {drawn}{also}", 60),
                  fontsize=8)
     ax.legend(fontsize=7, loc="best", frameon=False)
-    return save(fig, out / f"route_{safe(r['instance'])}_{r['problem']}_"
-                          f"{safe(str(r['budget']))}.png")
+    return save(fig, out / f"route_{safe(r.instance)}_{r.problem}_"
+                          f"{safe(str(r.budget))}.png")
 
 
 def safe(text: str) -> str:

@@ -21,10 +21,11 @@ from ..registry import get_method
 from ..stats import ExactStats, HeuristicStats
 from .environment import describe
 from .experiment import RunSpec
+from .rows import RunRow
 from .store import RunStore
 
 
-def run_one(spec: RunSpec) -> dict[str, Any]:
+def run_one(spec: RunSpec) -> RunRow:
     """Execute one run; never raises (a failure is a row with status ``error``)."""
     from ..solve import solve
     from ..sources import load_instance
@@ -55,7 +56,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         row.update(status="error", runtime_s=time.perf_counter() - t0, validated=False,
                    error=f"{exc.__class__.__name__}: {exc}",
                    traceback=None if isinstance(exc, DcrError) else traceback.format_exc())
-    return row
+    return RunRow.from_dict(row)
 
 
 @dataclass
@@ -86,10 +87,10 @@ def run_all(runs: Sequence[RunSpec], store: RunStore, jobs: int = 1,
         return outcome
     t0 = time.perf_counter()
 
-    def record(k: int, row: dict[str, Any]) -> None:
-        store.put(row["key"], row)
+    def record(k: int, row: RunRow) -> None:
+        store.put(row.key, row)
         outcome.executed += 1
-        outcome.errors += row.get("status") == "error"
+        outcome.errors += row.status == "error"
         if progress:
             progress(k, len(todo), time.perf_counter() - t0)
 
@@ -173,7 +174,7 @@ def _run_dask(todo: Sequence[RunSpec], scheduler: str, record: Callable[[int, di
         futures = client.map(run_isolated, [spec.to_dict() for spec in todo], pure=False)
         for k, fut in enumerate(dask_completed(futures), 1):
             try:
-                row = fut.result()
+                row = RunRow.from_dict(fut.result())
             except Exception:  # the scheduler gave the run up (KilledWorker ...)
                 outcome.lost += 1
                 continue
@@ -183,7 +184,8 @@ def _run_dask(todo: Sequence[RunSpec], scheduler: str, record: Callable[[int, di
 
 
 def run_isolated(spec: dict[str, Any]) -> dict[str, Any]:
-    """:func:`run_one` in a fresh Python process (the Dask path); never raises."""
+    """:func:`run_one` in a fresh Python process (the Dask path), its row as a dict (what
+    travels back to the client); never raises."""
     import subprocess
     import tempfile
 
@@ -200,7 +202,8 @@ def run_isolated(spec: dict[str, Any]) -> dict[str, Any]:
                 return json.load(fh)
         run = RunSpec.from_dict(spec)
         tail = " ".join(proc.stderr.split()[-30:])
-        return _error_row(run, f"run process exited with status {proc.returncode}: {tail}")
+        return _error_row(run, f"run process exited with status {proc.returncode}: "
+                               f"{tail}").to_dict()
 
 
 def _exact_columns(stats: ExactStats | HeuristicStats) -> dict[str, Any]:
@@ -221,8 +224,9 @@ def _base_row(spec: RunSpec) -> dict[str, Any]:
             "group": spec.group, "time_limit": spec.time_limit}
 
 
-def _error_row(spec: RunSpec, error: str) -> dict[str, Any]:
-    return {**_base_row(spec), "status": "error", "error": error, "validated": False}
+def _error_row(spec: RunSpec, error: str) -> RunRow:
+    return RunRow.from_dict({**_base_row(spec), "status": "error", "error": error,
+                             "validated": False})
 
 
 def progress_bar(k: int, n: int, elapsed: float) -> None:
@@ -250,7 +254,7 @@ def _main(argv: Sequence[str]) -> int:
         spec = RunSpec.from_dict(json.load(fh))
     row = run_one(spec)
     with open(dst, "w", encoding="utf-8") as fh:
-        json.dump(row, fh)
+        json.dump(row.to_dict(), fh)
     return 0
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import DcrError
+from .rows import RunRow
 
 STORE_NAME = "runs.sqlite"
 LOCK_NAME = STORE_NAME + ".lock"
@@ -139,22 +140,23 @@ class RunStore:
         return {k for (k, r) in self._rows("SELECT key, row FROM runs")
                 if _status(r) != "error"}
 
-    def put(self, key: str, row: dict[str, Any]) -> None:
+    def put(self, key: str, row: RunRow) -> None:
         if self._lock is None:
             raise StoreError(f"{self.path}: opened read-only")
         try:
             self.db.execute("INSERT OR REPLACE INTO runs (key, row) VALUES (?, ?)",
-                            (key, json.dumps(row)))
+                            (key, json.dumps(row.to_dict())))
             self.db.commit()
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.path}: cannot write a run ({exc})") from None
 
-    def rows(self) -> list[dict[str, Any]]:
+    def rows(self) -> list[RunRow]:
+        """Every stored run, in the order stored."""
         out = []
         for (r,) in self._rows("SELECT row FROM runs ORDER BY rowid"):
             try:
-                out.append(json.loads(r))
-            except (TypeError, ValueError):
+                out.append(RunRow.from_dict(json.loads(r)))
+            except (TypeError, ValueError, AttributeError):
                 raise StoreError(f"{self.path}: a stored run is not JSON (damaged store)"
                                  ) from None
         return out

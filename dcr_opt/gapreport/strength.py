@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import time
 from collections import defaultdict
+from collections.abc import Sequence
 from typing import Any
 
 from ..solution import relative_gap
+from .rows import RunRow, as_rows
 
 #: Formulations with more variables than this (estimated) get no rebuild or cvxpy LP here.
 MAX_VARIABLES = 200_000
@@ -49,17 +51,17 @@ def exact_methods() -> set[str]:
     return {name for name, spec in methods().items() if spec.kind is MethodKind.EXACT}
 
 
-def _rows_by_case(rows: list[dict[str, Any]]) -> dict[tuple, dict[str, list[dict]]]:
+def _rows_by_case(rows: Sequence[RunRow]) -> dict[tuple, dict[str, list[RunRow]]]:
     exact = exact_methods()
-    cases: dict[tuple, dict[str, list[dict]]] = defaultdict(lambda: defaultdict(list))
+    cases: dict[tuple, dict[str, list[RunRow]]] = defaultdict(lambda: defaultdict(list))
     for r in rows:
-        if r.get("solver") and r["method"] in exact and r.get("source"):
-            key = (r["instance"], r["problem"], r["budget"], r.get("seed"))
-            cases[key][r["method"]].append(r)
+        if r.solver and r.method in exact and r.source:
+            key = (r.instance, r.problem, r.budget, r.seed)
+            cases[key][r.method].append(r)
     return cases
 
 
-def strength_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def strength_rows(rows: Sequence[RunRow]) -> list[dict[str, Any]]:
     """One row per case and formulation (see the module docstring)."""
     from ..models.lp_bounds import LP_BOUNDS
     from ..sources import load_instance
@@ -69,16 +71,16 @@ def strength_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     cases = _rows_by_case(derive(rows))  # best_known: published, else the best run
     for (name, problem, budget, seed), forms in sorted(cases.items(), key=str):
         first = next(iter(forms.values()))[0]
-        inst = load_instance(first["source"], None, first.get("tr"))
-        dist = float(first["budget_distance"])
+        inst = load_instance(first.source, None, first.tr)
+        dist = float(first.budget_distance)
         for form, rs in sorted(forms.items()):
-            lp = next((r["root_lp_bound"] for r in rs if r.get("root_lp_bound") is not None),
+            lp = next((r.root_lp_bound for r in rs if r.root_lp_bound is not None),
                       None)
-            root = next((r["root_bound"] for r in rs if r.get("root_bound") is not None), None)
-            best = first.get("best_known")
-            proofs = [r["runtime_s"] for r in rs if r.get("status") == "optimal"]
+            root = next((r.root_bound for r in rs if r.root_bound is not None), None)
+            best = first.best_known
+            proofs = [r.runtime_s for r in rs if r.status == "optimal"]
             row = {"case": f"{name} {problem} {budget}" + ("" if seed is None else f" s{seed}"),
-                   "n": first.get("n"), "formulation": form, "lp": lp, "root": root,
+                   "n": first.n, "formulation": form, "lp": lp, "root": root,
                    "root_gap": None if root is None or best is None else
                    relative_gap(root, best), "proof_s": min(proofs) if proofs else None}
             if form in LP_BOUNDS and _estimate(form, inst.n_sensors) <= MAX_VARIABLES:
@@ -88,10 +90,11 @@ def strength_rows(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def strength_section(rows: list[dict[str, Any]]) -> str | None:
+def strength_section(rows: Sequence[RunRow]) -> str | None:
     """The markdown section, or ``None`` when fewer than two formulations ran."""
+    rows = as_rows(rows)
     exact = exact_methods()
-    ran = {r["method"] for r in rows if r.get("solver") and r["method"] in exact}
+    ran = {r.method for r in rows if r.solver and r.method in exact}
     if len(ran) < 2:
         return None
     table = strength_rows(rows)

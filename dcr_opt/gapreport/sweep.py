@@ -13,6 +13,7 @@ from typing import Any
 from ..errors import DcrError
 from ..folders import out_dir
 from .experiment import Experiment, RunSpec, expand
+from .rows import RunRow
 from .store import RunStore
 
 
@@ -28,7 +29,7 @@ class GapReport:
     runs: int
     errors: int = 0
     lost: int = 0
-    rows: list[dict[str, Any]] = field(default_factory=list, repr=False)
+    rows: list[RunRow] = field(default_factory=list, repr=False)
 
     @property
     def ok(self) -> bool:
@@ -81,8 +82,8 @@ def run(experiment: Experiment | Sequence[RunSpec], out: str | Path, *,
             on_start(len(runs), len(keys & store.done_keys()), store.path)
         outcome = run_all(runs, store, jobs=jobs or (os.cpu_count() or 1), progress=progress,
                           scheduler=scheduler)
-        rows = [r for r in store.rows() if r.get("key") in keys]
-    errors = sum(r.get("status") == "error" for r in rows)
+        rows = [r for r in store.rows() if r.key in keys]
+    errors = sum(r.status == "error" for r in rows)
     return _write(folder, rows, plots, longevity_rounds, errors=errors, lost=outcome.lost)
 
 
@@ -94,7 +95,7 @@ def rebuild(folder: str | Path, *, plots: bool = True,
     return _write(Path(folder), rows, plots, longevity_rounds, errors=0, lost=0)
 
 
-def _write(folder: Path, rows: list[dict[str, Any]], plots: bool,
+def _write(folder: Path, rows: list[RunRow], plots: bool,
            longevity_rounds: int | None, *, errors: int, lost: int) -> GapReport:
     from .report import extra_sections, write
 

@@ -18,11 +18,13 @@ and its energy model (100 J per metre):
 from __future__ import annotations
 
 from collections import defaultdict
+from collections.abc import Sequence
 from statistics import mean
 from typing import Any
 
 from ..sources import load_instance
 from .experiment import RunSpec
+from .rows import RunRow, as_rows
 
 MARL_SEEDS = (0, 1, 2)
 
@@ -67,21 +69,22 @@ def thesis_runs() -> list[RunSpec]:
 
 
 def _mean_by(rows, group, **match) -> float | None:
-    vals = [r["objective"] for r in rows if r.get("group") == group and r.get("objective")
-            is not None and all(r.get(k) == v for k, v in match.items())]
+    vals = [r.objective for r in rows if r.group == group and r.objective
+            is not None and all(getattr(r, k) == v for k, v in match.items())]
     return mean(vals) if vals else None
 
 
-def claims(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def claims(rows: Sequence[RunRow]) -> list[dict[str, Any]]:
     """The thesis's claims, each with the figure measured on ``rows`` and whether it holds."""
+    rows = as_rows(rows)
     out = []
     # 1. MARL within 0.2% of the ILP optimum (Figs. 21-22)
-    exact = {(r["instance"], r["budget"]): r for r in rows if r.get("group") == "fig21"
-             and r["method"] == "lazy" and r.get("status") == "optimal"}
-    gaps = [(exact[(r["instance"], r["budget"])]["objective"] - r["objective"])
-            / max(exact[(r["instance"], r["budget"])]["objective"], 1)
-            for r in rows if r.get("group") == "fig21" and r["method"] == "marl"
-            and (r["instance"], r["budget"]) in exact and r.get("objective") is not None]
+    exact = {(r.instance, r.budget): r for r in rows if r.group == "fig21"
+             and r.method == "lazy" and r.status == "optimal"}
+    gaps = [(exact[(r.instance, r.budget)].objective - r.objective)
+            / max(exact[(r.instance, r.budget)].objective, 1)
+            for r in rows if r.group == "fig21" and r.method == "marl"
+            and (r.instance, r.budget) in exact and r.objective is not None]
     g = mean(gaps) if gaps else None
     out.append({"claim": "MARL is within 0.2% of the ILP optimum (N1-N8, 50-120 Wh)",
                 "measured": None if g is None else f"{100 * g:.2f}% below on average "
@@ -97,8 +100,8 @@ def claims(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     ratios = []
     per = defaultdict(dict)
     for r in rows:
-        if r.get("group") == "fig24" and r.get("objective") is not None:
-            per[(r["instance"], r["budget"], r["method"])][r["problem"]] = r["objective"]
+        if r.group == "fig24" and r.objective is not None:
+            per[(r.instance, r.budget, r.method)][r.problem] = r.objective
     for v in per.values():
         if v.get("tsp"):
             ratios.append(v.get("csp", 0) / v["tsp"] - 1)
@@ -123,7 +126,7 @@ def claims(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-def claims_section(rows: list[dict[str, Any]]) -> str:
+def claims_section(rows: Sequence[RunRow]) -> str:
     lines = ["## Thesis claims", "", "| claim | measured here | holds |", "|---|---|---|"]
     for c in claims(rows):
         holds = "n/a" if c["holds"] is None else ("yes" if c["holds"] else "no")
