@@ -31,7 +31,13 @@ Parts (each row of ``heuristics_quality.csv`` says which):
    (rd400 Tr 50, pr1002 Tr 400, pcb3038 Tr 60, pla7397 Tr 700, the files' budgets), next
    to Greedy 2; each run a fresh ``dcr-opt solve`` process (peak RSS reported);
 8. ``scale-time-limit``: ``ils`` with a 1 s limit on the ``--large`` instances (wall clock
-   of the method, ``runtime_s``, against the limit).
+   of the method, ``runtime_s``, against the limit);
+9. ``best-known`` (``--parts best-known --jobs 2``): ``ils`` (seed 1, ``--best-known-seconds``,
+   default 10) on every OPLib Gen1-3 file with n <= ``--max-n`` (default 400), each a fresh
+   ``dcr-opt solve`` process, against the best-known values of ``best_known.csv`` (raised to
+   any optimum this project proved) and EA4OP's; resumable, its own CSV
+   (``heuristics_best-known.csv``); a route above the best-known value is saved in
+   ``best-routes/`` as an OPLib solution file.
 """
 
 from __future__ import annotations
@@ -131,6 +137,94 @@ def _run_cli(argv: list[str]) -> dict:
             "peak_rss_mb": round(usage.ru_maxrss / 1024, 1)}
 
 
+def best_known_values(shared: Path = SHARED) -> dict[str, dict]:
+    """Per OPLib Gen1-3 instance (``rd400-gen1-50``): the best-known value of
+    ``best_known.csv`` (Santini's 2019 table), raised to any optimum this project proved
+    (``benchmarks/results/exact_scale/*/exact_scale.csv``), EA4OP's published value, and
+    whether the table's values are for scores the library changed later (``stale``)."""
+    from dcr_opt.formats.oplib import STALE_GEN3
+
+    out: dict[str, dict] = {}
+    with open(shared / "best_known.csv", encoding="utf-8") as fh:
+        for rec in csv.DictReader(fh):
+            base, gen = rec["instance"].split("-")[:2]
+            out[rec["instance"]] = {"best_known": float(rec["best_known"]),
+                                    "source": "best_known.csv",
+                                    "ea4op": float(rec["ea4op"]) if rec["ea4op"] else None,
+                                    "stale": gen == "gen3" and base in STALE_GEN3}
+    for path in sorted((ROOT / "benchmarks" / "results" / "exact_scale").rglob("*.csv")):
+        with open(path, encoding="utf-8") as fh:
+            for rec in csv.DictReader(fh):
+                known = out.get(rec.get("case", ""))
+                if (known and rec.get("status") == "optimal" and rec.get("problem") == "tsp"
+                        and float(rec["objective"]) > known["best_known"]):
+                    known.update(best_known=float(rec["objective"]), source=str(path.name))
+    return out
+
+
+def _best_known(args, emit) -> None:
+    """``best-known``: ``ils`` on every OPLib Gen1-3 file with n <= ``--max-n`` at
+    ``--best-known-seconds``, each a fresh ``dcr-opt solve`` process (``--jobs`` at once),
+    against the best-known values; resumable (a case in the CSV is not run again). A route
+    above the best-known value is kept as ``best-routes/NAME.sol``."""
+    import shutil
+    import tempfile
+
+    known = best_known_values()
+    files = sorted(p for gen in ("gen1", "gen2", "gen3")
+                   for p in (SHARED / "oplib" / "instances" / gen).glob("*.oplib"))
+    todo = []
+    for path in files:
+        with open(path, encoding="utf-8") as fh:
+            n = next(int(line.split(":")[1]) for line in fh if line.startswith("DIMENSION"))
+        if n <= args.max_n and path.stem in known:
+            todo.append((path, n))
+    out = args.out / "heuristics_best-known.csv"
+    done: list[dict] = []
+    if out.exists():
+        with open(out, encoding="utf-8") as fh:
+            done = [r for r in csv.DictReader(fh) if r.get("instance")]
+    seen = {r["instance"] for r in done}
+    todo = [(p, n) for p, n in todo if p.stem not in seen]
+    routes = args.out / "best-routes"
+    lock = __import__("threading").Lock()
+    tmp = Path(tempfile.mkdtemp(prefix="dcr-opt-best-known-"))
+    secs = args.best_known_seconds
+
+    def one(item: tuple[Path, int]) -> dict:
+        path, n = item
+        sol = tmp / f"{path.stem}.sol"
+        cmd = [str(path), "--method", "ils", "--seed", "1", "--time-limit", f"{secs:g}",
+               "--save-route", str(sol)]
+        res = _run_cli(cmd)
+        k = known[path.stem]
+        row = {"part": "best-known", "instance": path.stem, "n": n, "seconds": secs,
+               "seed": 1, **res, "best_known": k["best_known"], "best_known_source":
+               k["source"], "ea4op": k["ea4op"], "stale": k["stale"],
+               "command": "dcr-opt solve " + " ".join(cmd[:-2])}
+        if res.get("objective") is not None:
+            obj = float(res["objective"])
+            row["gap_to_best_known"] = (k["best_known"] - obj) / k["best_known"]
+            row["gap_to_ea4op"] = None if not k["ea4op"] else (k["ea4op"] - obj) / k["ea4op"]
+            if obj > k["best_known"] and not k["stale"]:
+                routes.mkdir(parents=True, exist_ok=True)
+                shutil.copy(sol, routes / sol.name)
+        with lock:
+            done.append(row)
+            write_rows(done, out, quiet=True)  # a stopped run keeps what it finished
+        emit(row)
+        return row
+
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        list(pool.map(one, todo))
+    gaps = [float(r["gap_to_best_known"]) for r in done
+            if r.get("gap_to_best_known") not in (None, "") and str(r.get("stale")) != "True"]
+    if gaps:
+        print(json.dumps({"part": "best-known-summary", "cases": len(gaps),
+                          "mean_gap": statistics.mean(gaps), "worst_gap": max(gaps),
+                          "above_best_known": sum(g < 0 for g in gaps)}), flush=True)
+
+
 def _exact_reference() -> dict[str, tuple[int, float]]:
     """Best objective and smallest bound per BC-CSP case over every ``exact_scale.csv``
     under ``benchmarks/results`` (its folders hold later runs, such as ``csp-cover-cuts``;
@@ -227,6 +321,10 @@ def main() -> None:
     ap.add_argument("--large", default="nrw1379-gen1-50,pcb3038-gen1-50,pla7397-gen1-50")
     ap.add_argument("--jobs", type=int, default=1, help="runs side by side (scale part)")
     ap.add_argument("--csp-seconds", type=float, default=10.0)
+    ap.add_argument("--best-known-seconds", type=float, default=10.0,
+                    help="time limit of each run of the best-known part (default 10)")
+    ap.add_argument("--max-n", type=int, default=400,
+                    help="largest instance of the best-known part (default 400)")
     ap.add_argument("--reference-solver", default="highs",
                     help="solver of the exact references of marl-small and ils-random "
                          "(default highs: its re-solve loop; scip separates in the tree)")
@@ -239,6 +337,11 @@ def main() -> None:
         print(json.dumps(row), flush=True)
 
     parts = set(args.parts.split(","))
+    if "best-known" in parts:
+        _best_known(args, emit)
+        parts.discard("best-known")
+        if not parts:
+            return
     if "scale" in parts:
         _scale(args, emit)
     if "scale-csp" in parts:

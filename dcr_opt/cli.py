@@ -282,8 +282,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     Set ``DCR_OPT_DEBUG=1`` to see the traceback of an internal error.
     """
     parser = build_parser()
-    args = parser.parse_args(attach_negative_values(list(sys.argv[1:] if argv is None
-                                                          else argv)))
+    args, extra = parser.parse_known_args(attach_negative_values(
+        list(sys.argv[1:] if argv is None else argv)))
+    if extra and args.command == "validate" and not any(t.startswith("-") for t in extra):
+        # validate's route may follow its options (argparse gives an optional positional
+        # list the tokens before the first option only)
+        args.route = [*args.route, *extra]
+    elif extra:
+        parser.error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         return COMMANDS[args.command_func](args)
     except DcrError as exc:

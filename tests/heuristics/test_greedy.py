@@ -5,7 +5,7 @@ import pytest
 from dcr_opt import Instance, Problem, evaluate, generate, solve
 from dcr_opt.heuristics.greedy import greedy1, greedy2
 
-from .brute import brute_force
+from ..brute import brute_force
 
 
 def test_greedy1_follows_prize_order():

@@ -10,7 +10,7 @@ import pytest
 from dcr_opt import Status, generate, registry, solve
 from dcr_opt.models.backend import Backend, SeparatingBackend, SolverOptions
 
-from .brute import brute_force
+from ..brute import brute_force
 
 
 class CountingBackend:

@@ -171,7 +171,7 @@ def test_dask_path_matches_local_path(tmp_path):
 def test_documented_example_experiment_expands():
     from pathlib import Path
 
-    toml = Path(__file__).resolve().parents[1] / "docs" / "example-experiment.toml"
+    toml = Path(__file__).resolve().parents[2] / "docs" / "example-experiment.toml"
     runs = expand(Experiment.from_toml(toml))
     # 3 instances x 2 budgets x 2 problems x (greedy2 + ils x2 + marl x2 + 2 exact x 2 x 2)
     assert len(runs) == 3 * 2 * 2 * (1 + 2 + 2 + 2 * 2 * 2)

@@ -7,7 +7,7 @@ from dcr_opt.cli import main
 from dcr_opt.errors import DcrError, SolverUnavailableError
 from dcr_opt.models.lp_bounds import LP_BOUNDS
 
-from .conftest import GRID_CASES, OPTIONAL_SOLVERS
+from ..conftest import GRID_CASES, OPTIONAL_SOLVERS
 
 METHODS = ["mtz", "mtz-dl", "lazy", "scf", "mcf"]
 OPEN_SOLVERS = ["highs", "cbc", "scip"]

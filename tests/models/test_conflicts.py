@@ -17,7 +17,7 @@ from dcr_opt.models.data import FormulationData
 from dcr_opt.models.lp_bounds import lazy_lp_bound
 from dcr_opt.solution import Problem, within_budget
 
-from .brute import shortest_tour_lengths
+from ..brute import shortest_tour_lengths
 
 
 def _case(seed: int, open_path: bool) -> tuple[Instance, float]:

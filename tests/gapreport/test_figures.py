@@ -9,7 +9,9 @@ import pytest
 
 from dcr_opt.figures import hatch, parse_label, style
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
+#: The rows of a built-in example report (a copy of docs/example-report/results.jsonl)
+DATA = ROOT / "tests" / "data"
 
 
 @pytest.mark.parametrize("label,parsed", [
@@ -38,7 +40,7 @@ def test_example_report_rows_draw_every_figure(tmp_path):
     from dcr_opt.gapreport.plots import plots
 
     rows = [json.loads(line) for line in
-            (ROOT / "docs" / "example-report" / "results.jsonl").read_text().splitlines()]
+            (DATA / "example-report-rows.jsonl").read_text().splitlines()]
     from dcr_opt.gapreport.plots import MAX_BOUND_PANELS
 
     figs = plots(rows, tmp_path)
@@ -59,7 +61,7 @@ def test_the_strength_section_compares_every_formulation_that_ran():
     from dcr_opt.gapreport.strength import strength_section
 
     rows = [json.loads(line) for line in
-            (ROOT / "docs" / "example-report" / "results.jsonl").read_text().splitlines()]
+            (DATA / "example-report-rows.jsonl").read_text().splitlines()]
     text = strength_section(rows)
     ran = {r["method"] for r in rows if r.get("solver")}
     assert ran >= {"mtz", "mtz-dl", "scf", "mcf", "lazy"}

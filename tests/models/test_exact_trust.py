@@ -13,8 +13,8 @@ from dcr_opt.cli import main
 from dcr_opt.formats import read_instance
 from dcr_opt.sources import load_instance
 
-from .brute import brute_force
-from .conftest import OPTIONAL_SOLVERS
+from ..brute import brute_force
+from ..conftest import OPTIONAL_SOLVERS
 
 METHODS = ["mtz", "mtz-dl", "lazy", "scf", "mcf"]
 OPEN_SOLVERS = ["highs", "cbc", "scip"]

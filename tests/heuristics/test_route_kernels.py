@@ -217,7 +217,7 @@ def test_negative_iterations_and_episodes_are_clear_errors():
 def test_granular_ils_finds_the_brute_force_optimum(problem):
     """The ILS reaches the optimum that enumeration proves, from the empty route,
     reproducibly."""
-    from .brute import brute_force
+    from ..brute import brute_force
 
     inst = generate(9, 1000, 1000, seed=11, transmission_range=180)
     budget = 2200.0

@@ -5,7 +5,7 @@ import pytest
 from dcr_opt import Instance, Problem, Status, evaluate, generate, solve
 from dcr_opt.registry import methods
 
-from .brute import brute_force
+from ..brute import brute_force
 
 HEURISTICS = sorted(name for name, spec in methods().items() if spec.kind == "heuristic")
 

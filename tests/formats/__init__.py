@@ -1,0 +1,1 @@
+"""Tests of ``dcr_opt.formats``."""
