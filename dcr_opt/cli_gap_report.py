@@ -58,7 +58,7 @@ def experiment_from_args(args: argparse.Namespace):
         "warm_starts": _csv(args.warm_starts, "--warm-starts"),
         "method_seeds": (parse_seeds(args.method_seeds) if args.method_seeds is not None
                          else None),
-        "time_limit": args.time_limit, "tr": args.tr,
+        "time_limit": args.time_limit, "tr": args.tr, "isolate": args.isolate,
     }
     for k, v in flags.items():
         if v is not None:

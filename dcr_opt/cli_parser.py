@@ -200,8 +200,9 @@ def _add_gap_report(sub: Any) -> None:
     p.add_argument("--methods", metavar="M,M", help="methods (default greedy2,lazy)")
     p.add_argument("--solvers", metavar="highs,cbc",
                    help="solvers of exact methods (default highs)")
-    p.add_argument("--warm-starts", metavar="none,ils",
-                   help="warm starts of exact methods (default none: formulations unaided)")
+    p.add_argument("--warm-starts", metavar="none,ils,default",
+                   help="warm starts of exact methods: none, a heuristic, or default (the "
+                   "exact methods' own ils start); default none: formulations unaided")
     p.add_argument("--method-seeds", metavar="0-4", help="seeds of randomised methods "
                    "(default 0)")
     p.add_argument("--time-limit", type=float, metavar="S",
@@ -215,6 +216,9 @@ def _add_gap_report(sub: Any) -> None:
     p.add_argument("--out", default="out/gap-report", metavar="DIR",
                    help="output folder (default out/gap-report)")
     p.add_argument("--fresh", action="store_true", help="discard finished runs and start over")
+    p.add_argument("--isolate", action="store_const", const=True,
+                   help="every run in a process of its own, which records its peak memory "
+                   "(peak_rss_mb; TOML isolate = true); a second or two more per run")
     p.add_argument("--from", dest="from_dir", metavar="DIR",
                    help="rebuild the report from DIR/runs.sqlite without running anything")
     p.add_argument("--jobs", type=int, metavar="N", help="parallel runs (default: one per core)")

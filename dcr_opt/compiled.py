@@ -166,9 +166,8 @@ def jit(func: Callable[..., Any]) -> Any:
     (:class:`LazyKernel`); once numba is loaded, a new kernel is a dispatcher at once.
 
     No kernel asks numba to inline (``inline="always"``) or takes a slice assignment: both
-    multiplied the time to compile the kernels on a fresh cache (about 2.5 minutes before
-    they were removed, with the state passed as structrefs; 30 s after), and neither made
-    the search faster.
+    multiply the time to compile the kernels on a fresh cache several times over, and
+    neither makes the search faster (docs/benchmarks.md).
     """
     if "numba" in sys.modules and _configured is not None and not _PENDING:
         import numba

@@ -86,6 +86,9 @@ class Experiment:
     #: Further options per method, e.g. ``{"ils": {"iterations": 5000}}`` (TOML table
     #: ``[experiment.options.ils]``, flag ``--option ils.iterations=5000``).
     options: dict[str, dict[str, Any]] = field(default_factory=dict)
+    #: Every local run in a process of its own, which records its own peak memory
+    #: (``peak_rss_mb``); how the runs execute, not what they are (no part of a run's key).
+    isolate: bool = False
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Experiment:
@@ -110,7 +113,12 @@ class Experiment:
         if extra:
             raise DcrError(f"{path}: unknown key(s) {extra} (allowed: {sorted(known)})")
         try:
-            return cls(**{k: _TOML_TYPES[k](k, v) for k, v in exp.items()})
+            fields = {k: _TOML_TYPES[k](k, v) for k, v in exp.items()}
+            # a relative instance path is relative to the TOML file, as in pyproject.toml
+            fields["instances"] = [s if s.startswith("@") or Path(s).is_absolute()
+                                   else str(p.resolve().parent / s)
+                                   for s in fields.get("instances", [])]
+            return cls(**fields)
         except DcrError as exc:
             raise DcrError(f"{path}: {exc}") from None
 
@@ -148,7 +156,14 @@ _TOML_TYPES = {
     "methods": _names, "solvers": _names, "warm_starts": _names,
     "method_seeds": lambda k, v: parse_seeds(v, k), "time_limit": _optional_number,
     "tr": _optional_number, "options": lambda k, v: _method_options(k, v),
+    "isolate": lambda k, v: _flag(k, v),
 }
+
+
+def _flag(key: str, value: Any) -> bool:
+    if not isinstance(value, bool):
+        raise DcrError(f"{key} must be true or false, got {value!r}")
+    return value
 
 #: Options an experiment sets through its own fields, never through ``options``.
 _OWN_FIELDS = {"solver": "solvers", "warm_start": "warm_starts", "seed": "method_seeds",
@@ -237,8 +252,9 @@ def check_experiment(exp: Experiment) -> None:
         for name in exp.solvers:
             get_solver(name).require()
         for warm in exp.warm_starts:
-            if warm != "none" and get_method(warm).kind is not MethodKind.HEURISTIC:
-                raise DcrError(f"warm start {warm!r} must be a heuristic or none")
+            if warm not in ("none", "default") and (
+                    get_method(warm).kind is not MethodKind.HEURISTIC):
+                raise DcrError(f"warm start {warm!r} must be a heuristic, default or none")
     for name, values in (("problems", exp.problems), ("methods", exp.methods)):
         if not values:
             raise DcrError(f"no {name} given")

@@ -18,10 +18,10 @@ from .rows import RunRow, as_rows
 __all__ = ["derive", "method_label", "published_values", "summarise", "write"]
 
 CSV_COLUMNS = ["instance", "n", "problem", "budget", "method", "options", "solver", "warm_start",
-               "seed",
-               "status", "objective", "bound", "gap", "root_bound", "root_gap", "runtime_s",
-               "time_to_first_s", "time_to_best_s", "nodes", "cuts", "primal_integral",
-               "gap_to_best", "validated", "best_known", "best_known_source", "length", "error"]
+               "seed", "status", "objective", "bound", "gap", "root_bound", "root_gap",
+               "runtime_s", "time_to_first_s", "time_to_best_s", "nodes", "cuts",
+               "primal_integral", "gap_to_best", "validated", "best_known",
+               "best_known_source", "length", "peak_rss_mb", "error"]
 
 
 def summarise(rows: Sequence[RunRow]) -> list[dict[str, Any]]:

@@ -58,6 +58,8 @@ class RunRow:
     nodes: int | None = None
     cuts: int | None = None
     trace: list[list[Any]] = field(default_factory=list)
+    #: the run's own process's peak resident memory (runs in processes of their own only)
+    peak_rss_mb: float | None = None
     # derived by the report (:func:`.derived.derive`)
     best_known: float | None = None
     best_known_source: str | None = None

@@ -71,14 +71,16 @@ class SweepOutcome:
 
 def run_all(runs: Sequence[RunSpec], store: RunStore, jobs: int = 1,
             progress: Callable[[int, int, float], None] | None = None,
-            scheduler: str | None = None) -> SweepOutcome:
+            scheduler: str | None = None, isolate: bool = False) -> SweepOutcome:
     """Run what the store does not hold yet (or holds as an error); say what happened.
 
     ``jobs`` local worker processes, or the Dask distributed cluster at ``scheduler``
     (``tcp://HOST:PORT``, optional extra ``dcr-opt[dask]``), where every run executes in a
-    process of its own. Each finished run is stored at once by this process, whichever
-    executed it. On Ctrl-C the workers and their solver processes are stopped and the
-    finished runs stay stored; ``KeyboardInterrupt`` is raised again.
+    process of its own. ``isolate``: every local run in a fresh process of its own too (a
+    second or two of start-up each), so its ``peak_rss_mb`` is its own peak memory, as on
+    Dask. Each finished run is stored at once by this process, whichever executed it. On
+    Ctrl-C the workers and their solver processes are stopped and the finished runs stay
+    stored; ``KeyboardInterrupt`` is raised again.
     """
     done = store.done_keys()
     todo = [r for r in runs if r.key not in done]
@@ -96,6 +98,8 @@ def run_all(runs: Sequence[RunSpec], store: RunStore, jobs: int = 1,
 
     if scheduler:
         _run_dask(todo, scheduler, record, outcome)
+    elif isolate:
+        _run_isolated_local(todo, max(1, int(jobs)), record)
     else:
         _run_local(todo, max(1, int(jobs)), record, outcome)
     return outcome
@@ -124,8 +128,8 @@ def _stop_workers(pool: ProcessPoolExecutor) -> None:
     """SIGKILL each worker's process group (the worker and its CBC processes) from here.
 
     A worker's own SIGTERM handler runs only between Python bytecodes: a worker busy in C
-    (a numba compile, an extension import) kept running, and the interpreter's exit, which
-    joins the pool, kept the interrupted sweep alive for more than 15 s in a full test run.
+    (a numba compile, an extension import) keeps running, and the interpreter's exit, which
+    joins the pool, would keep the interrupted sweep alive until it is done.
     Nothing is lost: finished runs are stored by this process, never by a worker.
     """
     for pid in list(getattr(pool, "_processes", {}) or {}):  # no public accessor exists
@@ -183,9 +187,45 @@ def _run_dask(todo: Sequence[RunSpec], scheduler: str, record: Callable[[int, di
         client.close()
 
 
-def run_isolated(spec: dict[str, Any]) -> dict[str, Any]:
-    """:func:`run_one` in a fresh Python process (the Dask path), its row as a dict (what
-    travels back to the client); never raises."""
+def _run_isolated_local(todo: Sequence[RunSpec], jobs: int,
+                        record: Callable[[int, RunRow], None]) -> None:
+    """Each run in a fresh process (:func:`run_isolated`), ``jobs`` at once; on Ctrl-C (or
+    a failing callback) every running process group is killed, the finished runs kept."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+
+    live: dict[int, Any] = {}
+    lock = threading.Lock()
+    stopping = threading.Event()
+
+    def one(spec: RunSpec) -> dict[str, Any] | None:
+        return None if stopping.is_set() else run_isolated(spec.to_dict(), (live, lock))
+
+    pool = ThreadPoolExecutor(max_workers=min(jobs, len(todo)))
+    clean = False
+    try:
+        futures = [pool.submit(one, spec) for spec in todo]
+        for k, fut in enumerate(as_completed(futures), 1):
+            row = fut.result()
+            if row is not None:
+                record(k, RunRow.from_dict(row))
+        clean = True
+    finally:
+        if not clean:
+            stopping.set()
+            with lock:
+                for pid in list(live):
+                    with contextlib.suppress(ProcessLookupError, PermissionError):
+                        os.killpg(pid, signal.SIGKILL)  # the run and its solver processes
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def run_isolated(spec: dict[str, Any], live: tuple[dict, Any] | None = None
+                 ) -> dict[str, Any]:
+    """:func:`run_one` in a fresh Python process of its own (the Dask path, and a local
+    sweep with ``isolate``), its row as a dict (what travels back to a Dask client), with
+    the process's own peak memory (``peak_rss_mb``); never raises. ``live``: a registry
+    ``({pid: process}, lock)`` of the running processes, for a caller that may kill them."""
     import subprocess
     import tempfile
 
@@ -193,15 +233,30 @@ def run_isolated(spec: dict[str, Any]) -> dict[str, Any]:
         src, dst = os.path.join(tmp, "spec.json"), os.path.join(tmp, "row.json")
         with open(src, "w", encoding="utf-8") as fh:
             json.dump(spec, fh)
-        proc = subprocess.run([sys.executable, "-m", "dcr_opt.gapreport.runner", src, dst],
-                              stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                              stderr=subprocess.PIPE, text=True,
-                              preexec_fn=lambda: _die_with_parent(signal.SIGKILL))
-        if proc.returncode == 0 and os.path.exists(dst):
-            with open(dst, encoding="utf-8") as fh:
-                return json.load(fh)
+        with open(os.path.join(tmp, "stderr.txt"), "w+", encoding="utf-8") as err:
+            # its own session: the run and its CBC processes die together (killpg)
+            proc = subprocess.Popen([sys.executable, "-m", "dcr_opt.gapreport.runner", src,
+                                     dst], stdin=subprocess.DEVNULL,
+                                    stdout=subprocess.DEVNULL, stderr=err,
+                                    start_new_session=True,
+                                    preexec_fn=lambda: _die_with_parent(signal.SIGTERM))
+            if live is not None:
+                with live[1]:
+                    live[0][proc.pid] = proc
+            try:
+                _, status, usage = os.wait4(proc.pid, 0)
+            finally:
+                if live is not None:
+                    with live[1]:
+                        live[0].pop(proc.pid, None)
+            proc.returncode = os.waitstatus_to_exitcode(status)
+            peak = round(usage.ru_maxrss / 1024, 1)  # Linux: KiB
+            if proc.returncode == 0 and os.path.exists(dst):
+                with open(dst, encoding="utf-8") as fh:
+                    return {**json.load(fh), "peak_rss_mb": peak}
+            err.seek(0)
+            tail = " ".join(err.read().split()[-30:])
         run = RunSpec.from_dict(spec)
-        tail = " ".join(proc.stderr.split()[-30:])
         return _error_row(run, f"run process exited with status {proc.returncode}: "
                                f"{tail}").to_dict()
 
@@ -248,7 +303,11 @@ def progress_bar(k: int, n: int, elapsed: float) -> None:
 
 
 def _main(argv: Sequence[str]) -> int:
-    """``python -m dcr_opt.gapreport.runner SPEC ROW``: one run, for :func:`run_isolated`."""
+    """``python -m dcr_opt.gapreport.runner SPEC ROW``: one run, for :func:`run_isolated`.
+
+    It leads its own session (its CBC processes join it) and takes the session down on
+    SIGTERM, which it also gets when the process that started it dies."""
+    signal.signal(signal.SIGTERM, lambda *_: os.killpg(os.getpgrp(), signal.SIGKILL))
     src, dst = argv
     with open(src, encoding="utf-8") as fh:
         spec = RunSpec.from_dict(json.load(fh))

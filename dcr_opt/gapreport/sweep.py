@@ -38,6 +38,7 @@ class GapReport:
 
 def run(experiment: Experiment | Sequence[RunSpec], out: str | Path, *,
         jobs: int | None = None, scheduler: str | None = None, fresh: bool = False,
+        isolate: bool | None = None,
         plots: bool = True, longevity_rounds: int | None = None,
         progress: Callable[[int, int, float], None] | None = None,
         on_start: Callable[[int, int, Path], None] | None = None) -> GapReport:
@@ -53,6 +54,9 @@ def run(experiment: Experiment | Sequence[RunSpec], out: str | Path, *,
         store is not run again (a resume); ``fresh=True`` starts over.
     jobs, scheduler
         Local worker processes (default one per core), or a Dask scheduler address.
+    isolate
+        Every local run in a fresh process of its own, recording its own peak memory
+        (default: the experiment's ``isolate``).
     plots, longevity_rounds
         Write the figures; add a longevity section of that many rounds.
     progress, on_start
@@ -74,6 +78,8 @@ def run(experiment: Experiment | Sequence[RunSpec], out: str | Path, *,
         raise DcrError(f"jobs must be >= 1, got {jobs}")
     if longevity_rounds is not None and longevity_rounds < 1:
         raise DcrError(f"longevity rounds must be >= 1, got {longevity_rounds}")
+    if isolate is None:
+        isolate = isinstance(experiment, Experiment) and experiment.isolate
     runs = expand(experiment) if isinstance(experiment, Experiment) else list(experiment)
     folder = out_dir(out)
     with RunStore(folder, fresh=fresh) as store:
@@ -81,7 +87,7 @@ def run(experiment: Experiment | Sequence[RunSpec], out: str | Path, *,
         if on_start is not None:
             on_start(len(runs), len(keys & store.done_keys()), store.path)
         outcome = run_all(runs, store, jobs=jobs or (os.cpu_count() or 1), progress=progress,
-                          scheduler=scheduler)
+                          scheduler=scheduler, isolate=isolate)
         rows = [r for r in store.rows() if r.key in keys]
     errors = sum(r.status == "error" for r in rows)
     return _write(folder, rows, plots, longevity_rounds, errors=errors, lost=outcome.lost)

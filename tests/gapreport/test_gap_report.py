@@ -1,6 +1,7 @@
 """gap-report: store and resume, row invariants, agreement of exact methods, config = flags."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -241,3 +242,29 @@ def test_run_rows_round_trip_and_keep_unknown_keys(tmp_path):
     r = RunRow.from_dict(old)
     assert r.options == {} and r.route == [] and r.environment is None and not r.exact
     assert r.case == ("a", "csp", "1")
+
+
+def test_isolated_runs_record_their_own_peak_memory(tmp_path):
+    """``isolate``: each run in a fresh process, whose peak memory is the run's own."""
+    from dcr_opt.gapreport import run
+
+    exp = Experiment(instances=["@example"], budgets=["30Wh", "45Wh"], methods=["greedy2"],
+                     isolate=True)
+    report = run(exp, tmp_path, jobs=2, plots=False)
+    assert report.ok and report.runs == 2
+    assert all(r.peak_rss_mb is not None and 20 < r.peak_rss_mb < 2000 for r in report.rows)
+    header = (tmp_path / "results.csv").read_text().splitlines()[0].split(",")
+    assert "peak_rss_mb" in header
+    plain = run(Experiment(instances=["@example"], budgets=["30Wh"], methods=["greedy2"]),
+                tmp_path / "pool", jobs=1, plots=False)
+    assert plain.rows[0].peak_rss_mb is None  # a pool worker's peak is not one run's
+
+
+def test_benchmark_experiments_expand(bench):
+    """The benchmark sweeps written as gap-report experiments (benchmarks/*.toml) load,
+    with instance paths relative to the file."""
+    root = Path(__file__).resolve().parents[2] / "benchmarks"
+    for toml in sorted(root.glob("*.toml")):
+        exp = Experiment.from_toml(toml)
+        runs = expand(exp)
+        assert runs and exp.isolate, toml.name

@@ -109,9 +109,11 @@ def cbc_running(proc: subprocess.Popen) -> bool:
 
 
 @pytest.mark.slow
-def test_ctrl_c_stops_within_seconds_keeps_finished_runs_and_leaves_no_process(tmp_path):
+@pytest.mark.parametrize("isolate", [[], ["--isolate"]], ids=["pool", "isolated"])
+def test_ctrl_c_stops_within_seconds_keeps_finished_runs_and_leaves_no_process(tmp_path,
+                                                                             isolate):
     out = tmp_path / "sweep"
-    proc = start_sweep(out)
+    proc = start_sweep(out, *isolate)
     try:
         wait_for(lambda: len(stored_rows(out)) >= 2 and cbc_running(proc), 90,
                  "finished runs and a CBC process")
@@ -136,9 +138,10 @@ def test_ctrl_c_stops_within_seconds_keeps_finished_runs_and_leaves_no_process(t
 
 
 @pytest.mark.slow
-def test_kill_9_of_the_sweep_takes_its_workers_and_solvers_down(tmp_path):
+@pytest.mark.parametrize("isolate", [[], ["--isolate"]], ids=["pool", "isolated"])
+def test_kill_9_of_the_sweep_takes_its_workers_and_solvers_down(tmp_path, isolate):
     out = tmp_path / "sweep"
-    proc = start_sweep(out)
+    proc = start_sweep(out, *isolate)
     try:
         wait_for(lambda: cbc_running(proc), 90, "a CBC process")
         tree = children(proc.pid)
