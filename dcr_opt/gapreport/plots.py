@@ -213,15 +213,19 @@ def strength_plot(rows: Sequence[RunRow], out: Path) -> dict[str, Path]:
 
 
 def route_plots(rows: Sequence[RunRow], out: Path) -> dict[str, Path]:
-    """The best route of each case, naming every method that reached its value."""
+    """The best route of each case, drawn from a run that proved it when one did (then the
+    shortest), naming how many other labels reached its value."""
     from ..sources import load_instance
+
+    def rank(r: RunRow) -> tuple:
+        return (r.objective, r.status == "optimal", -(r.length or 0.0))
 
     figs = {}
     best: dict[tuple, RunRow] = {}
     reached: dict[tuple, set[str]] = defaultdict(set)
     for r in rows:
         c = (r.instance, r.problem, r.budget)
-        if r.route and (c not in best or r.objective > best[c].objective):
+        if r.route and (c not in best or rank(r) > rank(best[c])):
             best[c] = r
     for r in rows:
         c = (r.instance, r.problem, r.budget)
