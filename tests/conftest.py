@@ -65,3 +65,13 @@ def optimum():
     return get
 
 
+def run_main(capsys, *argv: str) -> tuple[int, str, str]:
+    """``dcr-opt ARGV`` in this process: (exit code, stdout, stderr)."""
+    from dcr_opt.cli import main
+
+    try:
+        code = main(list(argv))
+    except SystemExit as exc:  # argparse's own usage errors
+        code = exc.code
+    out = capsys.readouterr()
+    return code, out.out, out.err

@@ -17,14 +17,11 @@ from dcr_opt import Instance, generate, solve
 from dcr_opt.cli import main
 from dcr_opt.solution import Problem, evaluate
 
+from ..conftest import run_main
+
 
 def run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
-    out = capsys.readouterr()
-    return code, out.out, out.err
+    return run_main(capsys, *argv)
 
 
 def _far_node(x: float) -> Instance:

@@ -194,14 +194,9 @@ def test_blocked_distance_matrix_equals_the_direct_one(rule):
 
 # ------------------------------------------------------------------ routes as files
 def _cli(capsys, *argv):
-    from dcr_opt.cli import main
+    from ..conftest import run_main
 
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:
-        code = exc.code
-    out = capsys.readouterr()
-    return code, out.out, out.err
+    return run_main(capsys, *argv)
 
 
 @pytest.mark.parametrize("source, extra", [
