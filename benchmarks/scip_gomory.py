@@ -6,7 +6,7 @@ Usage::
         [CASE ...]
 
 ``scip_settings.py --settings gomory-on,shipped`` with the rows written as before: a
-``gomory`` column (``on``: SCIP's defaults, ``SEPARATION_PARAMS`` empty; ``off``: as
+``gomory`` column (``on``: ``ExactSettings(gomory=True)``; ``off``: as
 shipped) in ``scip_gomory.csv``. Cases as in ``scip_settings.py`` (the same default list,
 behind the table in ``docs/models.md``); the two settings of a case run at once.
 """

@@ -7,21 +7,21 @@ Usage::
 
 A case is ``spec,tr,budget,problem`` (``-`` for an OPLib file's own range and budget), for
 example ``@T1,200,200Wh,csp``; the default list is the 9 Gen3 instances and 2 fields of
-``docs/models.md``'s Gomory table. Each setting changes what ``models.scip_backend`` ships,
-in its own child process only:
+``docs/models.md``'s Gomory table. Each setting is an ``ExactSettings``
+(``models/settings.py``) passed to ``solve``, in its own child process:
 
 - ``shipped``: as shipped;
-- ``gomory-on``: SCIP's Gomory separator back on (``SEPARATION_PARAMS`` empty);
+- ``gomory-on``: SCIP's Gomory separator back on (``ExactSettings.gomory``);
 - ``no-priority``: the formulation's branching priorities (``lazy``'s stops ``y`` before
-  its edges, ``models.lazy.STOP_PRIORITY``) not passed to SCIP, as before they shipped;
+  its edges, ``ExactSettings.stop_priority`` 0) not passed to SCIP, as before they shipped;
   the results named ``y-priority`` were run before then, when the priority was this
   script's setting and ``shipped`` had none;
-- ``no-conflicts``: ``lazy`` without its conflict rows (``models.lazy.CONFLICT_ROWS``), as
+- ``no-conflicts``: ``lazy`` without its conflict rows (``ExactSettings.conflict_rows``), as
   before they shipped;
 - ``eager-logic``: ``lazy``'s logical rows ``x[e] <= y[v]`` in SCIP's first LP, as before
-  they were lazy rows (``models.lazy.LAZY_LOGICAL_ROWS``);
+  they were lazy rows (``ExactSettings.lazy_logical_rows``);
 - ``paths``: ``lazy``'s separation with infeasible-path inequalities when no GSEC is
-  violated (``models.separation.PATH_CUTS``); the results named ``no-paths`` were run while
+  violated (``ExactSettings.path_cuts``); the results named ``no-paths`` were run while
   they were on in ``shipped``, and ``no-paths`` turned them off;
 - ``no-rounding``: SCIP's randomized rounding and shifting heuristics off (at the root
   they run after every LP round);
@@ -34,15 +34,15 @@ in its own child process only:
   instead of 5: ``branching/relpscost/initcand``, ``maxlookahead``, ``maxreliable``);
 - ``estimate-nodes``: SCIP's default node selection (``estimate``, with plunging) instead
   of the shipped best bound first without plunging
-  (``models.scip_params.NODE_SELECTION_PARAMS`` empty); the results named ``best-bound``
+  (``ExactSettings.best_bound_first`` false); the results named ``best-bound``
   were run when best bound first was this script's setting and ``shipped`` had SCIP's
   default;
-- ``no-dual-reds``: SCIP's dual reductions off (``models.scip_params.DUAL_REDUCTIONS``),
+- ``no-dual-reds``: SCIP's dual reductions off (``ExactSettings.dual_reductions``),
   as before 18 December; SCIP's reduced-cost fixing is one of them, so it does not run;
 - ``no-restarts``: no restart of SCIP after its root fixings (``presolving/maxrestarts``
   0);
 - ``no-cutset-branching``: no branching on cut sets, only SCIP's variable branching
-  (``models.cutset_branching.CUTSET_BRANCHING``), as before 18 December;
+  (``ExactSettings.cutset_branching``), as before 18 December;
 - ``pool-every-node``: SCIP separates its global cut pool (where the handler's rows are)
   at every node, not at every tenth depth (``separating/poolfreq`` 1 instead of 10);
 - ``no-probing``: SCIP's probing presolver off (``propagating/probing/maxprerounds`` 0);
@@ -50,7 +50,7 @@ in its own child process only:
   (``conflict/useprop`` false);
 - ``constraint-rows``: the handler's rows as SCIP linear constraints (removable) that
   SCIP's linear handler does not separate, not as cuts in SCIP's global cut pool
-  (``models.scip_params.POOL_CUTS``); the results of 19 December named
+  (``ExactSettings.pool_cuts``); the results of 19 December named
   ``pool-cuts`` were run when the constraints of ``constraint-rows`` were separated by
   SCIP on BC-CSP (``separate=True``) and not on BC-TSP, as shipped before pool cuts (on
   BC-TSP the two are the same); the
@@ -89,7 +89,7 @@ _SCIP_HEURISTICS = (
     "veclendiving", "distributiondiving", "objpscostdiving", "rootsoldiving",
     "linesearchdiving", "guideddiving", "rens", "alns", "rins", "gins", "crossover", "lpface",
     "undercover", "subnlp", "mpec", "multistart")
-#: Settings that only add SCIP parameters to ``SEPARATION_PARAMS``.
+#: Settings that only add SCIP parameters (``ExactSettings.scip_params``).
 SCIP_PARAMS: dict[str, dict[str, float]] = {
     "pscost": {"branching/pscost/priority": 100000},
     "light-sb": {"branching/relpscost/initcand": 20, "branching/relpscost/maxlookahead": 4,
@@ -106,38 +106,42 @@ SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic"
             "estimate-nodes", "no-dual-reds", "no-cutset-branching", "constraint-rows",
             *SCIP_PARAMS)
 
-#: One run in its own process; prints the Result's fields as JSON. The last argument is
-#: the SCIP parameters the setting's parts add (from :data:`SCIP_PARAMS`), as JSON.
+#: What each setting changes of :class:`dcr_opt.models.settings.ExactSettings`.
+SETTING_FIELDS: dict[str, dict] = {
+    "shipped": {}, "gomory-on": {"gomory": True}, "no-priority": {"stop_priority": 0},
+    "no-conflicts": {"conflict_rows": False}, "eager-logic": {"lazy_logical_rows": False},
+    "paths": {"path_cuts": True}, "estimate-nodes": {"best_bound_first": False},
+    "no-dual-reds": {"dual_reductions": False},
+    "no-cutset-branching": {"cutset_branching": False},
+    "constraint-rows": {"pool_cuts": False},
+}
+
+
+def settings_of(setting: str) -> dict:
+    """The ExactSettings fields of a setting (parts joined with "+"), as a JSON-ready dict;
+    a part of :data:`SCIP_PARAMS` adds SCIP parameters."""
+    fields: dict = {}
+    params: dict = {}
+    for part in setting.split("+"):
+        fields.update(SETTING_FIELDS.get(part, {}))
+        params.update(SCIP_PARAMS.get(part, {}))
+    return {**fields, "scip_params": params}
+
+
+#: One run in its own process, its settings passed through the API (``settings=``); prints
+#: the Result's fields as JSON. The last argument is the setting's ExactSettings, as JSON.
 _RUN = """
 import json, sys
 from dcr_opt import solve
 from dcr_opt.energy import budget_distance
-from dcr_opt.models import cutset_branching, lazy, linear, scip_params, separation
+from dcr_opt.models.settings import ExactSettings
 from dcr_opt.sources import load_instance
-spec, tr, budget, problem, limit, setting, params = sys.argv[1:]
-parts = setting.split("+")
-if "gomory-on" in parts:
-    scip_params.SEPARATION_PARAMS = {}
-scip_params.SEPARATION_PARAMS = {**scip_params.SEPARATION_PARAMS, **json.loads(params)}
-if "no-conflicts" in parts:
-    lazy.CONFLICT_ROWS = False
-if "eager-logic" in parts:
-    lazy.LAZY_LOGICAL_ROWS = False
-if "estimate-nodes" in parts:
-    scip_params.NODE_SELECTION_PARAMS = {}
-if "no-dual-reds" in parts:
-    scip_params.DUAL_REDUCTIONS = False
-if "paths" in parts:
-    separation.PATH_CUTS = True
-if "constraint-rows" in parts:
-    scip_params.POOL_CUTS = False
-if "no-cutset-branching" in parts:
-    cutset_branching.CUTSET_BRANCHING = False
-if "no-priority" in parts:
-    linear.branch_priorities = lambda model, columns: []
+spec, tr, budget, problem, limit, setting, fields = sys.argv[1:]
+settings = ExactSettings.from_value(json.loads(fields))
 inst = load_instance(spec, tr=None if tr == "-" else float(tr))
 b = float(inst.budget) if budget == "-" else budget_distance(budget, inst.unit)
-r = solve(inst, problem, b, "lazy", solver="scip", time_limit=float(limit), threads=1)
+r = solve(inst, problem, b, "lazy", solver="scip", time_limit=float(limit), threads=1,
+          settings=settings)
 print(json.dumps({"status": r.status.value, "objective": r.objective, "bound": r.bound,
                   "runtime_s": r.runtime_s, "nodes": r.stats.nodes, "cuts": r.stats.cuts}))
 """
@@ -154,9 +158,8 @@ def case_label(case: str) -> str:
 def run(case: str, limit: float, setting: str, program: str = _RUN) -> dict:
     """One run of ``case`` under ``setting`` in a new process (``program``: the child's
     script, with the arguments of :data:`_RUN`)."""
-    params = {k: v for part in setting.split("+") for k, v in SCIP_PARAMS.get(part, {}).items()}
     out = subprocess.run([sys.executable, "-c", program, *case.split(","), str(limit), setting,
-                          json.dumps(params)], capture_output=True, text=True)
+                          json.dumps(settings_of(setting))], capture_output=True, text=True)
     row = {"case": case_label(case), "setting": setting, "time_limit": limit}
     try:
         row.update(json.loads(out.stdout.strip().splitlines()[-1]))

@@ -68,6 +68,8 @@ class SolverOptions:
     threads: int = 1
     seed: int = 0
     verbose: bool = False
+    #: the run's :class:`.settings.ExactSettings` (None: what ships)
+    settings: Any = None
 
 
 class SolverFailure(Exception):

@@ -36,11 +36,7 @@ from scipy.sparse.csgraph import minimum_spanning_tree
 from .backend import Condition, ValueOf
 from .data import FormulationData
 from .lazy import _edge_ends, edge_masks, edge_values, unfixed
-
-#: Branch on cut sets before SCIP's own variable branching (``lazy``, BC-TSP). A switch so
-#: that benchmarks can measure it side by side (``benchmarks/scip_settings.py --settings
-#: shipped,no-cutset-branching``).
-CUTSET_BRANCHING = True
+from .settings import DEFAULT
 
 #: A crossing within this distance of 0 or 2 counts as settled.
 SETTLED = 0.05
@@ -116,7 +112,7 @@ def choose_cutset(m: pyo.ConcreteModel, val: ValueOf) -> frozenset[int] | None:
     candidates, ``n`` stops and ``e`` edges in the LP's support.
     """
     data: FormulationData = m.dcr
-    if not CUTSET_BRANCHING or data.csp:
+    if not getattr(m, "dcr_settings", DEFAULT).cutset_branching or data.csp:
         return None
     cands = getattr(m, "cutset_candidates", None)
     if cands is None:

@@ -55,6 +55,7 @@ from .cut_loop import resolve_loop, root_cutting_planes
 from .data import FormulationData
 from .exact_run import Formulation, Repair, RunState
 from .incumbent import Incumbent
+from .settings import ExactSettings
 from .warm_start import DEFAULT_WARM_START, resolve_warm_start
 
 __all__ = ["Formulation", "check_exact_options", "solve_exact"]
@@ -114,12 +115,15 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
                 solver: str = "highs", time_limit: float | None = None, mip_gap: float = 0.0,
                 threads: int = 1, seed: int = 0, verbose: bool = False,
                 warm_start: Any = DEFAULT_WARM_START, root_rounds: int = 1000,
-                repair: Repair | None = None) -> Result:
+                settings: Any = None, repair: Repair | None = None) -> Result:
     """Solve one case exactly with ``form`` on ``solver``; see the module docstring.
 
-    ``repair`` turns a MIP solution's depot cycle or an LP rounding into a route (default:
-    the registry's :func:`~dcr_opt.registry.route_repair`, the ILS's local optimum)."""
+    ``settings``: an :class:`.settings.ExactSettings` or a dict of its fields (what ships
+    when None). ``repair`` turns a MIP solution's depot cycle or an LP rounding into a route
+    (default: the registry's :func:`~dcr_opt.registry.route_repair`, the ILS's local
+    optimum)."""
     check_exact_options(time_limit, mip_gap, threads, seed, root_rounds)
+    settings = ExactSettings.from_value(settings)
     spec = get_solver(solver)
     spec.require()
     t0 = time.perf_counter()
@@ -132,7 +136,8 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
             stats.warm_start_objective = best.objective
 
     tb = time.perf_counter()
-    m = form.build_model(instance, problem, budget)
+    m = (form.build_model(instance, problem, budget, settings) if form.takes_settings
+         else form.build_model(instance, problem, budget))
     stats.build_s = time.perf_counter() - tb
     stats.variables = m.nvariables()
     stats.constraints = m.nconstraints()
@@ -145,7 +150,8 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
                    repair or route_repair())
     if out_of_time(run, "building the model") or best.closed:
         return finish(run, mip_gap, solver)
-    run.loaded = spec.factory(m, SolverOptions(time_limit, mip_gap, threads, seed, verbose))
+    run.loaded = spec.factory(m, SolverOptions(time_limit, mip_gap, threads, seed, verbose,
+                                               settings))
     if out_of_time(run, f"loading the model into {solver}"):
         return finish(run, mip_gap, solver)
     if form.separate is not None:

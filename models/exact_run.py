@@ -40,6 +40,9 @@ class Formulation:
     #: ``branch(model, values)``: a branching disjunction for a back end that branches
     #: itself (:attr:`.Separation.branch`), or ``None``.
     branch: Callable[[pyo.ConcreteModel, ValueOf], Any] | None = None
+    #: ``build_model(instance, problem, budget, settings)`` takes the run's
+    #: :class:`.settings.ExactSettings` (``lazy``'s switches).
+    takes_settings: bool = False
 
 
 @dataclass

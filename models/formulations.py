@@ -20,7 +20,7 @@ if TYPE_CHECKING:
 
 #: Options every exact method takes (see :func:`.driver.solve_exact`).
 EXACT_OPTIONS = ("solver", "time_limit", "mip_gap", "threads", "seed", "verbose", "warm_start",
-                 "root_rounds")
+                 "root_rounds", "settings")
 
 SUMMARIES = {
     "mtz": "MTZ formulation (thesis ILP, corrected), one MIP solve",
@@ -44,7 +44,7 @@ def builtin(name: str) -> Formulation:
     if name == "lazy":
         return Formulation("lazy", lazy.build_model, lazy.set_start, lazy.route_from_values,
                            add_cut=lazy.add_cut, separate=separate_lazy,
-                           branch=cutset_branching.branch)
+                           branch=cutset_branching.branch, takes_settings=True)
     if name == "scf":
         return Formulation("scf", flow.build_scf, flow.set_scf_start, flow.route_from_values)
     if name == "mcf":

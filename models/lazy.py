@@ -29,23 +29,7 @@ from dcr_opt.solution import Problem
 from . import linear
 from .data import FormulationData
 from .objective import add_objective, set_cover_start
-
-#: Branching priority of the stops ``y`` (edges have 0): a solver that honours the model's
-#: ``branch_priority`` suffix branches on a fractional stop before any edge, which settles
-#: whether a stop is visited before how it is reached (docs/benchmarks.md).
-STOP_PRIORITY = 10
-
-#: State the stops' conflict cliques (:attr:`FormulationData.conflict_cliques`) as rows
-#: ``y(C) <= y0`` (closed tours) or ``y(C) <= 1``. A switch only so that benchmarks can
-#: measure them side by side (``benchmarks/scip_settings.py --settings shipped,no-conflicts``).
-CONFLICT_ROWS = True
-
-#: Mark the logical rows ``x[e] <= y[v]`` (two per edge between stops: nearly all of the
-#: model's rows) in the local suffix ``lazy_row``: a back end may keep such a row out of its
-#: first LP and add it when an LP solution violates it (:func:`.linear.lazy_rows`; ``scip``
-#: does, the others state every row). A switch so that benchmarks can measure it side by
-#: side (``benchmarks/scip_settings.py --settings shipped,eager-logic``).
-LAZY_LOGICAL_ROWS = True
+from .settings import DEFAULT, ExactSettings
 
 
 def _edges(data: FormulationData) -> list[tuple[int, int]]:
@@ -62,7 +46,8 @@ def _edges(data: FormulationData) -> list[tuple[int, int]]:
     return out
 
 
-def build_model(instance: Instance, problem: Problem | str, budget: float) -> pyo.ConcreteModel:
+def build_model(instance: Instance, problem: Problem | str, budget: float,
+                settings: ExactSettings = DEFAULT) -> pyo.ConcreteModel:
     """Build the undirected orienteering model without subtour cuts.
 
     Parameters
@@ -73,14 +58,19 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
         ``"tsp"`` or ``"csp"``.
     budget
         Budget as a distance.
+    settings
+        The formulation's switches (:class:`.settings.ExactSettings`: conflict rows, lazy
+        logical rows, the stops' branching priority); kept on the model as
+        ``m.dcr_settings`` for the separation and the branching.
 
     Returns
     -------
     pyomo.environ.ConcreteModel
         With ``x`` (edges), ``y`` (stops), ``z`` (BC-CSP), ``packets``, the empty
         ``ConstraintList`` objects ``gsec`` and ``path_cut`` that the cut loop fills, the
-        local suffix ``branch_priority`` (:data:`STOP_PRIORITY` on every ``y``) and the
-        local suffix ``lazy_row`` (1 on every logical row, see :data:`LAZY_LOGICAL_ROWS`);
+        local suffix ``branch_priority`` (``settings.stop_priority`` on every ``y``) and the
+        local suffix ``lazy_row`` (1 on every logical row, with
+        ``settings.lazy_logical_rows``);
         ``m.dcr`` holds the data.
 
     Notes
@@ -140,7 +130,7 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
     m.logical_j = pyo.Constraint(m.SE, rule=lambda m, i, j: m.x[i, j] <= m.y[j])
     m.budget = pyo.Constraint(rule=lambda m: sum(float(d[i, j]) * m.x[i, j] for i, j in m.E)
                               <= data.cap if len(m.E) else pyo.Constraint.Skip)
-    cliques = data.conflict_cliques if CONFLICT_ROWS else ()
+    cliques = data.conflict_cliques if settings.conflict_rows else ()
     m.conflict = pyo.Constraint(range(len(cliques)), rule=lambda m, c: sum(
         m.y[v] for v in cliques[c]) <= (m.y0 if data.closed else 1))
     m.gsec = pyo.ConstraintList()
@@ -148,8 +138,9 @@ def build_model(instance: Instance, problem: Problem | str, budget: float) -> py
     add_objective(m, data)
     # a hint for back ends that branch themselves (``linear.branch_priorities``)
     m.branch_priority = pyo.Suffix(direction=pyo.Suffix.LOCAL, datatype=pyo.Suffix.INT)
-    m.branch_priority.set_value(m.y, STOP_PRIORITY, expand=True)
-    if LAZY_LOGICAL_ROWS:  # a hint for back ends with lazy rows (``linear.lazy_rows``)
+    m.branch_priority.set_value(m.y, settings.stop_priority, expand=True)
+    m.dcr_settings = settings
+    if settings.lazy_logical_rows:  # a hint for back ends with lazy rows (``linear.lazy_rows``)
         m.lazy_row = pyo.Suffix(direction=pyo.Suffix.LOCAL, datatype=pyo.Suffix.INT)
         m.lazy_row.set_value(m.logical_i, 1, expand=True)
         m.lazy_row.set_value(m.logical_j, 1, expand=True)

@@ -16,7 +16,6 @@ from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
 from dcr_opt.solution import Problem
 
-from . import lazy
 from .data import FormulationData
 from .directed import arc_length, arcs, end_label
 from .lazy import _edges
@@ -163,8 +162,10 @@ def mcf_lp_bound(instance: Instance, problem: Problem | str, budget: float) -> f
     return core.solve(cons)
 
 
-def lazy_lp_bound(instance: Instance, problem: Problem | str, budget: float) -> float:
-    """LP relaxation of the undirected model without subtour cuts (with its conflict rows)."""
+def lazy_lp_bound(instance: Instance, problem: Problem | str, budget: float,
+                  conflict_rows: bool = True) -> float:
+    """LP relaxation of the undirected model without subtour cuts (with its conflict rows
+    unless ``conflict_rows`` is false, as ``ExactSettings.conflict_rows``)."""
     data = FormulationData(instance, Problem.parse(problem), float(budget))
     edges = _edges(data)
     stops = list(data.stops)
@@ -196,7 +197,7 @@ def lazy_lp_bound(instance: Instance, problem: Problem | str, budget: float) -> 
     else:
         at_t = np.array([1.0 if t in e else 0.0 for e in edges])
         cons += [at_s @ x == 1, at_t @ x == 1]
-    if lazy.CONFLICT_ROWS:
+    if conflict_rows:
         cons += [sum(y[pos[v]] for v in c) <= top for c in data.conflict_cliques]
     sensor = [(a, i, j) for a, (i, j) in enumerate(edges) if i in pos and j in pos]
     if sensor:

@@ -8,7 +8,7 @@ the driver's :class:`.Separation`:
 - on every fractional LP solution (``conssepalp``, at every node of the tree, with a
   tailing-off rule), GSECs found by max-flow become globally valid cuts: rows of SCIP's
   global cut pool (which SCIP adds to the LP again whenever an LP solution violates one)
-  and, when violated, of the current LP (:data:`POOL_CUTS`);
+  and, when violated, of the current LP (``ExactSettings.pool_cuts``);
 - on every integral LP solution (``consenfolp``) and pseudo solution (``consenfops``), a
   subtour becomes a GSEC, a cut the same way;
 - every candidate solution (``conscheck``: heuristics, the MIP start) with a subtour is
@@ -58,6 +58,7 @@ from .backend import (
 )
 from .scip_handler import DisjunctionBranching, GsecHandler, IncumbentRecorder
 from .scip_translation import Translation
+from .settings import ExactSettings
 
 
 class ScipBackend:
@@ -69,6 +70,7 @@ class ScipBackend:
         self.model = model
         self.options = options
         self.translation = Translation(model, quiet=not options.verbose)
+        self.settings = ExactSettings.from_value(options.settings)
         self.separation: Separation | None = None
         self.tree_rows: list[Any] = []  # rows added by the handler in the last solve
         self.incumbents: list[Incumbent] = []
@@ -90,11 +92,7 @@ class ScipBackend:
         """Separate ``separation``'s cuts in the tree (see :class:`.SeparatingBackend`)."""
         self.separation = separation
         s = self.translation.scip
-        if not scip_params.DUAL_REDUCTIONS:
-            s.setParam("misc/allowstrongdualreds", False)
-            s.setParam("misc/allowweakdualreds", False)
-        params = {**scip_params.SEPARATION_PARAMS, **scip_params.NODE_SELECTION_PARAMS}
-        for key, value in params.items():
+        for key, value in scip_params.parameters(self.settings).items():
             s.setParam(key, value)
         handler = GsecHandler(self)
         s.includeConshdlr(handler, "dcr_gsec",
@@ -141,7 +139,7 @@ class ScipBackend:
 
     def reduced_costs(self) -> ValueOf | None:
         """Not read: SCIP fixes by reduced cost itself, inside the tree (its redcost
-        propagators, which :data:`DUAL_REDUCTIONS` keeps on)."""
+        propagators, which ``ExactSettings.dual_reductions`` keeps on)."""
         return None
 
     def solve_lp(self, time_limit: float | None = None

@@ -13,12 +13,13 @@ from typing import Any
 
 from pyscipopt import SCIP_EVENTTYPE, SCIP_RESULT, Branchrule, Conshdlr, Eventhdlr, Model
 
-from . import linear, scip_params
+from . import linear
 from .backend import Incumbent, ValueOf, model_value
 
 #: The :class:`.scip_backend.ScipBackend` that owns a callback (not imported: the back end
 #: imports this module). A callback reads its ``separation``, ``translation``,
-#: ``failure``, ``lp_mode``, ``root_lp``, ``tree_rows``, ``incumbents`` and ``t0``.
+#: ``settings``, ``failure``, ``lp_mode``, ``root_lp``, ``tree_rows``, ``incumbents`` and
+#: ``t0``.
 ScipBackend = Any
 
 
@@ -65,13 +66,13 @@ class GsecHandler(Conshdlr):
             self.backend.tree_rows.append(c)
             row = linear.row_bounds(c)  # (terms, lo, up), read once (Pyomo's repn)
             violated.append(linear.terms_violation(*row, val) > 1e-6)
-            if scip_params.POOL_CUTS:
+            if self.backend.settings.pool_cuts:
                 infeasible |= self._pool_cut(c, row, violated[-1])
             else:  # a linear constraint, which SCIP's linear handler does not separate
                 self.backend.translation.add_row(c, removable=True, separate=False)
         if not any(violated):
             return None
-        if not scip_params.POOL_CUTS:
+        if not self.backend.settings.pool_cuts:
             return SCIP_RESULT.CONSADDED
         return SCIP_RESULT.CUTOFF if infeasible else SCIP_RESULT.SEPARATED
 
@@ -100,8 +101,8 @@ class GsecHandler(Conshdlr):
         self.node = (node, rounds + 1, lp)
         # SCIP's LP objective is the transformed one (sign and offset may differ): the
         # change of its value, not its direction, measures progress.
-        return (rounds + 1 >= scip_params.NODE_ROUNDS
-                and abs(last - lp) < scip_params.TAILING_OFF * max(1.0, abs(lp)))
+        s = self.backend.settings
+        return rounds + 1 >= s.node_rounds and abs(last - lp) < s.tailing_off * max(1.0, abs(lp))
 
     @_guarded("DIDNOTRUN")
     def conssepalp(self, constraints, nusefulconss):

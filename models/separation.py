@@ -11,6 +11,7 @@ from scipy.sparse.csgraph import connected_components
 from .backend import ValueOf
 from .lazy import InfeasiblePath, edge_values
 from .min_cut import arc_lists, min_cut
+from .settings import DEFAULT
 
 
 class SupportGraph:
@@ -232,18 +233,11 @@ def fractional_path_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-2,
     return [(InfeasiblePath(p),) for p, _ in best]
 
 
-#: Separate the infeasible-path inequalities (:func:`fractional_path_cuts`) when no GSEC is
-#: violated. Off: measured side by side they proved nothing sooner and moved the bounds both
-#: ways (docs/benchmarks.md); a switch so that benchmarks can measure them
-#: (``benchmarks/scip_settings.py --settings shipped,paths``).
-PATH_CUTS = False
-
-
 def separate_lazy(m: pyo.ConcreteModel, val: ValueOf) -> list[tuple]:
     """``lazy``'s fractional separation: GSECs and (BC-CSP) covering cuts; when none is
-    violated, infeasible-path inequalities (with :data:`PATH_CUTS`)."""
+    violated, infeasible-path inequalities (with the model's ``settings.path_cuts``)."""
     cuts = [*fractional_gsecs(m, val), *fractional_cover_cuts(m, val)]
-    if cuts or not PATH_CUTS:
+    if cuts or not getattr(m, "dcr_settings", DEFAULT).path_cuts:
         return cuts
     return fractional_path_cuts(m, val)
 

@@ -193,6 +193,10 @@ def check_method_options(options: dict[str, dict[str, Any]]) -> None:
                 raise DcrError(f"method {method!r} does not take option {name!r} "
                                f"(accepted: {accepted})")
         check_common(opts)
+        if "settings" in opts:  # an exact method's ExactSettings, as a table
+            from ..models.settings import ExactSettings
+
+            ExactSettings.from_value(opts["settings"])
 
 
 def builtin_experiment() -> Experiment:

@@ -12,9 +12,9 @@ import itertools
 import pytest
 
 from dcr_opt import Instance, generate, solve
-from dcr_opt.models import lazy
 from dcr_opt.models.data import FormulationData
 from dcr_opt.models.lp_bounds import lazy_lp_bound
+from dcr_opt.models.settings import ExactSettings
 from dcr_opt.solution import Problem, within_budget
 
 from ..brute import shortest_tour_lengths
@@ -75,14 +75,14 @@ def test_the_conflict_rows_tighten_the_lp_bound(monkeypatch, optimum):
     inst, budget = _case(0, open_path=False)
     opt = optimum(inst, "tsp", budget)
     with_rows = solve(inst, "tsp", budget, "lazy", solver="highs", warm_start="none")
-    monkeypatch.setattr(lazy, "CONFLICT_ROWS", False)
-    without = solve(inst, "tsp", budget, "lazy", solver="highs", warm_start="none")
+    without = solve(inst, "tsp", budget, "lazy", solver="highs", warm_start="none",
+                    settings=ExactSettings(conflict_rows=False))
     assert with_rows.objective == without.objective == opt
     assert opt - 1e-6 <= with_rows.stats.root_lp_bound < without.stats.root_lp_bound - 50
     assert opt - 1e-6 <= with_rows.stats.root_bound < without.stats.root_bound - 30
     # the cvxpy statement of the relaxation follows the switch too
-    assert lazy_lp_bound(inst, "tsp", budget) == pytest.approx(without.stats.root_lp_bound)
-    monkeypatch.setattr(lazy, "CONFLICT_ROWS", True)
+    assert lazy_lp_bound(inst, "tsp", budget, conflict_rows=False) == pytest.approx(
+        without.stats.root_lp_bound)
     assert lazy_lp_bound(inst, "tsp", budget) == pytest.approx(with_rows.stats.root_lp_bound)
 
 

@@ -8,6 +8,7 @@ import itertools
 import pytest
 
 from dcr_opt import Instance, solve
+from dcr_opt.models.settings import ExactSettings
 from dcr_opt.solution import Status
 
 NEAR = [(1, 100, 30, 9), (2, 130, -40, 8), (3, 60, 80, 9), (4, 150, 60, 8)]
@@ -125,9 +126,9 @@ def test_bc_csp_and_the_switch_leave_the_branching_to_scip(monkeypatch):
 
     lazy.set_start(m, [inst.start, *(inst.index_of[i] for i in (5, 8)), inst.end])
     assert cutset_branching.branch(m, half) is not None
-    monkeypatch.setattr(cutset_branching, "CUTSET_BRANCHING", False)
-    assert cutset_branching.branch(m, half) is None
-    monkeypatch.setattr(cutset_branching, "CUTSET_BRANCHING", True)
+    off = lazy.build_model(inst, "tsp", 3000.0, ExactSettings(cutset_branching=False))
+    lazy.set_start(off, [inst.start, *(inst.index_of[i] for i in (5, 8)), inst.end])
+    assert cutset_branching.branch(off, half) is None
     csp = lazy.build_model(inst.with_transmission_range(50.0), "csp", 3000.0)
     lazy.set_start(csp, [inst.start, *(inst.index_of[i] for i in (5, 8)), inst.end])
     assert cutset_branching.branch(csp, half) is None

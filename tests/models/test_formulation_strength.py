@@ -12,7 +12,6 @@ from __future__ import annotations
 import pytest
 
 from dcr_opt import Instance, generate, solve
-from dcr_opt.models import lazy
 from dcr_opt.models.lp_bounds import LP_BOUNDS
 
 TOL = 1e-6
@@ -29,9 +28,10 @@ def _case(seed: int, open_path: bool) -> tuple[Instance, float]:
                                 transmission_range=150), budget + 600.0
 
 
-def _gsec(inst: Instance, problem: str, budget: float) -> float:
+def _gsec(inst: Instance, problem: str, budget: float, **settings) -> float:
     """``lazy``'s LP with every violated GSEC added (no incumbent: no fixing)."""
-    return solve(inst, problem, budget, "lazy", warm_start="none").stats.root_bound
+    return solve(inst, problem, budget, "lazy", warm_start="none",
+                 settings=settings or None).stats.root_bound
 
 
 @pytest.mark.parametrize("problem", ["tsp", "csp"])
@@ -40,8 +40,7 @@ def test_closed_tour_lp_orderings(seed, problem, monkeypatch):
     inst, budget = _case(seed, open_path=False)
     lp = {m: LP_BOUNDS[m](inst, problem, budget) for m in ("mtz", "mtz-dl", "scf", "mcf")}
     with_conflicts = _gsec(inst, problem, budget)
-    monkeypatch.setattr(lazy, "CONFLICT_ROWS", False)
-    gsec = _gsec(inst, problem, budget)
+    gsec = _gsec(inst, problem, budget, conflict_rows=False)
     scale = TOL * max(1.0, lp["mtz"])
     assert lp["mcf"] <= lp["scf"] + scale  # theorem
     assert gsec <= lp["mcf"] + 1e-4 * max(1.0, lp["mcf"])  # theorem (closed, symmetric)

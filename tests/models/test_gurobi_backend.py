@@ -11,6 +11,7 @@ import pytest
 
 from dcr_opt import Status, solve
 from dcr_opt.cli import main
+from dcr_opt.models.settings import ExactSettings
 from dcr_opt.registry import solvers
 
 HAVE = importlib.util.find_spec("gurobipy") is not None
@@ -41,7 +42,7 @@ def test_lazy_stops_get_gurobis_branching_priority(grid_cases):
     priority = {v.parent_component().local_name: set() for v in b.columns.variables}
     for v, g in zip(b.columns.variables, b.gvars, strict=True):
         priority[v.parent_component().local_name].add(g.BranchPriority)
-    assert priority["y"] == {lazy.STOP_PRIORITY} and priority["x"] == {0}
+    assert priority["y"] == {ExactSettings().stop_priority} and priority["x"] == {0}
 
 
 @pytest.mark.skipif(not HAVE, reason="gurobipy is not installed")

@@ -16,6 +16,7 @@ import pytest
 from dcr_opt import Instance, generate, solve
 from dcr_opt.models import lazy, separation
 from dcr_opt.models.linear import violation
+from dcr_opt.models.settings import ExactSettings
 from dcr_opt.solution import within_budget
 
 
@@ -130,12 +131,11 @@ def test_lazy_with_path_cuts_reaches_the_brute_force_optimum(solver, problem, op
         found.extend(cuts)
         return cuts
 
-    monkeypatch.setattr(separation, "PATH_CUTS", True)
     monkeypatch.setattr(separation, "fractional_path_cuts", counted)
     for seed, open_path in ((0, False), (1, True), (2, False), (4, True)):
         inst, budget = _case(seed, open_path)
         r = solve(inst, problem, budget, "lazy", solver=solver, time_limit=60,
-                  warm_start="none")
+                  warm_start="none", settings=ExactSettings(path_cuts=True))
         assert r.status.value == "optimal", r.summary()
         assert r.objective == optimum(inst, problem, budget)
     assert found, "no path cut was separated: the test does not exercise them"

@@ -281,7 +281,7 @@ def test_scips_lp_relaxation_holds_the_lazy_logical_rows(problem):
 
 def test_in_tree_separation_searches_best_bound_first(grid_cases):
     """With the formulation's separation SCIP selects the node with the best bound and does
-    not plunge (``NODE_SELECTION_PARAMS``); without it SCIP's defaults stay."""
+    not plunge (``ExactSettings.best_bound_first``); without it SCIP's defaults stay."""
     from dcr_opt.models import lazy
     from dcr_opt.models.backend import Separation
 
@@ -361,3 +361,43 @@ def test_scip_fixes_by_reduced_cost_in_the_tree(monkeypatch, tmp_path, grid_case
     r = solve(inst, problem, budget, "lazy", solver="scip")
     assert r.status is Status.OPTIMAL and r.objective == optimum(inst, problem, budget)
     assert calls["redcost"] > 0
+
+
+def test_settings_are_an_object_passed_in_the_solve(grid_cases, optimum):
+    """The exact methods' switches go through the API (``settings=``): a setting that
+    changes what SCIP does changes it, the answer stays the optimum, and a wrong field or
+    type is a one-line error."""
+    from dcr_opt.errors import DcrError
+    from dcr_opt.models.settings import ExactSettings
+
+    inst, budget = grid_cases["n12-s0"]
+    opt = optimum(inst, "tsp", budget)
+    shipped = solve(inst, "tsp", budget, "lazy", solver="scip", warm_start="none")
+    rows = solve(inst, "tsp", budget, "lazy", solver="scip", warm_start="none",
+                 settings={"pool_cuts": False, "conflict_rows": False, "gomory": True,
+                           "scip_params": {"presolving/maxrestarts": 0}})
+    assert shipped.objective == rows.objective == opt
+    assert rows.status is Status.OPTIMAL
+    with pytest.raises(DcrError, match="unknown settings"):
+        solve(inst, "tsp", budget, "lazy", solver="scip", settings={"pool_cut": False})
+    with pytest.raises(DcrError, match="pool_cuts must be a bool"):
+        ExactSettings(pool_cuts="no")
+    from dcr_opt.models import lazy
+    from dcr_opt.models.backend import Separation, SolverOptions
+    from dcr_opt.models.scip_backend import ScipBackend
+
+    m = lazy.build_model(inst, "tsp", budget, ExactSettings(lazy_logical_rows=False))
+    assert hasattr(lazy.build_model(inst, "tsp", budget), "lazy_row")
+    assert not hasattr(m, "lazy_row")
+    none = Separation(fractional=lambda val: [], integral=lambda val: [],
+                      violated=lambda val: False, primal=lambda val: False)
+    params = {}
+    for gomory in (False, True):
+        b = ScipBackend(lazy.build_model(inst, "tsp", budget),
+                        SolverOptions(settings=ExactSettings(gomory=gomory,
+                                                             dual_reductions=gomory)))
+        b.set_separation(none)
+        s = b.translation.scip
+        params[gomory] = (s.getParam("separating/gomory/freq"),
+                          s.getParam("misc/allowweakdualreds"))
+    assert params[False] == (-1, False) and params[True][0] != -1 and params[True][1]
