@@ -33,7 +33,8 @@ Parts (each row of ``heuristics_quality.csv`` says which):
 8. ``scale-time-limit``: ``ils`` with a 1 s limit on the ``--large`` instances (wall clock
    of the method, ``runtime_s``, against the limit);
 9. ``best-known`` (``--parts best-known --jobs 2``): ``ils`` (seed 1, ``--best-known-seconds``,
-   default 10) on every OPLib Gen1-3 file with n <= ``--max-n`` (default 400), each a fresh
+   default 10) on every OPLib Gen1-3 file with ``--min-n`` <= n <= ``--max-n`` (default
+   0-400), each a fresh
    ``dcr-opt solve`` process, against the best-known values of ``best_known.csv`` (raised to
    any optimum this project proved) and EA4OP's; resumable, its own CSV
    (``heuristics_best-known.csv``); a route above the best-known value is saved in
@@ -177,9 +178,10 @@ def _best_known(args, emit) -> None:
     for path in files:
         with open(path, encoding="utf-8") as fh:
             n = next(int(line.split(":")[1]) for line in fh if line.startswith("DIMENSION"))
-        if n <= args.max_n and path.stem in known:
+        if args.min_n <= n <= args.max_n and path.stem in known:
             todo.append((path, n))
-    out = args.out / "heuristics_best-known.csv"
+    out = args.out / ("heuristics_best-known.csv" if args.min_n == 0 else
+                      f"heuristics_best-known_n{args.min_n}-{args.max_n}.csv")
     done: list[dict] = []
     if out.exists():
         with open(out, encoding="utf-8") as fh:
@@ -325,6 +327,9 @@ def main() -> None:
                     help="time limit of each run of the best-known part (default 10)")
     ap.add_argument("--max-n", type=int, default=400,
                     help="largest instance of the best-known part (default 400)")
+    ap.add_argument("--min-n", type=int, default=0,
+                    help="smallest instance of the best-known part (default 0; above 0 the "
+                    "rows go to heuristics_best-known_nMIN-MAX.csv)")
     ap.add_argument("--reference-solver", default="highs",
                     help="solver of the exact references of marl-small and ils-random "
                          "(default highs: its re-solve loop; scip separates in the tree)")
