@@ -242,3 +242,26 @@ def test_a_file_that_disagrees_exits_1(tmp_path, capsys):
     assert code == 2 and "none.sol" in err
     code, _, err = _cli(capsys, "validate", str(src), "0", "--route", str(bad))
     assert code == 2 and "not both" in err
+
+
+def test_committed_best_routes_validate_and_beat_the_table(bench):
+    """Every route committed in benchmarks/results/best-routes/ (a route above the
+    best-known table) is a valid route of its OPLib file, scores what its file says, and
+    is above the table's value."""
+    import csv
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parents[2] / "benchmarks" / "results" / "best-routes"
+    routes = sorted(folder.glob("*.sol"))
+    if not routes:
+        pytest.skip("no committed best routes")
+    with open(bench / "best_known.csv", encoding="utf-8") as fh:
+        table = {r["instance"]: float(r["best_known"]) for r in csv.DictReader(fh)}
+    for sol_path in routes:
+        gen = sol_path.stem.split("-")[1]
+        inst = read_instance(bench / "oplib" / "instances" / gen / f"{sol_path.stem}.oplib")
+        sol = parse_solution(sol_path.read_text())
+        ev = evaluate(inst, "tsp", float(inst.budget), sol.route)  # raises if invalid
+        assert ev.objective == sol.score and ev.length == pytest.approx(sol.cost)
+        assert ev.objective > table[sol_path.stem], sol_path.name
+        assert "dcr-opt" in sol_path.read_text().split("NODE_SEQUENCE_SECTION")[0]
