@@ -50,6 +50,7 @@ import os
 import statistics
 import subprocess
 import sys
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -189,7 +190,7 @@ def _best_known(args, emit) -> None:
     seen = {r["instance"] for r in done}
     todo = [(p, n) for p, n in todo if p.stem not in seen]
     routes = args.out / "best-routes"
-    lock = __import__("threading").Lock()
+    lock = threading.Lock()
     tmp = Path(tempfile.mkdtemp(prefix="dcr-opt-best-known-"))
     secs = args.best_known_seconds
 

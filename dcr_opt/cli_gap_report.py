@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .cli_parser import parse_assignments
+from .cli_parser import parse_value
 from .errors import DcrError
 from .solution import Problem
 
@@ -31,12 +31,13 @@ def _experiment_options(items: Sequence[str] | None) -> dict[str, dict[str, Any]
     if not items:
         return None
     out: dict[str, dict[str, Any]] = {}
-    for (_key, value), item in zip(parse_assignments(items, "--option"), items, strict=True):
-        method, dot, name = item.partition("=")[0].strip().rpartition(".")
-        if not dot or not method or not name:
+    for item in items:
+        key, eq, value = item.partition("=")
+        method, dot, name = key.strip().rpartition(".")
+        if not eq or not dot or not method or not name:
             raise DcrError(f"--option must look like METHOD.NAME=VALUE (e.g. "
                            f"ils.iterations=5000), got {item!r}")
-        out.setdefault(method, {})[name.replace("-", "_")] = value
+        out.setdefault(method, {})[name.replace("-", "_")] = parse_value(value)
     return out
 
 

@@ -20,6 +20,18 @@ UNLIMITED = 2**62
 CHUNK_S = 0.05
 
 
+def resolve_count(name: str, count: int | None, time_limit: float | None,
+                  default: int) -> int:
+    """The count of an open-ended search (``iterations``, ``episodes``): ``count`` when
+    given; else, with a time limit, as many as the limit allows (the limit stops the run,
+    as PyVRP's ``MaxRuntime``); else ``default``."""
+    from dcr_opt.options import check_int
+
+    if count is not None:
+        return check_int(name, count, low=0)
+    return UNLIMITED if time_limit is not None else default
+
+
 class Collector:
     """Tracks what is still uncollected and each location's marginal prize.
 

@@ -25,7 +25,7 @@ from dcr_opt.solution import (
 from dcr_opt.stats import HeuristicStats
 
 from . import kernels as gk
-from .common import CHUNK_S, UNLIMITED, collects, csr
+from .common import CHUNK_S, collects, csr, resolve_count
 from .greedy import greedy2_route
 
 #: Neighbours per node of the granular moves and the spatial ruins.
@@ -119,16 +119,6 @@ def repair_route(instance: Instance, problem: Problem, budget: float,
     return None if route is None else local_optimum(instance, problem, budget, route)
 
 
-def resolve_iterations(iterations: int | None, time_limit: float | None,
-                       default: int = DEFAULT_ITERATIONS) -> int:
-    """The iteration count of an open-ended search: ``iterations`` when given; else, with
-    a time limit, as many as the limit allows (the limit stops the run, as PyVRP's
-    ``MaxRuntime``); else ``default``."""
-    if iterations is not None:
-        return check_int("iterations", iterations, low=0)
-    return UNLIMITED if time_limit is not None else default
-
-
 def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
               iterations: int | None = None, time_limit: float | None = None,
               start: Sequence[int] | None = None, max_stale: int | None = None,
@@ -158,7 +148,7 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
             tabu: float) -> tuple[list[int], int]:
     """:func:`ils_route`'s search: ``(best route, iterations run)``."""
     time_limit = check_time_limit(time_limit)
-    iterations = resolve_iterations(iterations, time_limit)
+    iterations = resolve_count("iterations", iterations, time_limit, DEFAULT_ITERATIONS)
     seed = check_seed(seed)
     if max_stale is None:
         max_stale = STALE_PER_NODE * instance.size

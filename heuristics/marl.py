@@ -37,7 +37,7 @@ from dcr_opt.registry import MethodKind, register_method
 from dcr_opt.solution import Problem, Result, budget_cap, route_length, route_value
 from dcr_opt.stats import HeuristicStats
 
-from .common import CHUNK_S, UNLIMITED, collects, csr
+from .common import CHUNK_S, collects, csr, resolve_count
 from .ils import local_optimum, warm_up_instance
 from .marl_kernels import execute, learn, learn_setup
 
@@ -60,8 +60,7 @@ def marl_route(instance: Instance, problem: Problem, budget: float, *, seed: int
     if reward not in ("scaled", "thesis"):
         raise DcrError(f"reward must be 'scaled' or 'thesis', got {reward!r}")
     time_limit = check_time_limit(time_limit)
-    episodes = (check_int("episodes", episodes, low=0) if episodes is not None else
-                UNLIMITED if time_limit is not None else DEFAULT_EPISODES)
+    episodes = resolve_count("episodes", episodes, time_limit, DEFAULT_EPISODES)
     agents = check_int("agents", agents, low=1)
     seed = check_seed(seed)
     alpha, gamma, q0 = (check_real(k, v, low=0.0, high=1.0)

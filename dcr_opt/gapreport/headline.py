@@ -6,13 +6,9 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Sequence
 
-from .labels import is_exact, method_label
+from .labels import method_label
 from .metrics import shifted_geometric_mean
 from .rows import RunRow
-
-
-def _case(r: RunRow) -> tuple:
-    return (r.instance, r.problem, r.budget)
 
 
 def compared(rows: Sequence[RunRow]) -> str:
@@ -23,7 +19,7 @@ def compared(rows: Sequence[RunRow]) -> str:
                                           if len(vals) > limit else "")
 
     labels = {method_label(r) for r in rows}
-    cases = {_case(r) for r in rows}
+    cases = {r.case for r in rows}
     return (f"{len(rows)} runs of {len(labels)} method labels (method, solver, warm start) on "
             f"{len(cases)} cases: instances {names('instance')}; problems "
             f"{names('problem').upper()}; budgets {names('budget')}.")
@@ -38,16 +34,16 @@ def headline(rows: Sequence[RunRow]) -> str:
     for r in rows:
         by_problem[r.problem].append(r)
     for problem, rs in sorted(by_problem.items()):
-        cases = {_case(r) for r in rs}
-        proved = {_case(r) for r in rs if r.status == "optimal"}
+        cases = {r.case for r in rs}
+        proved = {r.case for r in rs if r.status == "optimal"}
         parts = [f"**BC-{problem.upper()}** ({len(cases)} cases, {len(proved)} proved "
                  "optimal by some run):"]
         exact: dict[str, list[RunRow]] = defaultdict(list)
         heur: dict[str, list[RunRow]] = defaultdict(list)
         for r in rs:
-            (exact if is_exact(r) else heur)[method_label(r)].append(r)
+            (exact if r.exact else heur)[method_label(r)].append(r)
         if exact:
-            wins = {lab: {_case(r) for r in runs if r.status == "optimal"}
+            wins = {lab: {r.case for r in runs if r.status == "optimal"}
                     for lab, runs in exact.items()}
             top = max(len(v) for v in wins.values())
             leaders = sorted(lab for lab, v in wins.items() if len(v) == top)
@@ -67,7 +63,7 @@ def headline(rows: Sequence[RunRow]) -> str:
         if heur and proved:
             gaps = {}
             for lab, runs in heur.items():
-                g = [r.gap_to_best for r in runs if _case(r) in proved
+                g = [r.gap_to_best for r in runs if r.case in proved
                      and r.gap_to_best is not None]
                 if g:
                     gaps[lab] = (sum(g) / len(g), max(g), len(g))
@@ -95,7 +91,7 @@ def settings(rows: Sequence[RunRow]) -> str:
 
     limits = distinct(r.time_limit for r in rows)
     threads = distinct((r.options or {}).get("threads", 1) for r in rows
-                       if is_exact(r)) or [1]
+                       if r.exact) or [1]
     seeds = distinct(r.seed for r in rows)
     envs = [r.environment for r in rows if isinstance(r.environment, dict)]
     dates = distinct(r.started_at for r in rows)

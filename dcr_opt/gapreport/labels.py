@@ -19,8 +19,3 @@ def method_label(row: RunRow) -> str:
     if row.warm_start not in (None, "none"):
         label += f"+{row.warm_start}"
     return label
-
-
-def is_exact(row: RunRow) -> bool:
-    """Whether the run was an exact method's (it ran on a MIP solver)."""
-    return row.solver is not None

@@ -261,10 +261,5 @@ def _route_figure(inst: Any, r: RunRow, labels: list[str], out: Path) -> Path:
                                f"{r.objective} packets, route of {drawn}{also}", 60),
                  fontsize=8)
     ax.legend(fontsize=7, loc="best", frameon=False)
-    return save(fig, out / f"route_{safe(r.instance)}_{r.problem}_"
-                          f"{safe(str(r.budget))}.png")
-
-
-def safe(text: str) -> str:
-    """A file-name part (bounded length: see :func:`dcr_opt.figures.file_stem`)."""
-    return file_stem(text)
+    return save(fig, out / f"route_{file_stem(r.instance)}_{r.problem}_"
+                          f"{file_stem(str(r.budget))}.png")

@@ -4,16 +4,7 @@ import sys
 
 import pytest
 
-from dcr_opt.cli import main
-
-
-def run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse's own usage errors
-        code = exc.code
-    out = capsys.readouterr()
-    return code, out.out, out.err
+from ..conftest import run_main as run
 
 
 def test_solve_json_fields(capsys):
