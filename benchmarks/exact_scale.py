@@ -159,7 +159,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--cases", default="",
                     help="comma-separated case names: only these of the parts (a re-run)")
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    ap.add_argument("--out", type=Path,
+                    default=ROOT / "benchmarks" / "results" / "exact_scale")
     args = ap.parse_args(argv)
     solvers = args.solvers.split(",")
     only = set(filter(None, args.cases.split(",")))

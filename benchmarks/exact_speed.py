@@ -134,7 +134,8 @@ def main() -> None:
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--formulations", action="store_true",
                     help="the five formulations side by side (exact_formulations.csv)")
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    ap.add_argument("--out", type=Path,
+                    default=ROOT / "benchmarks" / "results" / "exact_speed")
     args = ap.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     if args.formulations:

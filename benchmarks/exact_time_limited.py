@@ -66,7 +66,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="2 fields, HiGHS only")
     ap.add_argument("--time-limit", type=float, default=10.0)
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"))
+    ap.add_argument("--out",
+                    default=str(ROOT / "benchmarks" / "results" / "exact_time_limited"))
     args = ap.parse_args()
     cases = fields(2 if args.quick else 10)
     solvers = ["highs"] if args.quick else ["highs", "cbc"]

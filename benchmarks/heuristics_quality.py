@@ -1,4 +1,5 @@
-"""Benchmark of the heuristics (run on demand; results go to benchmarks/results/).
+"""Benchmark of the heuristics (run on demand; results go to
+benchmarks/results/heuristics_quality/).
 
 Usage::
 
@@ -38,7 +39,7 @@ Parts (each row of ``heuristics_quality.csv`` says which):
    ``dcr-opt solve`` process, against the best-known values of ``best_known.csv`` (raised to
    any optimum this project proved) and EA4OP's; resumable, its own CSV
    (``heuristics_best-known.csv``); a route above the best-known value is saved in
-   ``best-routes/`` as an OPLib solution file.
+   ``--routes`` (default ``benchmarks/results/best-routes/``) as an OPLib solution file.
 """
 
 from __future__ import annotations
@@ -189,7 +190,7 @@ def _best_known(args, emit) -> None:
             done = [r for r in csv.DictReader(fh) if r.get("instance")]
     seen = {r["instance"] for r in done}
     todo = [(p, n) for p, n in todo if p.stem not in seen]
-    routes = args.out / "best-routes"
+    routes = args.routes
     lock = threading.Lock()
     tmp = Path(tempfile.mkdtemp(prefix="dcr-opt-best-known-"))
     secs = args.best_known_seconds
@@ -318,7 +319,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer seeds and instances")
     ap.add_argument("--parts", default=DEFAULT_PARTS,
                     help="comma-separated parts to run (default: all)")
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    ap.add_argument("--out", type=Path,
+                    default=ROOT / "benchmarks" / "results" / "heuristics_quality")
     ap.add_argument("--scale-seconds", type=float, default=60.0)
     ap.add_argument("--large-seconds", type=float, default=300.0)
     ap.add_argument("--large", default="nrw1379-gen1-50,pcb3038-gen1-50,pla7397-gen1-50")
@@ -328,6 +330,8 @@ def main() -> None:
                     help="time limit of each run of the best-known part (default 10)")
     ap.add_argument("--max-n", type=int, default=400,
                     help="largest instance of the best-known part (default 400)")
+    ap.add_argument("--routes", type=Path, default=ROOT / "benchmarks" / "results" / "best-routes",
+                    help="where the best-known part keeps routes above the table")
     ap.add_argument("--min-n", type=int, default=0,
                     help="smallest instance of the best-known part (default 0; above 0 the "
                     "rows go to heuristics_best-known_nMIN-MAX.csv)")

@@ -94,7 +94,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--overrun", action="store_true",
                     help="time HiGHS's MIP on rd400-gen3 with the analytic centre on and off")
     ap.add_argument("--overrun-limit", type=float, default=35.0)
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    ap.add_argument("--out", type=Path,
+                    default=ROOT / "benchmarks" / "results" / "highs_settings")
     args = ap.parse_args(argv)
     if args.overrun:
         write_rows(overrun(args.overrun_limit), args.out / "highs_overrun.csv")

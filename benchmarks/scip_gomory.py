@@ -24,7 +24,8 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("cases", nargs="*", default=CASES)
     ap.add_argument("--time-limit", type=float, default=180.0)
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    ap.add_argument("--out", type=Path,
+                    default=ROOT / "benchmarks" / "results" / "scip_gomory")
     args = ap.parse_args(argv)
     rows = compare(args.cases, ["gomory-on", "shipped"], args.time_limit)
     for row in rows:

@@ -197,7 +197,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--settings", default="shipped,no-priority",
                     help=f"comma-separated, from {', '.join(SETTINGS)} (join with + to combine)")
     ap.add_argument("--time-limit", type=float, default=180.0)
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    ap.add_argument("--out", type=Path,
+                    default=ROOT / "benchmarks" / "results" / "scip_settings")
     args = ap.parse_args(argv)
     settings = parse_settings(ap, args.settings, SETTINGS)
     rows = compare(args.cases, settings, args.time_limit)

@@ -6,7 +6,7 @@ Usage::
 
 Each command runs ``--repeat`` times in a new process (after one untimed run that fills the
 numba cache and Python's bytecode caches: "warm cache"); min and median wall-clock seconds go to
-``benchmarks/results/startup.csv``. The ``first call`` rows run once each on an empty numba
+``benchmarks/results/startup/startup.csv``. The ``first call`` rows run once each on an empty numba
 cache (a new ``$DCR_OPT_CACHE_DIR``): what the first use of a compiled heuristic costs
 after installing, compilation included (``--no-cold`` skips them). The MARL row also gives
 the ratio to the thesis's Java simulator on Network1 at 1 kWh (123 s, quoted in issue 14),
@@ -83,7 +83,8 @@ def cold_rows() -> list[dict]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results")
+    ap.add_argument("--out", type=Path,
+                    default=ROOT / "benchmarks" / "results" / "startup")
     ap.add_argument("--no-cold", action="store_true", help="skip the empty-cache first calls")
     args = ap.parse_args()
     rows = []
