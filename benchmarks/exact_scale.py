@@ -3,7 +3,7 @@
 Usage (``exact_speed.py --scale`` runs this with its defaults)::
 
     python benchmarks/exact_scale.py [--parts gen3,kroA150,csp] [--solvers scip,highs]
-        [--time-limit 180] [--jobs 2] [--out benchmarks/results] [--cases A,B]
+        [--time-limit 180] [--jobs 2] [--out DIR] [--cases A,B]
 
 Parts (instances from ``../shared/benchmarks`` or ``$DCR_OPT_SHARED/benchmarks``, known
 values from its ``known_values.csv``):

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/exact_speed.py [--quick] [--time-limit 60] [--out benchmarks/results]
+    python benchmarks/exact_speed.py [--quick] [--time-limit 60] [--out DIR]
     python benchmarks/exact_speed.py --scale [exact_scale.py options]
 
 Parts:

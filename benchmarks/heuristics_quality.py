@@ -3,7 +3,7 @@ benchmarks/results/heuristics_quality/).
 
 Usage::
 
-    python benchmarks/heuristics_quality.py [--quick] [--out benchmarks/results]
+    python benchmarks/heuristics_quality.py [--quick] [--out DIR]
 
 Parts (each row of ``heuristics_quality.csv`` says which):
 1. ``speed``: greedy1, greedy2, yang, yang-packets at n = 100 and 1000 (BC-TSP and BC-CSP);

@@ -3,7 +3,7 @@
 Usage::
 
     python benchmarks/highs_settings.py [--settings shipped,analytic-centre]
-        [--time-limit 150] [--out benchmarks/results] [CASE ...]
+        [--time-limit 150] [--out DIR] [CASE ...]
     python benchmarks/highs_settings.py --overrun [--overrun-limit 35]
 
 Cases are those of ``scip_settings.py`` (the same default list), each setting in its own

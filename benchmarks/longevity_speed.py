@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/longevity_speed.py [--out benchmarks/results]
+    python benchmarks/longevity_speed.py [--out DIR]
 
 Target (issue 6): under 10 s for tsp:greedy2. Also records the thesis preset's
 first-node-dies rounds on T1 (Tr 200 m) for each packets-per-round range.

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/scip_gomory.py [--time-limit 180] [--out benchmarks/results]
+    python benchmarks/scip_gomory.py [--time-limit 180] [--out DIR]
         [CASE ...]
 
 ``scip_settings.py --settings gomory-on,shipped`` with the rows written as before: a

@@ -3,7 +3,7 @@
 Usage::
 
     python benchmarks/scip_settings.py [--settings shipped,no-priority] [--time-limit 180]
-        [--out benchmarks/results] [CASE ...]
+        [--out DIR] [CASE ...]
 
 A case is ``spec,tr,budget,problem`` (``-`` for an OPLib file's own range and budget), for
 example ``@T1,200,200Wh,csp``; the default list is the 9 Gen3 instances and 2 fields of

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/startup.py [--repeat 5] [--out benchmarks/results]
+    python benchmarks/startup.py [--repeat 5] [--out DIR]
 
 Each command runs ``--repeat`` times in a new process (after one untimed run that fills the
 numba cache and Python's bytecode caches: "warm cache"); min and median wall-clock seconds go to
