@@ -43,6 +43,10 @@ class ExactStats:
         ``(time_s, primal, dual)`` at every new best route and every tighter bound.
     improved_from
         With ``--improve``: the packets before the local search.
+    priced_root_s, priced_root_bound, usable_edges, kept_edges
+        ``lazy``'s priced root (:mod:`dcr_opt.models.priced_root`): its time, its bound
+        (valid for every edge), the edges a route within the budget may use, and those the
+        MIP kept (``None`` without it).
     separation
         Where subtour cuts were separated: ``in the tree`` (a branch-and-cut back end such
         as ``scip``) or ``re-solve loop`` (the driver's loop); ``None`` without cuts (MTZ).
@@ -67,6 +71,10 @@ class ExactStats:
     trace: tuple[TracePoint, ...] = ()
     improved_from: int | None = None
     separation: str | None = None
+    priced_root_s: float | None = None
+    priced_root_bound: float | None = None
+    usable_edges: int | None = None
+    kept_edges: int | None = None
 
     def to_dict(self, trace: bool = False) -> dict[str, Any]:
         d = dataclasses.asdict(self)

@@ -55,7 +55,8 @@ def root_cutting_planes(run: RunState, root_rounds: int, time_limit: float | Non
     """LP relaxation, then separation rounds until no cut is violated (step 2)."""
     t0 = run.best.t0
     lp, values = solve_lp(run)
-    run.stats.root_lp_bound = lp
+    if run.stats.priced_root_bound is None:  # else the model is restricted (priced root)
+        run.stats.root_lp_bound = lp
     root = lp
     form = run.form
     if form.separate is not None and values is not None:

@@ -55,6 +55,7 @@ from .cut_loop import resolve_loop, root_cutting_planes
 from .data import FormulationData
 from .exact_run import Formulation, Repair, RunState
 from .incumbent import Incumbent
+from .priced_root import PricedRoot, priced_root
 from .settings import ExactSettings
 from .warm_start import DEFAULT_WARM_START, resolve_warm_start
 
@@ -135,9 +136,17 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
         if best.offer(warm, f"warm start ({warm_label})"):
             stats.warm_start_objective = best.objective
 
+    deadline = None if time_limit is None else t0 + time_limit
+    priced = _priced_root(form, instance, problem, budget, settings, best, stats, time_limit)
     tb = time.perf_counter()
-    m = (form.build_model(instance, problem, budget, settings) if form.takes_settings
-         else form.build_model(instance, problem, budget))
+    if priced is not None:
+        m = form.build_model(instance, problem, budget, settings, edges=priced.kept)
+        for key in priced.cuts:
+            form.add_cut(m, *key)
+        stats.cuts += len(priced.cuts)
+    else:
+        m = (form.build_model(instance, problem, budget, settings) if form.takes_settings
+             else form.build_model(instance, problem, budget))
     stats.build_s = time.perf_counter() - tb
     stats.variables = m.nvariables()
     stats.constraints = m.nconstraints()
@@ -145,7 +154,6 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
     if not isinstance(data, FormulationData):
         data = FormulationData(instance, problem, budget)
     best.tighten(data.reach_bound, "the packets within reach of the budget")
-    deadline = None if time_limit is None else t0 + time_limit
     run = RunState(form, instance, problem, budget, m, None, best, deadline, stats,
                    repair or route_repair())
     if out_of_time(run, "building the model") or best.closed:
@@ -164,6 +172,39 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
     root_cutting_planes(run, root_rounds, time_limit)
     resolve_loop(run)
     return finish(run, mip_gap, solver)
+
+
+#: The priced root may use at most this share of a time limit (the MIP needs the rest).
+PRICED_ROOT_SHARE = 0.5
+
+
+def _priced_root(form: Formulation, instance: Instance, problem: Problem, budget: float,
+                 settings: ExactSettings, best: Incumbent, stats: ExactStats,
+                 time_limit: float | None) -> PricedRoot | None:
+    """Step 1b (``lazy`` with a warm start): the priced root's bound, and the edges the
+    MIP keeps. Its bound is valid for every edge; once it has dropped an edge or stop
+    the incumbent is ``restricted`` (the MIP holds only better routes)."""
+    if not (form.prices_edges and settings.priced_root) or best.objective is None:
+        return None
+    data = FormulationData(instance, problem, budget)
+    if not data.symmetric:
+        return None  # the builder says why
+    deadline = (None if time_limit is None
+                else best.t0 + time_limit * PRICED_ROOT_SHARE)
+    priced = priced_root(data, best.objective, best.route, neighbours=settings.core_neighbours,
+                         deadline=deadline, conflict_rows=settings.conflict_rows)
+    if priced is None:
+        return None
+    stats.priced_root_s, stats.priced_root_bound = priced.seconds, priced.bound
+    stats.usable_edges, stats.kept_edges = priced.edges, len(priced.kept)
+    stats.root_lp_bound = priced.lp_bound
+    stats.rounds += priced.cut_rounds
+    best.tighten(priced.bound, "the priced root LP")
+    if best.conflicts:
+        return None
+    if len(priced.kept) < priced.edges:
+        best.restricted = True
+    return priced
 
 
 def out_of_time(run: RunState, step: str) -> bool:

@@ -43,6 +43,9 @@ class Formulation:
     #: ``build_model(instance, problem, budget, settings)`` takes the run's
     #: :class:`.settings.ExactSettings` (``lazy``'s switches).
     takes_settings: bool = False
+    #: ``build_model(..., edges=...)`` takes the edges the priced root kept
+    #: (:mod:`.priced_root`; ``lazy``).
+    prices_edges: bool = False
 
 
 @dataclass

@@ -44,7 +44,8 @@ def builtin(name: str) -> Formulation:
     if name == "lazy":
         return Formulation("lazy", lazy.build_model, lazy.set_start, lazy.route_from_values,
                            add_cut=lazy.add_cut, separate=separate_lazy,
-                           branch=cutset_branching.branch, takes_settings=True)
+                           branch=cutset_branching.branch, takes_settings=True,
+                           prices_edges=True)
     if name == "scf":
         return Formulation("scf", flow.build_scf, flow.set_scf_start, flow.route_from_values)
     if name == "mcf":

@@ -15,7 +15,7 @@ the route is a path, and an edge joining them directly is the empty route.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from typing import Any, NamedTuple
 
 import networkx as nx
@@ -32,22 +32,22 @@ from .objective import add_objective, set_cover_start
 from .settings import DEFAULT, ExactSettings
 
 
-def _edges(data: FormulationData) -> list[tuple[int, int]]:
+def _edges(data: FormulationData, only: Collection[tuple[int, int]] | None = None
+           ) -> list[tuple[int, int]]:
     nodes = data.nodes
-    mask = data.arc_mask
-    out = []
-    for a in range(len(nodes)):
-        for b in range(a + 1, len(nodes)):
-            i, j = nodes[a], nodes[b]
-            if mask[a, b] or mask[b, a]:
-                out.append((i, j))
+    a, b = np.nonzero(np.triu(data.arc_mask | data.arc_mask.T, 1))
+    out = [(nodes[i], nodes[j]) for i, j in zip(a.tolist(), b.tolist(), strict=True)]
     if not data.closed and (data.s, data.t) not in out:
         out.append((data.s, data.t))
+    if only is not None:
+        keep = set(only)
+        out = [e for e in out if e in keep]
     return out
 
 
 def build_model(instance: Instance, problem: Problem | str, budget: float,
-                settings: ExactSettings = DEFAULT) -> pyo.ConcreteModel:
+                settings: ExactSettings = DEFAULT,
+                edges: Collection[tuple[int, int]] | None = None) -> pyo.ConcreteModel:
     """Build the undirected orienteering model without subtour cuts.
 
     Parameters
@@ -62,6 +62,11 @@ def build_model(instance: Instance, problem: Problem | str, budget: float,
         The formulation's switches (:class:`.settings.ExactSettings`: conflict rows, lazy
         logical rows, the stops' branching priority); kept on the model as
         ``m.dcr_settings`` for the separation and the branching.
+    edges
+        Only these of the usable edges (``(i, j)`` in the order of
+        :attr:`.FormulationData.nodes`): the edges the priced root kept
+        (:mod:`.priced_root`), so the model holds the routes better than its incumbent.
+        ``None`` for every usable edge.
 
     Returns
     -------
@@ -100,7 +105,7 @@ def build_model(instance: Instance, problem: Problem | str, budget: float,
     m = pyo.ConcreteModel(name=f"lazy[{instance.name}]")
     m.dcr = data
     m.V = pyo.Set(initialize=data.stops, ordered=True)
-    m.E = pyo.Set(initialize=_edges(data), dimen=2, ordered=True)
+    m.E = pyo.Set(initialize=_edges(data, edges), dimen=2, ordered=True)
 
     def x_bounds(m, i, j):
         return (0, 2) if data.closed and s in (i, j) else (0, 1)
@@ -290,6 +295,8 @@ def set_start(m: pyo.ConcreteModel, route: Sequence[int]) -> None:
     for v in m.y.values():
         v.set_value(0)
     for i, j in zip(route[:-1], route[1:], strict=True):
+        if i == j:  # the empty closed tour (start, start): no edge
+            continue
         e = _edge(m, i, j)
         m.x[e].set_value(m.x[e].value + 1, skip_validation=True)
     for v in route[1:-1]:

@@ -3,25 +3,30 @@ of their covering counterparts in BC-CSP."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping, Sequence
+
 import numpy as np
 import pyomo.environ as pyo
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from .backend import ValueOf
+from .data import FormulationData
 from .lazy import InfeasiblePath, edge_values
 from .min_cut import arc_lists, min_cut
 from .settings import DEFAULT
 
 
 class SupportGraph:
-    """The edges with ``x[e] > eps`` as arrays over node positions ``0..N-1``."""
+    """The edges with ``x[e] > eps`` as arrays over node positions ``0..N-1``.
 
-    def __init__(self, m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-6) -> None:
-        data = m.dcr
-        self.nodes = list(data.nodes)
+    ``nodes`` are instance indices; ``ends`` is an ``(|E|, 2)`` array of instance indices
+    and ``x`` the edges' values (:meth:`of_model` reads them from a ``lazy`` model)."""
+
+    def __init__(self, nodes: Sequence[int], ends: np.ndarray, x: np.ndarray,
+                 eps: float = 1e-6) -> None:
+        self.nodes = list(nodes)
         pos = {v: i for i, v in enumerate(self.nodes)}
-        ends, x = edge_values(m, val)
         keep = x > eps
         index = np.full(max(self.nodes) + 1, -1, dtype=np.int64)
         index[self.nodes] = np.arange(len(self.nodes))
@@ -29,6 +34,11 @@ class SupportGraph:
         self.b = index[ends[keep, 1]]
         self.x = x[keep]
         self.pos = pos
+
+    @classmethod
+    def of_model(cls, m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-6) -> SupportGraph:
+        ends, x = edge_values(m, val)
+        return cls(m.dcr.nodes, ends, x, eps)
 
     def cut_value(self, inside: np.ndarray) -> float:
         """``x(delta(S))`` for the boolean node mask ``inside``."""
@@ -74,10 +84,14 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
     :math:`O(n m^2)` each at worst, usually a few dozen breadth-first searches; a flow
     stops as soon as it reaches ``2 y[k] - eps``.
     """
-    data = m.dcr
-    g = SupportGraph(m, val)
-    ys = sorted(((val(m.y[v]), v) for v in m.V), reverse=True)
-    ys = [(yk, k) for yk, k in ys if yk > eps]
+    return gsecs_of(SupportGraph.of_model(m, val), m.dcr,
+                    {v: val(m.y[v]) for v in m.V}, eps, max_cuts)
+
+
+def gsecs_of(g: SupportGraph, data: FormulationData, y: Mapping[int, float],
+             eps: float = 1e-4, max_cuts: int = 200) -> list[tuple[frozenset[int], int]]:
+    """:func:`fractional_gsecs` on a support graph and the stops' values ``y``."""
+    ys = sorted(((yk, k) for k, yk in y.items() if yk > eps), reverse=True)
     if not ys:
         return []
     s, t = g.pos[data.s], g.pos[data.t]
@@ -133,16 +147,25 @@ def fractional_cover_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
     data = m.dcr
     if not data.csp or not hasattr(m, "z"):
         return []
+    y = {v: val(m.y[v]) for v in m.V}
+    z = {j: val(m.z[j]) for j in m.J}
+    return cover_cuts_of(lambda: SupportGraph.of_model(m, val), data, y, z, eps, max_cuts)
+
+
+def cover_cuts_of(graph: Callable[[], SupportGraph], data: FormulationData,
+                  y: Mapping[int, float], z: Mapping[int, float], eps: float = 1e-4,
+                  max_cuts: int = 200) -> list[tuple[frozenset[int], int, bool]]:
+    """:func:`fractional_cover_cuts` on the stops' values ``y`` and the sensors' ``z``;
+    ``graph()`` builds the support graph (only when some sensor is a candidate)."""
     cands = []
-    for j in m.J:
-        zj = val(m.z[j])
-        gain = zj - max(val(m.y[k]) for k in data.cover[j])
+    for j, zj in z.items():
+        gain = zj - max(y[k] for k in data.cover[j])
         if zj > eps and gain > eps:
             cands.append((gain, zj, j))
     if not cands:
         return []
     cands.sort(reverse=True)
-    g = SupportGraph(m, val)
+    g = graph()
     n = len(g.nodes)
     s, t = g.pos[data.s], g.pos[data.t]
     flows = _Flows(g, s, t)
@@ -202,7 +225,7 @@ def fractional_path_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-2,
     data = m.dcr
     d, sp, cap, s, t = data.instance.dist, data.sp, data.cap, data.s, data.t
     y = {v: val(m.y[v]) for v in m.V}
-    g = SupportGraph(m, val, eps)
+    g = SupportGraph.of_model(m, val, eps)
     adj: dict[int, list[tuple[int, float]]] = {v: [] for v in m.V}
     for a, b, xe in zip(g.a, g.b, g.x, strict=True):
         i, j = g.nodes[a], g.nodes[b]

@@ -44,6 +44,11 @@ class ExactSettings:
     #: and the relative LP-bound gain below which a round counts as tailing off.
     node_rounds: int = 5
     tailing_off: float = 1e-3
+    #: ``lazy``: the root LP on a core of each node's ``core_neighbours`` cheapest edges,
+    #: priced over every edge (:mod:`.priced_root`); the MIP then holds only the edges
+    #: that a route better than the warm start may use.
+    priced_root: bool = True
+    core_neighbours: int = 10
     #: ``scip``: further SCIP parameters, ``(("presolving/maxrestarts", 0), ...)``.
     scip_params: tuple[tuple[str, Any], ...] = ()
 

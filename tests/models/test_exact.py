@@ -196,3 +196,13 @@ def test_no_heuristic_beats_a_proved_optimum_on_the_grid(grid_cases, optimum, pr
             if spec.kind == "heuristic":
                 r = solve(inst, problem, budget, spec.name)
                 assert r.objective <= opt, (name, spec.name)
+
+
+@pytest.mark.parametrize("method", ["mtz", "lazy"])
+def test_the_empty_tour_as_warm_start(grid_cases, optimum, method):
+    """The empty closed tour (start, start) is a valid warm start; ``lazy`` looked up the
+    edge start-start for it and raised KeyError."""
+    inst, budget = grid_cases["n12-s0"]
+    r = solve(inst, "tsp", budget, method, solver="highs",
+              warm_start=inst.to_ids([inst.start, inst.end]))
+    assert r.status is Status.OPTIMAL and r.objective == optimum(inst, "tsp", budget)

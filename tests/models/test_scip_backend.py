@@ -346,7 +346,8 @@ def test_scip_fixes_by_reduced_cost_in_the_tree(monkeypatch, tmp_path, grid_case
                                                 problem):
     """SCIP gates its reduced-cost propagators with its weak dual reductions; until 18
     December the back end switched those off, so SCIP never fixed by reduced cost although
-    the back end said it did. They run now, and the proof is still the brute-force one."""
+    the back end said it did. They run now, and the proof is still the brute-force one
+    (on the model of every edge: the priced root leaves SCIP little to fix)."""
     from dcr_opt.models import scip_backend
 
     calls = {}
@@ -358,7 +359,7 @@ def test_scip_fixes_by_reduced_cost_in_the_tree(monkeypatch, tmp_path, grid_case
 
     monkeypatch.setattr(scip_backend.ScipBackend, "_outcome", outcome)
     inst, budget = grid_cases["n12-s0"]
-    r = solve(inst, problem, budget, "lazy", solver="scip")
+    r = solve(inst, problem, budget, "lazy", solver="scip", settings={"priced_root": False})
     assert r.status is Status.OPTIMAL and r.objective == optimum(inst, problem, budget)
     assert calls["redcost"] > 0
 
