@@ -41,3 +41,34 @@ def write_rows(rows: list[dict], path: Path, quiet: bool = False) -> None:
         w.writerows(rows)
     if not quiet:
         print(f"wrote {path}")
+
+
+def run_cli(argv: list[str]) -> tuple[dict | None, float, float]:
+    """``python -m dcr_opt.cli ARGV`` in a new process: ``(its --json output or None, wall
+    seconds, peak RSS in MB)``, the RSS from ``wait4`` (so the child is reaped here)."""
+    import json
+    import subprocess
+    import time
+
+    t = time.perf_counter()
+    with open(os.devnull, "w") as devnull:
+        proc = subprocess.Popen([sys.executable, "-m", "dcr_opt.cli", *argv],
+                                stdout=subprocess.PIPE, stderr=devnull, text=True)
+        out = proc.stdout.read() if proc.stdout else ""
+        _, _, usage = os.wait4(proc.pid, 0)
+        proc.returncode = 0
+    wall = time.perf_counter() - t
+    try:
+        res = json.loads(out)
+    except json.JSONDecodeError:
+        res = None
+    return res, wall, usage.ru_maxrss / 1024
+
+
+def read_rows(path: Path) -> list[dict]:
+    """The rows of a results CSV written by :func:`write_rows` (none if it is missing), as
+    strings: a resumed benchmark skips the cases they hold."""
+    if not path.exists():
+        return []
+    with open(path, newline="", encoding="utf-8") as fh:
+        return list(csv.DictReader(fh))

@@ -28,14 +28,10 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
-import subprocess
-import sys
-import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from _results import add_data_option, data_dir, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+from _results import add_data_option, data_dir, run_cli, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = data_dir()
@@ -88,24 +84,15 @@ def cases(parts: list[str], limit: float, large_limit: float) -> list[dict]:
 
 
 def run(case: dict, solver: str) -> dict:
-    """One run in a new process; its peak RSS from ``wait4`` (so the child is reaped here,
-    not by Popen)."""
-    cmd = [sys.executable, "-m", "dcr_opt.cli", "solve", *case["args"], "--method", "lazy",
-           "--solver", solver, "--threads", "1", "--time-limit", str(case["limit"]), "--json"]
-    t = time.perf_counter()
-    with open(os.devnull, "w") as devnull:
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=devnull, text=True)
-        out = proc.stdout.read()
-        _, _, usage = os.wait4(proc.pid, 0)
-        proc.returncode = 0
-    wall = time.perf_counter() - t
+    """One run in a new process, with its own peak RSS (:func:`_results.run_cli`)."""
+    res, wall, rss = run_cli([
+        "solve", *case["args"], "--method", "lazy", "--solver", solver, "--threads", "1",
+        "--time-limit", str(case["limit"]), "--json"])
     row = {"part": case["part"], "case": case["case"], "solver": solver,
            "problem": case["problem"], "time_limit": case["limit"], "wall_s": round(wall, 1),
            "known": case["known"], "known_status": case["known_status"],
-           "peak_rss_mb": round(usage.ru_maxrss / 1024, 1)}
-    try:
-        res = json.loads(out)
-    except json.JSONDecodeError:
+           "peak_rss_mb": round(rss, 1)}
+    if res is None:
         row["status"] = "crashed"
         return row
     stats = res.get("stats") or {}

@@ -75,7 +75,9 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
     with the end when they differ) to ``k`` on the support graph gives a minimum cut; if its
     value, recomputed from the exact values, is below ``2 y[k] - eps``, ``S``, the component
     of ``k`` in the support graph on the sink side, is a violated cut. A set found for
-    several stops is returned once (for the first, largest ``y[k]``).
+    several stops is returned once (for the first, largest ``y[k]``), and a stop whose own
+    GSEC a set found this round already violates gets no flow of its own (so a round
+    without a cut has tried every stop).
 
     Notes
     -----
@@ -103,13 +105,20 @@ def gsecs_of(g: SupportGraph, data: FormulationData, y: Mapping[int, float],
     if found:
         return found
     flows = _Flows(g, s, t)
-    sink = np.zeros(len(g.nodes), dtype=bool)
+    n = len(g.nodes)
+    sink = np.zeros(n, dtype=bool)
+    touched = np.zeros(n, dtype=bool)
+    touched[g.a] = touched[g.b] = True
+    yv = np.zeros(n)
+    yv[[g.pos[k] for _, k in ys]] = [yk for yk, _ in ys]
+    covered = np.zeros(n, dtype=bool)  # stops whose GSEC a set found this round violates
+    names = np.asarray(g.nodes)
     seen: set[frozenset[int]] = set()
     for yk, k in ys:
         if len(found) >= max_cuts:
             break
         kp = g.pos[k]
-        if not (np.any(g.a == kp) or np.any(g.b == kp)):
+        if not touched[kp] or covered[kp]:
             continue
         sink[kp] = True
         side = flows.sink_side(sink, 2 * yk - eps)
@@ -117,8 +126,10 @@ def gsecs_of(g: SupportGraph, data: FormulationData, y: Mapping[int, float],
         if side is None:
             continue
         side &= inner & (label == label[kp])  # k's component of the sink side: a sparser row
-        if g.cut_value(side) < 2 * yk - eps:
-            subset = frozenset(g.nodes[i] for i in np.flatnonzero(side))
+        value = g.cut_value(side)
+        if value < 2 * yk - eps:
+            covered |= side & (2 * yv - eps > value)
+            subset = frozenset(names[side].tolist())
             if subset not in seen:
                 seen.add(subset)
                 found.append((subset, k))

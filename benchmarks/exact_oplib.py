@@ -1,0 +1,225 @@
+"""``lazy`` against the classic branch-and-cut on OPLib Gen1-3: time to proof per instance.
+
+Usage::
+
+    python benchmarks/exact_oplib.py [--max-n 400] [--min-n 0] [--gens 1,2,3]
+        [--names rd400,pcb442] [--time-limit 600] [--jobs 2] [--solver scip] [--out DIR]
+
+Every ``gen{1,2,3}/*.oplib`` file of ``../shared/benchmarks/oplib/instances`` (or ``--data``)
+with ``min-n <= n <= max-n`` is solved by ``dcr-opt solve FILE --method lazy --solver S
+--threads 1 --time-limit T --json``, each run in a process of its own (peak RSS from
+``wait4``), ``--jobs`` at a time. ``best_known.csv`` gives each file's best-known value and
+the time of the classic branch-and-cut (Fischetti, Salazar-Gonzalez and Toth 1998, as run
+for the EA4OP paper, 5-hour cap), printed beside ours.
+
+Resumable: rows already in ``DIR/exact_oplib.csv`` for the same file, solver and limit are
+kept and not run again, so a long table is made in chunks (stop it at any time; every
+finished run is written at once). ``DIR/exact_oplib.md`` gets the summary: proved counts,
+the shifted geometric mean (shift 10 s) of the time to proof of both codes (a run without a
+proof counts at the limit; the classic's times are capped at the same limit there), and
+``DIR/exact_oplib_profile.png`` the performance profile.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime as dt
+import json
+import math
+import subprocess
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+from _results import add_data_option, data_dir, read_rows, run_cli, write_rows  # noqa: I001
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = data_dir()
+SHIFT_S = 10.0
+
+
+def dimension(path: Path) -> int:
+    with open(path, encoding="utf-8") as fh:
+        for line in fh:
+            if line.split(":")[0].strip() == "DIMENSION":
+                return int(line.split(":")[1])
+    raise ValueError(f"{path}: no DIMENSION")
+
+
+def best_known() -> dict[str, dict[str, str]]:
+    with open(SHARED / "best_known.csv", encoding="utf-8") as fh:
+        return {r["instance"]: r for r in csv.DictReader(fh)}
+
+
+def cases(gens: list[str], min_n: int, max_n: int, names: set[str]) -> list[dict]:
+    known = best_known()
+    out = []
+    for gen in gens:
+        for path in sorted((SHARED / "oplib" / "instances" / f"gen{gen}").glob("*.oplib")):
+            n = dimension(path)
+            name = path.stem
+            if not (min_n <= n <= max_n) or names and name.split("-")[0] not in names:
+                continue
+            k = known.get(name, {})
+            out.append({"case": name, "path": str(path), "n": n, "gen": int(gen),
+                        "best_known": _num(k.get("best_known")),
+                        "bc_time_s": _num(k.get("bc_time_s")),
+                        "bc_proved": k.get("bc_proved") == "1"})
+    return sorted(out, key=lambda c: (c["n"], c["case"]))
+
+
+def _num(text: str | None) -> float | None:
+    return None if text in (None, "") else float(text)
+
+
+def run(case: dict, solver: str, limit: float) -> dict:
+    res, wall, rss = run_cli(["solve", case["path"], "--method", "lazy", "--solver", solver,
+                              "--threads", "1", "--time-limit", str(limit), "--json"])
+    row = {**{k: case[k] for k in ("case", "n", "gen", "best_known", "bc_time_s",
+                                   "bc_proved")},
+           "solver": solver, "time_limit": limit, "wall_s": round(wall, 1),
+           "peak_rss_mb": round(rss, 1)}
+    if res is None:
+        return {**row, "status": "crashed"}
+    st = res.get("stats") or {}
+    row.update(status=res["status"], objective=res.get("objective"), bound=res.get("bound"),
+               gap=res.get("gap"), runtime_s=res.get("runtime_s"), nodes=st.get("nodes"),
+               root_bound=st.get("root_bound"), priced_root_bound=st.get("priced_root_bound"),
+               priced_root_s=st.get("priced_root_s"), kept_edges=st.get("kept_edges"),
+               usable_edges=st.get("usable_edges"), time_to_best_s=st.get("time_to_best_s"),
+               warm_start_objective=st.get("warm_start_objective"))
+    if case["best_known"] is not None and row["objective"] is not None:
+        row["vs_best_known"] = row["objective"] - case["best_known"]
+        row["bound_below_best_known"] = (row["bound"] is not None
+                                         and row["bound"] < case["best_known"])
+    return row
+
+
+def sgm(times: list[float]) -> float:
+    return math.exp(sum(math.log(t + SHIFT_S) for t in times) / len(times)) - SHIFT_S
+
+
+def ours(r: dict) -> float | None:
+    """Time to proof, or None without one."""
+    return float(r["runtime_s"]) if r.get("status") == "optimal" else None
+
+
+def theirs(r: dict) -> float | None:
+    proved = r.get("bc_proved") in (True, "True")
+    return float(r["bc_time_s"]) if proved and r.get("bc_time_s") not in (None, "") else None
+
+
+def summary(rows: list[dict], limit: float) -> str:
+    lines = ["| n | files | proved | within 180 s | classic proved (5 h) | classic within "
+             "the limit | sgm ours (s) | sgm classic, capped (s) |", "|---|---|---|---|---|"
+             "---|---|---|"]
+    bands = [(0, 152), (153, 299), (300, 400), (401, 10**6)]
+    for lo, hi in [*bands, (0, 10**6)]:
+        rs = [r for r in rows if lo <= int(r["n"]) <= hi]
+        if not rs:
+            continue
+        mine = [ours(r) for r in rs]
+        classic = [theirs(r) for r in rs]
+        cap = [limit if t is None else min(t, limit) for t in classic]
+        label = "all" if (lo, hi) == (0, 10**6) else f"{lo}-{hi}" if hi < 10**6 else f">{lo - 1}"
+        lines.append(
+            f"| {label} | {len(rs)} | {sum(t is not None for t in mine)} | "
+            f"{sum(t is not None and t <= 180 for t in mine)} | "
+            f"{sum(t is not None for t in classic)} | "
+            f"{sum(t is not None and t <= limit for t in classic)} | "
+            f"{sgm([limit if t is None else t for t in mine]):.1f} | {sgm(cap):.1f} |")
+    lines += ["", "| file | n | status | packets | bound | best known | s | nodes | root bound "
+              "| kept / usable edges | peak MB | classic s |", "|---|---|---|---|---|---|---|"
+              "---|---|---|---|---|"]
+    for r in rows:
+        lines.append(
+            f"| {r['case']} | {r['n']} | {r.get('status')} | {r.get('objective')} | "
+            f"{r.get('bound')} | {r.get('best_known')} | {_fmt(r.get('runtime_s'))} | "
+            f"{r.get('nodes')} | {_fmt(r.get('root_bound'))} | {r.get('kept_edges')} / "
+            f"{r.get('usable_edges')} | {r.get('peak_rss_mb')} | "
+            f"{_fmt(r.get('bc_time_s')) if theirs(r) is not None else 'not proved'} |")
+    return "\n".join(lines)
+
+
+def _fmt(v: object) -> str:
+    try:
+        return f"{float(v):.1f}"  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return "-"
+
+
+def profile(rows: list[dict], limit: float, path: Path) -> None:
+    """Performance profile: the share of files each code proves within a factor ``tau``
+    of the faster of the two (Dolan and More 2002)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pairs = [(ours(r), theirs(r)) for r in rows]
+    pairs = [(a if a is None or a <= limit else None, b if b is None or b <= limit else None)
+             for a, b in pairs]
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    taus = [2 ** (k / 8) for k in range(0, 8 * 12 + 1)]
+    for idx, label in ((0, "lazy on scip (this toolkit)"), (1, "classic branch-and-cut")):
+        ratios = []
+        for p in pairs:
+            best = min(t for t in p if t is not None) if any(t is not None for t in p) else None
+            t = p[idx]
+            ratios.append(None if t is None or best is None else
+                          (t + 1e-2) / (best + 1e-2))
+        share = [sum(r is not None and r <= tau for r in ratios) / len(pairs) for tau in taus]
+        ax.step(taus, share, where="post", label=label)
+    ax.set_xscale("log", base=2)
+    ax.set_xlabel("within this factor of the faster code's time")
+    ax.set_ylabel(f"share of the {len(pairs)} files proved")
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    ax.set_title(f"Time to proof, limit {limit:g} s (the classic's times from best_known.csv)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_data_option(ap)
+    ap.add_argument("--gens", default="1,2,3")
+    ap.add_argument("--min-n", type=int, default=0)
+    ap.add_argument("--max-n", type=int, default=400)
+    ap.add_argument("--names", default="", help="comma-separated base names (rd400,...)")
+    ap.add_argument("--time-limit", type=float, default=600.0)
+    ap.add_argument("--solver", default="scip")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "exact_oplib")
+    args = ap.parse_args(argv)
+    names = set(filter(None, args.names.split(",")))
+    todo = cases(args.gens.split(","), args.min_n, args.max_n, names)
+    csv_path = args.out / "exact_oplib.csv"
+    rows = read_rows(csv_path)
+    done = {(r["case"], r["solver"], float(r["time_limit"])) for r in rows}
+    todo = [c for c in todo if (c["case"], args.solver, args.time_limit) not in done]
+    print(f"{len(todo)} to run, {len(rows)} in {csv_path} already", flush=True)
+    with ThreadPoolExecutor(args.jobs) as pool:
+        for row in pool.map(lambda c: run(c, args.solver, args.time_limit), todo):
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+            write_rows(rows, csv_path, quiet=True)
+    rows = [r for r in rows if r["solver"] == args.solver
+            and float(r["time_limit"]) == args.time_limit]
+    rows.sort(key=lambda r: (int(r["n"]), r["case"]))
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+                            capture_output=True, text=True).stdout.strip()
+    head = (f"# exact_oplib.py --gens {args.gens} --min-n {args.min_n} --max-n {args.max_n}"
+            f"{f' --names {args.names}' if names else ''} --time-limit {args.time_limit:g} "
+            f"--solver {args.solver} --jobs {args.jobs}\n\nCode at `{commit}`, "
+            f"{dt.date.today().isoformat()}; one thread a run, {args.jobs} runs at a time.\n\n")
+    (args.out / "exact_oplib.md").write_text(head + summary(rows, args.time_limit) + "\n",
+                                             encoding="utf-8")
+    profile(rows, args.time_limit, args.out / "exact_oplib_profile.png")
+    print(summary(rows, args.time_limit))
+
+
+if __name__ == "__main__":
+    main()
