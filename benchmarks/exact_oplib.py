@@ -4,6 +4,7 @@ Usage::
 
     python benchmarks/exact_oplib.py [--max-n 400] [--min-n 0] [--gens 1,2,3]
         [--names rd400,pcb442] [--time-limit 600] [--jobs 2] [--solver scip] [--out DIR]
+    python benchmarks/exact_oplib.py --csp [--time-limit 600] [--jobs 2] [--out DIR]
 
 Every ``gen{1,2,3}/*.oplib`` file of ``../shared/benchmarks/oplib/instances`` (or ``--data``)
 with ``min-n <= n <= max-n`` is solved by ``dcr-opt solve FILE --method lazy --solver S
@@ -11,6 +12,13 @@ with ``min-n <= n <= max-n`` is solved by ``dcr-opt solve FILE --method lazy --s
 ``wait4``), ``--jobs`` at a time. ``best_known.csv`` gives each file's best-known value and
 the time of the classic branch-and-cut (Fischetti, Salazar-Gonzalez and Toth 1998, as run
 for the EA4OP paper, 5-hour cap), printed beside ours.
+
+``--csp`` (the ``csp-scale`` part) solves BC-CSP instead on 12 Gen2 files with 100-400
+nodes (:data:`CSP_FILES`), each rebuilt from the file alone: the budget is a quarter of the
+file's TSP tour (half its ``COST_LIMIT``, which OPLib sets to half the optimal tour), and
+``Tr`` is the distance between two of its nodes at which a node has the number of other
+nodes within ``Tr`` nearest 4 on average (TSPLIB distances, the ones coverage uses).
+Its rows go to ``exact_oplib_csp.csv`` and ``.md``.
 
 Resumable: rows already in ``DIR/exact_oplib.csv`` for the same file, solver and limit are
 kept and not run again, so a long table is made in chunks (stop it at any time; every
@@ -36,6 +44,8 @@ from _results import add_data_option, data_dir, read_rows, run_cli, write_rows  
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = data_dir()
 SHIFT_S = 10.0
+CSP_FILES = ("kroA100", "eil101", "pr124", "kroA150", "u159", "rat195", "kroA200", "ts225",
+             "gil262", "a280", "lin318", "rd400")
 
 
 def dimension(path: Path) -> int:
@@ -68,15 +78,40 @@ def cases(gens: list[str], min_n: int, max_n: int, names: set[str]) -> list[dict
     return sorted(out, key=lambda c: (c["n"], c["case"]))
 
 
+def csp_cases() -> list[dict]:
+    """The ``csp-scale`` part: :data:`CSP_FILES` in Gen2, Tr and budget from each file."""
+    import numpy as np
+
+    from dcr_opt.sources import load_instance
+
+    out = []
+    for base in CSP_FILES:
+        path = SHARED / "oplib" / "instances" / "gen2" / f"{base}-gen2-50.oplib"
+        inst = load_instance(str(path))
+        n = inst.size
+        pairs = np.sort(inst.dist[np.triu_indices(n, 1)])
+        values = np.unique(pairs[: 4 * n])
+        mean = 2 * np.searchsorted(pairs, values, side="right") / n  # others within Tr
+        tr = float(values[np.argmin(np.abs(mean - 4))])
+        budget = float(inst.budget) / 2
+        out.append({"case": path.stem, "path": str(path), "n": n, "gen": 2,
+                    "best_known": None, "bc_time_s": None, "bc_proved": False,
+                    "problem": "csp", "tr": tr, "budget": budget,
+                    "extra": ["--problem", "csp", "--tr", f"{tr:g}", "--budget", f"{budget:g}"]})
+    return out
+
+
 def _num(text: str | None) -> float | None:
     return None if text in (None, "") else float(text)
 
 
 def run(case: dict, solver: str, limit: float) -> dict:
-    res, wall, rss = run_cli(["solve", case["path"], "--method", "lazy", "--solver", solver,
-                              "--threads", "1", "--time-limit", str(limit), "--json"])
+    res, wall, rss = run_cli(["solve", case["path"], *case.get("extra", ()), "--method",
+                              "lazy", "--solver", solver, "--threads", "1", "--time-limit",
+                              str(limit), "--json"])
     row = {**{k: case[k] for k in ("case", "n", "gen", "best_known", "bc_time_s",
                                    "bc_proved")},
+           **{k: case[k] for k in ("problem", "tr", "budget") if k in case},
            "solver": solver, "time_limit": limit, "wall_s": round(wall, 1),
            "peak_rss_mb": round(rss, 1)}
     if res is None:
@@ -192,11 +227,15 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--time-limit", type=float, default=600.0)
     ap.add_argument("--solver", default="scip")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--csp", action="store_true",
+                    help="the csp-scale part: BC-CSP on 12 Gen2 files (see above)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "exact_oplib")
     args = ap.parse_args(argv)
     names = set(filter(None, args.names.split(",")))
-    todo = cases(args.gens.split(","), args.min_n, args.max_n, names)
-    csv_path = args.out / "exact_oplib.csv"
+    todo = csp_cases() if args.csp else cases(args.gens.split(","), args.min_n, args.max_n,
+                                             names)
+    stem = "exact_oplib_csp" if args.csp else "exact_oplib"
+    csv_path = args.out / f"{stem}.csv"
     rows = read_rows(csv_path)
     done = {(r["case"], r["solver"], float(r["time_limit"])) for r in rows}
     todo = [c for c in todo if (c["case"], args.solver, args.time_limit) not in done]
@@ -211,13 +250,15 @@ def main(argv: list[str] | None = None) -> None:
     rows.sort(key=lambda r: (int(r["n"]), r["case"]))
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip()
-    head = (f"# exact_oplib.py --gens {args.gens} --min-n {args.min_n} --max-n {args.max_n}"
-            f"{f' --names {args.names}' if names else ''} --time-limit {args.time_limit:g} "
+    what = ("--csp" if args.csp else f"--gens {args.gens} --min-n {args.min_n} --max-n "
+            f"{args.max_n}{f' --names {args.names}' if names else ''}")
+    head = (f"# exact_oplib.py {what} --time-limit {args.time_limit:g} "
             f"--solver {args.solver} --jobs {args.jobs}\n\nCode at `{commit}`, "
             f"{dt.date.today().isoformat()}; one thread a run, {args.jobs} runs at a time.\n\n")
-    (args.out / "exact_oplib.md").write_text(head + summary(rows, args.time_limit) + "\n",
-                                             encoding="utf-8")
-    profile(rows, args.time_limit, args.out / "exact_oplib_profile.png")
+    (args.out / f"{stem}.md").write_text(head + summary(rows, args.time_limit) + "\n",
+                                         encoding="utf-8")
+    if not args.csp:
+        profile(rows, args.time_limit, args.out / "exact_oplib_profile.png")
     print(summary(rows, args.time_limit))
 
 

@@ -35,7 +35,7 @@ from scipy.sparse.csgraph import minimum_spanning_tree
 
 from .backend import Condition, ValueOf
 from .data import FormulationData
-from .lazy import _edge_ends, edge_masks, edge_values, unfixed
+from .lazy import edge_masks, edge_values, unfixed
 from .settings import DEFAULT
 
 #: A crossing within this distance of 0 or 2 counts as settled.
@@ -48,7 +48,7 @@ class CutsetCandidates:
     def __init__(self, m: pyo.ConcreteModel) -> None:
         data: FormulationData = m.dcr
         self.sets = candidate_sets(data)
-        size = int(_edge_ends(m).max(initial=0)) + 1
+        size = max(data.nodes) + 1  # a stop may have no edge left (the priced root)
         self.member = np.zeros((len(self.sets), size), dtype=bool)
         for r, subset in enumerate(self.sets):
             self.member[r, sorted(subset)] = True

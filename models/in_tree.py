@@ -39,7 +39,12 @@ def separation(run: RunState) -> Separation:
         route = run.repair(run.instance, run.problem, run.budget, start)
         if not run.best.offer(route, "LP rounding, repaired"):
             return False
-        form.set_start(m, route)
+        try:
+            form.set_start(m, route)
+        except KeyError as exc:  # a better route is in the model (priced root), or a bug
+            run.best.conflict(f"the repaired LP rounding beats the incumbent but uses an "
+                              f"edge the model does not hold ({exc})")
+            return False
         return True
 
     def branch(val: ValueOf) -> Any:

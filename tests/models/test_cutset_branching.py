@@ -132,3 +132,22 @@ def test_bc_csp_and_the_switch_leave_the_branching_to_scip(monkeypatch):
     csp = lazy.build_model(inst.with_transmission_range(50.0), "csp", 3000.0)
     lazy.set_start(csp, [inst.start, *(inst.index_of[i] for i in (5, 8)), inst.end])
     assert cutset_branching.branch(csp, half) is None
+
+
+def test_candidates_on_a_model_whose_last_stop_has_no_edge(grid_cases):
+    """The priced root may leave a stop without edges; the membership matrix was sized by
+    the largest edge end, and a candidate holding a larger stop raised IndexError (in
+    SCIP's branching callback, which ended d198-gen2's solve at the root)."""
+    from dcr_opt.models import lazy
+    from dcr_opt.models.cutset_branching import CutsetCandidates, choose_cutset
+    from dcr_opt.models.data import FormulationData
+    from dcr_opt.solution import Problem
+
+    inst, budget = grid_cases["n12-s0"]
+    data = FormulationData(inst, Problem.TSP, budget)
+    last = max(data.stops)
+    edges = [e for e in lazy._edges(data) if last not in e]
+    m = lazy.build_model(inst, "tsp", budget, edges=edges)
+    cands = CutsetCandidates(m)
+    assert any(last in s for s in cands.sets)
+    choose_cutset(m, lambda v: 0.5)  # every crossing open: the whole matrix is read
