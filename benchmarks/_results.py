@@ -50,18 +50,23 @@ def run_cli(argv: list[str]) -> tuple[dict | None, float, float]:
     import subprocess
     import time
 
+    import tempfile
+
     t = time.perf_counter()
-    with open(os.devnull, "w") as devnull:
+    with tempfile.TemporaryFile("w+") as err:
         proc = subprocess.Popen([sys.executable, "-m", "dcr_opt.cli", *argv],
-                                stdout=subprocess.PIPE, stderr=devnull, text=True)
+                                stdout=subprocess.PIPE, stderr=err, text=True)
         out = proc.stdout.read() if proc.stdout else ""
-        _, _, usage = os.wait4(proc.pid, 0)
+        _, status, usage = os.wait4(proc.pid, 0)
         proc.returncode = 0
+        try:
+            res = json.loads(out)
+        except json.JSONDecodeError:  # what went wrong, in the row: the end of its stderr
+            err.seek(0)
+            tail = err.read()[-400:].strip().replace("\n", " | ")
+            res = None
+            print(f"run failed (wait status {status}): {tail}", file=sys.stderr, flush=True)
     wall = time.perf_counter() - t
-    try:
-        res = json.loads(out)
-    except json.JSONDecodeError:
-        res = None
     return res, wall, usage.ru_maxrss / 1024
 
 

@@ -68,6 +68,12 @@ def configure_numba() -> str:
     return _configured
 
 
+#: numba's options for every kernel: cached, and releasing the GIL, so that ``ils
+#: --threads 2`` runs two searches on two cores from Python threads (a kernel touches only
+#: its arguments; numba's generator is per thread). Part of :func:`kernels_digest`.
+JIT_OPTIONS = {"cache": True, "nogil": True}
+
+
 class LazyKernel:
     """A kernel that imports numba and becomes a ``numba.njit(cache=True)`` dispatcher on its
     first call, so that importing a heuristic costs nothing until one runs.
@@ -103,7 +109,7 @@ def _materialize_locked() -> None:
     import numba
 
     for k in _PENDING:
-        k.dispatcher = numba.njit(cache=True)(k.py_func)
+        k.dispatcher = numba.njit(**JIT_OPTIONS)(k.py_func)
     _PENDING.clear()
     for name, module in list(sys.modules.items()):
         if not name.startswith("dcr_opt") or module is None:
@@ -129,6 +135,7 @@ def kernels_digest() -> str:
     from importlib import metadata
 
     h = hashlib.sha256(sys.version.encode())
+    h.update(repr(sorted(JIT_OPTIONS.items())).encode())
     with contextlib.suppress(metadata.PackageNotFoundError):
         h.update(metadata.version("numba").encode())
     base = Path(__file__).resolve().parent
@@ -162,7 +169,7 @@ def compile_notice(what: str) -> Iterator[None]:
 
 
 def jit(func: Callable[..., Any]) -> Any:
-    """``numba.njit(cache=True)`` with the cache in :func:`cache_dir`, compiled on first use
+    """``numba.njit(**JIT_OPTIONS)`` with the cache in :func:`cache_dir`, compiled on first use
     (:class:`LazyKernel`); once numba is loaded, a new kernel is a dispatcher at once.
 
     No kernel asks numba to inline (``inline="always"``) or takes a slice assignment: both
@@ -172,7 +179,7 @@ def jit(func: Callable[..., Any]) -> Any:
     if "numba" in sys.modules and _configured is not None and not _PENDING:
         import numba
 
-        return numba.njit(cache=True)(func)
+        return numba.njit(**JIT_OPTIONS)(func)
     kernel = LazyKernel(func)
     _PENDING.append(kernel)
     return kernel

@@ -11,7 +11,7 @@ import numpy as np
 
 from dcr_opt.compiled import compile_notice
 from dcr_opt.instance import Instance
-from dcr_opt.options import check_int, check_seed, check_time_limit
+from dcr_opt.options import check_int, check_seed, check_threads, check_time_limit
 from dcr_opt.registry import MethodKind, register_method, register_route_repair
 from dcr_opt.solution import (
     Problem,
@@ -194,6 +194,37 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
     return [int(v) for v in best[:best_k]], done
 
 
+def _search_threads(instance: Instance, problem: Problem, budget: float, seed: int,
+                    iterations: int | None, time_limit: float | None, threads: int
+                    ) -> tuple[list[int], int]:
+    """``threads`` independent searches, thread ``k`` seeded ``seed + k``, from one Greedy 2
+    start; the best route (ties to the lowest ``k``) and the iterations of all.
+
+    Thread 0 is the one-thread search of ``seed``, so with an iteration count (no limit)
+    the result is never worse than ``threads=1`` and the seed decides it. The kernels
+    release the GIL (:data:`dcr_opt.compiled.JIT_OPTIONS`), so the threads share the
+    cores; each has its own route state and numba's per-thread generator.
+    """
+    if threads == 1:
+        return _search(instance, problem, budget, seed, iterations, time_limit, None, None,
+                       0.05, 1.5, 0.5)
+    from concurrent.futures import ThreadPoolExecutor
+
+    time_limit = check_time_limit(time_limit)
+    t0 = time.perf_counter()
+    t_end = None if time_limit is None else t0 + time_limit
+    start = greedy2_route(instance, problem, budget, deadline=t_end) + [instance.end]
+    left = None if t_end is None else max(t_end - time.perf_counter(), 0.0)
+    with ThreadPoolExecutor(threads) as pool:
+        runs = list(pool.map(lambda k: _search(
+            instance, problem, budget, seed + k, iterations, left, start, None, 0.05, 1.5,
+            0.5), range(threads)))
+    scored = [(route_value(instance, problem, r), -route_length(instance, r), -k)
+              for k, (r, _) in enumerate(runs)]
+    best = max(range(threads), key=lambda k: scored[k])
+    return runs[best][0], sum(done for _, done in runs)
+
+
 def warm_up_instance() -> Instance:
     """Three sensors, range 1: the smallest case on which every kernel runs."""
     return Instance.from_points("warm-up", (0, 0), [(1, 1, 0, 3), (2, 0, 1, 4), (3, 1, 1, 2)],
@@ -219,11 +250,13 @@ def warm_up(options: dict | None = None) -> None:
 
 
 @register_method("ils", kind=MethodKind.HEURISTIC, randomized=True, prepare=warm_up,
-                 options=("seed", "iterations", "time_limit"), until_limit="iterations",
+                 options=("seed", "iterations", "time_limit", "threads"),
+                 until_limit="iterations",
                  default_count=DEFAULT_ITERATIONS,
                  summary="Iterated local search: ruin & recreate, 2-opt, Or-opt, insertion")
 def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
-        iterations: int | None = None, time_limit: float | None = None) -> Result:
+        iterations: int | None = None, time_limit: float | None = None,
+        threads: int = 1) -> Result:
     """Iterated local search for the orienteering problem and its covering variant.
 
     Parameters
@@ -240,6 +273,10 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
         checked between chunks of iterations sized to about 0.05 s; with it the result
         can depend on the machine's speed (give both for a run that the seed alone decides
         whenever the iterations fit in the limit).
+    threads
+        Independent searches run side by side, thread ``k`` seeded ``seed + k`` (each
+        runs ``iterations``, or until the limit), and the best route is returned; thread 0
+        is the one-thread run of ``seed``.
 
     Returns
     -------
@@ -276,9 +313,11 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     >>> r.objective >= 0 and r.length <= 2500.0
     True
     """
-    route, done = _search(instance, problem, budget, seed, iterations, time_limit, None, None,
-                          0.05, 1.5, 0.5)
-    params = (("iterations", done), ("time_limit", time_limit))
+    threads = check_threads(threads)
+    route, done = _search_threads(instance, problem, budget, seed, iterations, time_limit,
+                                  threads)
+    params = (("iterations", done), ("time_limit", time_limit),
+              *((("threads", threads),) if threads > 1 else ()))
     notes = () if iterations is not None or time_limit is None else (
         f"no iteration count: ran {done} iterations until the time limit",)
     return Result.from_route(instance, problem, budget, instance.to_ids(route), method="ils",
