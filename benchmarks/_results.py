@@ -48,9 +48,8 @@ def run_cli(argv: list[str]) -> tuple[dict | None, float, float]:
     seconds, peak RSS in MB)``, the RSS from ``wait4`` (so the child is reaped here)."""
     import json
     import subprocess
-    import time
-
     import tempfile
+    import time
 
     t = time.perf_counter()
     with tempfile.TemporaryFile("w+") as err:

@@ -13,6 +13,7 @@ from . import __version__
 from .errors import DcrError
 from .formats import FORMATS
 from .generator import PRESETS
+from .registry import DEFAULT_SOLVER
 from .sources import INSTANCE_HELP
 
 
@@ -89,8 +90,8 @@ def _add_solve(sub: Any) -> None:
     p = sub.add_parser("solve", help="solve one instance with one method", parents=case)
     p.add_argument("--method", default="greedy2", help="registered method (see `dcr-opt "
                    "methods`); default greedy2")
-    p.add_argument("--solver", help="MIP solver of exact methods (default highs; `dcr-opt "
-                   "methods` lists the solvers)")
+    p.add_argument("--solver", help=f"MIP solver of exact methods (default {DEFAULT_SOLVER}; "
+                   "`dcr-opt methods` lists the solvers)")
     p.add_argument("--time-limit", type=float, metavar="S",
                    help="wall-clock limit in seconds from the solve's start, distance matrix "
                    "included (methods that take one; default: none); ils and marl without "
@@ -199,7 +200,7 @@ def _add_gap_report(sub: Any) -> None:
     p.add_argument("--problems", metavar="tsp,csp", help="problems (default tsp)")
     p.add_argument("--methods", metavar="M,M", help="methods (default greedy2,lazy)")
     p.add_argument("--solvers", metavar="highs,cbc",
-                   help="solvers of exact methods (default highs)")
+                   help=f"solvers of exact methods (default {DEFAULT_SOLVER})")
     p.add_argument("--warm-starts", metavar="none,ils,default",
                    help="warm starts of exact methods: none, a heuristic, or default (the "
                    "exact methods' own ils start); default none: formulations unaided")

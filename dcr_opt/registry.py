@@ -198,6 +198,12 @@ def _load_builtins() -> None:
             _loaded = True
 
 
+#: The solver of exact methods when none is named: SCIP separates GSECs in its own tree
+#: (the only in-tree branch-and-cut here without a licence) and proves the most at scale;
+#: ``highs``' re-solve loop is often as fast on 100-sensor fields (docs/models.md).
+DEFAULT_SOLVER = "scip"
+
+
 def methods() -> dict[str, MethodSpec]:
     _load_builtins()
     return dict(sorted(_METHODS.items()))

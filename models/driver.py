@@ -45,7 +45,7 @@ from typing import Any
 from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
 from dcr_opt.options import check_int, check_seed, check_time_limit
-from dcr_opt.registry import get_solver, route_repair
+from dcr_opt.registry import DEFAULT_SOLVER, get_solver, route_repair
 from dcr_opt.solution import Problem, Result, Status
 from dcr_opt.stats import ExactStats
 
@@ -113,7 +113,7 @@ def check_exact_options(time_limit: Any, mip_gap: Any, threads: Any, seed: Any,
 
 
 def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget: float, *,
-                solver: str = "highs", time_limit: float | None = None, mip_gap: float = 0.0,
+                solver: str = DEFAULT_SOLVER, time_limit: float | None = None, mip_gap: float = 0.0,
                 threads: int = 1, seed: int = 0, verbose: bool = False,
                 warm_start: Any = DEFAULT_WARM_START, root_rounds: int = 1000,
                 settings: Any = None, repair: Repair | None = None) -> Result:

@@ -20,7 +20,7 @@ from .. import __version__
 from ..energy import budget_distance
 from ..errors import DcrError
 from ..options import check_seed, check_time_limit
-from ..registry import MethodKind, get_method
+from ..registry import DEFAULT_SOLVER, MethodKind, get_method
 
 try:  # Python >= 3.11
     import tomllib
@@ -78,7 +78,7 @@ class Experiment:
     budgets: list[str] = field(default_factory=list)
     problems: list[str] = field(default_factory=lambda: ["tsp"])
     methods: list[str] = field(default_factory=lambda: ["greedy2", "lazy"])
-    solvers: list[str] = field(default_factory=lambda: ["highs"])
+    solvers: list[str] = field(default_factory=lambda: [DEFAULT_SOLVER])
     warm_starts: list[str] = field(default_factory=lambda: ["none"])
     method_seeds: list[int] = field(default_factory=lambda: [0])
     time_limit: float | None = 60.0

@@ -152,7 +152,7 @@ def test_seed_nodes_and_defaults_for_scripting_users(tmp_path):
     assert code == 0 and len(json.loads(out)["nodes"]) == 7
     helps = {name: " ".join(sub.format_help().split()) for name, sub in
              build_parser()._subparsers._group_actions[0].choices.items()}
-    assert "default highs" in helps["solve"] and "default: ils with its defaults" in helps["solve"]
+    assert "default scip" in helps["solve"] and "default: ils with its defaults" in helps["solve"]
     assert "default: none" in helps["solve"] and "default 0" in helps["solve"]
     assert "default 60; the built-in example 10" in helps["gap-report"]
     assert "default: each instance's own budget" in helps["gap-report"]

@@ -133,7 +133,8 @@ def test_cli_csp_lazy_json(capsys):
 def test_reduced_cost_fixing_keeps_the_optimum(grid_cases, optimum, problem):
     fixed = 0
     for inst, budget in grid_cases.values():
-        r = solve(inst, problem, budget, "lazy", time_limit=120, warm_start="ils")
+        r = solve(inst, problem, budget, "lazy", solver="highs", time_limit=120,
+                  warm_start="ils")  # the re-solve loop's fixing
         assert r.status is Status.OPTIMAL and r.objective == optimum(inst, problem, budget)
         fixed += r.stats.fixed_by_reduced_cost
     assert fixed > 0  # the fixing ran, and the optimum survived it

@@ -267,7 +267,8 @@ def test_no_warm_start_is_still_available():
     r = solve(inst, "tsp", 1800.0, "lazy", warm_start="none")
     assert r.stats.warm_start is None and r.status is Status.OPTIMAL
     assert r.stats.route_source in ("solver solution", "solver incumbent",
-                                       "repaired solver incumbent", "repaired solver solution")
+                                       "repaired solver incumbent", "repaired solver solution",
+                                       "LP rounding, repaired")
 
 
 def test_cli_never_reports_optimal_below_another_methods_route(tmp_path, capsys):

@@ -29,8 +29,9 @@ def _case(seed: int, open_path: bool) -> tuple[Instance, float]:
 
 
 def _gsec(inst: Instance, problem: str, budget: float, **settings) -> float:
-    """``lazy``'s LP with every violated GSEC added (no incumbent: no fixing)."""
-    return solve(inst, problem, budget, "lazy", warm_start="none",
+    """``lazy``'s LP with every violated GSEC added (no incumbent: no fixing), the root
+    cutting planes of the re-solve loop (``highs``)."""
+    return solve(inst, problem, budget, "lazy", solver="highs", warm_start="none",
                  settings=settings or None).stats.root_bound
 
 
