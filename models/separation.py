@@ -75,9 +75,10 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
     with the end when they differ) to ``k`` on the support graph gives a minimum cut; if its
     value, recomputed from the exact values, is below ``2 y[k] - eps``, ``S``, the component
     of ``k`` in the support graph on the sink side, is a violated cut. A set found for
-    several stops is returned once (for the first, largest ``y[k]``), and a stop whose own
-    GSEC a set found this round already violates gets no flow of its own (so a round
-    without a cut has tried every stop).
+    several stops is returned once (for the first, largest ``y[k]``). Every stop gets its
+    own flow even when a set found earlier in the round already violates its GSEC: the
+    other sets it finds make fewer, cheaper rounds (skipping such stops tripled the LP
+    solves of the priced root on u159-gen1, 426 against 120).
 
     Notes
     -----
@@ -109,16 +110,13 @@ def gsecs_of(g: SupportGraph, data: FormulationData, y: Mapping[int, float],
     sink = np.zeros(n, dtype=bool)
     touched = np.zeros(n, dtype=bool)
     touched[g.a] = touched[g.b] = True
-    yv = np.zeros(n)
-    yv[[g.pos[k] for _, k in ys]] = [yk for yk, _ in ys]
-    covered = np.zeros(n, dtype=bool)  # stops whose GSEC a set found this round violates
     names = np.asarray(g.nodes)
     seen: set[frozenset[int]] = set()
     for yk, k in ys:
         if len(found) >= max_cuts:
             break
         kp = g.pos[k]
-        if not touched[kp] or covered[kp]:
+        if not touched[kp]:
             continue
         sink[kp] = True
         side = flows.sink_side(sink, 2 * yk - eps)
@@ -126,9 +124,7 @@ def gsecs_of(g: SupportGraph, data: FormulationData, y: Mapping[int, float],
         if side is None:
             continue
         side &= inner & (label == label[kp])  # k's component of the sink side: a sparser row
-        value = g.cut_value(side)
-        if value < 2 * yk - eps:
-            covered |= side & (2 * yv - eps > value)
+        if g.cut_value(side) < 2 * yk - eps:
             subset = frozenset(names[side].tolist())
             if subset not in seen:
                 seen.add(subset)
