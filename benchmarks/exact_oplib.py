@@ -122,6 +122,7 @@ def run(case: dict, solver: str, limit: float) -> dict:
                root_bound=st.get("root_bound"), priced_root_bound=st.get("priced_root_bound"),
                priced_root_s=st.get("priced_root_s"), kept_edges=st.get("kept_edges"),
                usable_edges=st.get("usable_edges"), time_to_best_s=st.get("time_to_best_s"),
+               time_to_first_s=st.get("time_to_first_s"),
                warm_start_objective=st.get("warm_start_objective"))
     if case["best_known"] is not None and row["objective"] is not None:
         row["vs_best_known"] = row["objective"] - case["best_known"]
