@@ -47,6 +47,8 @@ INF = highspy.kHighsInf
 PRICE_TOL = 1e-9
 #: Violation above which a logical row ``x_e <= y_v`` joins the LP.
 LOGICAL_TOL = 1e-6
+#: Every this many LP solves, the slack cuts with zero duals leave the LP (:meth:`purge`).
+PURGE_EVERY = 5
 
 
 @dataclass(frozen=True)
@@ -327,6 +329,27 @@ class _CoreLP:
         out = self.column < 0  # edges never added: l = 0, u = ub
         return float(rows.sum() + cols.sum() + (np.minimum(d_edges[out], 0) * self.ub[out]).sum())
 
+    def purge(self) -> int:
+        """Delete the cut rows the last LP left slack with a zero dual (a cut that is
+        violated again is separated again): dense BC-CSP covering cuts otherwise grow the
+        LP round after round. Returns the rows deleted."""
+        sol = self.h.getSolution()
+        act, dual = np.asarray(sol.row_value), np.asarray(sol.row_dual)
+        lp = self.h.getLp()
+        lo, hi = np.asarray(lp.row_lower_), np.asarray(lp.row_upper_)
+        gone = [i for i, (row, _, _) in enumerate(self.secs)
+                if abs(dual[row]) < 1e-12 and min(act[row] - lo[row], hi[row] - act[row]) > 1e-6]
+        if not gone:
+            return 0
+        rows = np.array(sorted(self.secs[i][0] for i in gone), dtype=np.int32)
+        self.h.deleteRows(rows.size, rows)
+        drop = set(gone)
+        shift = lambda r: r - int(np.searchsorted(rows, r))  # noqa: E731 - rows after it
+        self.secs = [(shift(row), m, inner) for i, (row, m, inner) in enumerate(self.secs)
+                     if i not in drop]
+        self.keys = [k for i, k in enumerate(self.keys) if i not in drop]
+        return int(rows.size)
+
     def price(self, d_edges: np.ndarray, most: int) -> int:
         cand = np.flatnonzero((self.column < 0) & (d_edges < -PRICE_TOL))
         if cand.size > most:
@@ -380,6 +403,8 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
         rounds += 1
         if not lp.solve(left):
             break
+        if rounds % PURGE_EVERY == 0 and lp.purge() and not lp.solve(left):
+            break  # the same point: the rows deleted were slack, with zero duals
         solved = lp.duals()
         if lp.separate(cuts=lp_bound is not None):
             cut_rounds += lp_bound is not None
