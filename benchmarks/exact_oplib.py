@@ -105,14 +105,15 @@ def _num(text: str | None) -> float | None:
     return None if text in (None, "") else float(text)
 
 
-def run(case: dict, solver: str, limit: float) -> dict:
+def run(case: dict, solver: str, limit: float, warm_start: str) -> dict:
     res, wall, rss = run_cli(["solve", case["path"], *case.get("extra", ()), "--method",
                               "lazy", "--solver", solver, "--threads", "1", "--time-limit",
-                              str(limit), "--json"])
+                              str(limit), "--warm-start", warm_start, "--json"])
     row = {**{k: case[k] for k in ("case", "n", "gen", "best_known", "bc_time_s",
                                    "bc_proved")},
            **{k: case[k] for k in ("problem", "tr", "budget") if k in case},
-           "solver": solver, "time_limit": limit, "wall_s": round(wall, 1),
+           "solver": solver, "time_limit": limit, "warm_start": warm_start,
+           "wall_s": round(wall, 1),
            "peak_rss_mb": round(rss, 1)}
     if res is None:
         return {**row, "status": "crashed"}
@@ -228,6 +229,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--time-limit", type=float, default=600.0)
     ap.add_argument("--solver", default="scip")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--warm-start", default="default",
+                    help="the runs' --warm-start (default: the exact methods' own)")
     ap.add_argument("--csp", action="store_true",
                     help="the csp-scale part: BC-CSP on 12 Gen2 files (see above)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "exact_oplib")
@@ -238,23 +241,27 @@ def main(argv: list[str] | None = None) -> None:
     stem = "exact_oplib_csp" if args.csp else "exact_oplib"
     csv_path = args.out / f"{stem}.csv"
     rows = read_rows(csv_path)
-    done = {(r["case"], r["solver"], float(r["time_limit"])) for r in rows}
-    todo = [c for c in todo if (c["case"], args.solver, args.time_limit) not in done]
+    key = (args.solver, args.time_limit, args.warm_start)
+    done = {(r["case"], r["solver"], float(r["time_limit"]), r.get("warm_start") or "default")
+            for r in rows}
+    todo = [c for c in todo if (c["case"], *key) not in done]
     print(f"{len(todo)} to run, {len(rows)} in {csv_path} already", flush=True)
     with ThreadPoolExecutor(args.jobs) as pool:
-        for row in pool.map(lambda c: run(c, args.solver, args.time_limit), todo):
+        for row in pool.map(lambda c: run(c, args.solver, args.time_limit, args.warm_start),
+                            todo):
             rows.append(row)
             print(json.dumps(row), flush=True)
             write_rows(rows, csv_path, quiet=True)
-    rows = [r for r in rows if r["solver"] == args.solver
-            and float(r["time_limit"]) == args.time_limit]
+    rows = [r for r in rows if (r["solver"], float(r["time_limit"]),
+                                r.get("warm_start") or "default") == key]
     rows.sort(key=lambda r: (int(r["n"]), r["case"]))
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip()
     what = ("--csp" if args.csp else f"--gens {args.gens} --min-n {args.min_n} --max-n "
             f"{args.max_n}{f' --names {args.names}' if names else ''}")
     head = (f"# exact_oplib.py {what} --time-limit {args.time_limit:g} "
-            f"--solver {args.solver} --jobs {args.jobs}\n\nCode at `{commit}`, "
+            f"--solver {args.solver} --warm-start {args.warm_start} --jobs {args.jobs}\n\n"
+            f"Code at `{commit}`, "
             f"{dt.date.today().isoformat()}; one thread a run, {args.jobs} runs at a time.\n\n")
     (args.out / f"{stem}.md").write_text(head + summary(rows, args.time_limit) + "\n",
                                          encoding="utf-8")
