@@ -192,7 +192,8 @@ def _priced_root(form: Formulation, instance: Instance, problem: Problem, budget
     deadline = (None if time_limit is None
                 else best.t0 + time_limit * PRICED_ROOT_SHARE)
     priced = priced_root(data, best.objective, best.route, neighbours=settings.core_neighbours,
-                         deadline=deadline, conflict_rows=settings.conflict_rows)
+                         deadline=deadline, conflict_rows=settings.conflict_rows,
+                         path_cuts=settings.path_cuts)
     if priced is None:
         return None
     stats.priced_root_s, stats.priced_root_bound = priced.seconds, priced.bound

@@ -40,7 +40,8 @@ import numpy as np
 from scipy.sparse import csc_matrix
 
 from .data import FormulationData
-from .separation import SupportGraph, cover_cuts_of, gsecs_of
+from .lazy import InfeasiblePath
+from .separation import SupportGraph, cover_cuts_of, gsecs_of, path_cuts_of
 
 INF = highspy.kHighsInf
 #: A reduced cost below ``-PRICE_TOL`` prices an edge into the LP.
@@ -95,8 +96,8 @@ class _CoreLP:
     kept so that any edge's column, in the LP or not, can be priced."""
 
     def __init__(self, data: FormulationData, k: int, route: Sequence[int] | None,
-                 conflict_rows: bool) -> None:
-        self.data, self.conflict_rows = data, conflict_rows
+                 conflict_rows: bool, path_cuts: bool = False) -> None:
+        self.data, self.conflict_rows, self.path_cuts = data, conflict_rows, path_cuts
         self.nodes = np.array(data.nodes, dtype=np.int64)
         self.n = len(self.nodes)
         self.pos = {int(v): i for i, v in enumerate(self.nodes)}
@@ -211,7 +212,7 @@ class _CoreLP:
             rows = [int(self.deg[a]), int(self.deg[b]), self.budget]
             vals = [1.0, 1.0, float(self.cost[t])]
             for row, m, inner in self.secs:
-                if (m[a] and m[b]) if inner else (m[a] != m[b]):
+                if m is not None and ((m[a] and m[b]) if inner else (m[a] != m[b])):
                     rows.append(row)
                     vals.append(1.0)
             out.append((rows, vals))
@@ -229,6 +230,24 @@ class _CoreLP:
         self.h.addCols(edges.size, np.zeros(edges.size), np.zeros(edges.size),
                        self.ub[edges], index.size, starts, index, value)
         self.column[edges] = first + np.arange(edges.size)
+
+    def add_path(self, key: tuple[InfeasiblePath]) -> None:
+        """The path inequality ``x(P) <= y(inner stops)`` of a support-graph path: its
+        edges are LP columns, so no edge outside the LP has a term in it."""
+        nodes = key[0].nodes
+        index = {(int(self.nodes[a]), int(self.nodes[b])): t for t, (a, b) in
+                 enumerate(zip(self.ea, self.eb, strict=True)) if self.column[t] >= 0}
+        cols = []
+        for u, v in zip(nodes[:-1], nodes[1:], strict=True):
+            t = index.get((u, v), index.get((v, u)))
+            if t is None:
+                return  # not an LP edge after all: leave the cut out
+            cols.append(int(self.column[t]))
+        inner = [self.ycol[v] for v in nodes[1:-1]]
+        row = self._add_row(-INF, 0, [*cols, *inner], [*([1.0] * len(cols)),
+                                                      *([-1.0] * len(inner))])
+        self.secs.append((row, None, False))
+        self.keys.append(key)
 
     def add_cut(self, key: tuple[Any, ...]) -> None:
         subset, k = key[0], key[1]
@@ -287,6 +306,11 @@ class _CoreLP:
             keys += cover_cuts_of(lambda: graph, data, y, z)
         for key in keys:
             self.add_cut(key)
+        if not keys and self.path_cuts:
+            paths = path_cuts_of(SupportGraph(data.nodes, ends, xe, 1e-2), data, y)
+            for key in paths:
+                self.add_path(key)
+            return added + len(paths)
         return added + len(keys)
 
     def duals(self) -> np.ndarray:
@@ -310,7 +334,7 @@ class _CoreLP:
         d_cols = np.asarray(lp.col_cost_) - mat.T @ p
         d_edges = -(p[self.deg[self.ea]] + p[self.deg[self.eb]] + p[self.budget] * self.cost)
         for row, m, inner in self.secs:
-            if p[row] != 0.0:
+            if p[row] != 0.0 and m is not None:  # a path row holds LP columns only
                 on = (m[self.ea] & m[self.eb]) if inner else (m[self.ea] != m[self.eb])
                 d_edges -= p[row] * on
         live = self.column >= 0
@@ -360,7 +384,8 @@ class _CoreLP:
 
 def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | None, *,
                 neighbours: int = 10, deadline: float | None = None,
-                max_rounds: int = 500, conflict_rows: bool = True) -> PricedRoot | None:
+                max_rounds: int = 500, conflict_rows: bool = True,
+                path_cuts: bool = False) -> PricedRoot | None:
     """Solve ``lazy``'s root LP on a priced core and eliminate edges (module docstring).
 
     Parameters
@@ -378,6 +403,9 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
         LP solves at most.
     conflict_rows
         ``lazy``'s conflict rows in the LP (:attr:`.settings.ExactSettings.conflict_rows`).
+    path_cuts
+        Infeasible-path inequalities when no GSEC is violated
+        (:func:`.separation.path_cuts_of`).
 
     Returns
     -------
@@ -392,7 +420,7 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
     :math:`O(n^2)` per cut with a nonzero dual.
     """
     t0 = time.perf_counter()
-    lp = _CoreLP(data, neighbours, route, conflict_rows)
+    lp = _CoreLP(data, neighbours, route, conflict_rows, path_cuts)
     if lp.ea.size == 0:
         return None
     rounds, cut_rounds, priced_out, solved, lp_bound = 0, 0, False, None, None

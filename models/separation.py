@@ -229,11 +229,16 @@ def fractional_path_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-2,
     J. J. Salazar-Gonzalez and P. Toth, *Solving the orienteering problem through
     branch-and-cut*, INFORMS Journal on Computing 10 (1998) 133-148.
     """
-    data = m.dcr
+    return path_cuts_of(SupportGraph.of_model(m, val, eps), m.dcr,
+                        {v: val(m.y[v]) for v in m.V}, eps, max_cuts, max_steps)
+
+
+def path_cuts_of(g: SupportGraph, data: FormulationData, y: Mapping[int, float],
+                 eps: float = 1e-2, max_cuts: int = 50, max_steps: int = 20000
+                 ) -> list[tuple[InfeasiblePath]]:
+    """:func:`fractional_path_cuts` on a support graph and the stops' values ``y``."""
     d, sp, cap, s, t = data.instance.dist, data.sp, data.cap, data.s, data.t
-    y = {v: val(m.y[v]) for v in m.V}
-    g = SupportGraph.of_model(m, val, eps)
-    adj: dict[int, list[tuple[int, float]]] = {v: [] for v in m.V}
+    adj: dict[int, list[tuple[int, float]]] = {v: [] for v in y}
     for a, b, xe in zip(g.a, g.b, g.x, strict=True):
         i, j = g.nodes[a], g.nodes[b]
         if i in adj and j in adj:  # an edge between stops
@@ -241,7 +246,7 @@ def fractional_path_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-2,
             adj[j].append((i, float(xe)))
     found: dict[tuple[int, ...], float] = {}
     steps = 0
-    for v1 in sorted((v for v in m.V if y[v] > eps), key=lambda v: (-y[v], v)):
+    for v1 in sorted((v for v in y if y[v] > eps), key=lambda v: (-y[v], v)):
         stack = [((v1,), 0.0, 0.0)]  # (path, length, violation so far)
         while stack and steps < max_steps:
             path, length, viol = stack.pop()

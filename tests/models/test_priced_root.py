@@ -107,3 +107,15 @@ def test_settings_switch_it_off(grid_cases):
     assert on.objective == off.objective
     assert on.stats.kept_edges is not None and off.stats.kept_edges is None
     assert on.stats.priced_root_bound >= on.objective
+
+
+def test_path_cuts_in_the_priced_root_keep_the_bound_valid(grid_cases, optimum):
+    """With ``path_cuts`` the priced root also adds infeasible-path rows: its bound stays at
+    or above the brute-force optimum and at or below the bound without them."""
+    for problem in ("tsp", "csp"):
+        for inst, budget in grid_cases.values():
+            data = _data(inst, problem, budget)
+            best = optimum(inst, problem, budget)
+            plain = priced_root(data, 0, None)
+            paths = priced_root(data, 0, None, path_cuts=True)
+            assert best - 1e-7 <= paths.bound <= plain.bound + 1e-6
