@@ -40,7 +40,7 @@ by reduced cost, the restricted model holds only routes better than the incumben
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
@@ -55,9 +55,11 @@ from .cut_loop import resolve_loop, root_cutting_planes
 from .data import FormulationData
 from .exact_run import Formulation, Repair, RunState
 from .incumbent import Incumbent
-from .priced_root import PricedRoot, priced_root
 from .settings import ExactSettings
 from .warm_start import DEFAULT_WARM_START, resolve_warm_start
+
+if TYPE_CHECKING:
+    from .priced_root import PricedRoot
 
 __all__ = ["Formulation", "check_exact_options", "solve_exact"]
 
@@ -189,6 +191,7 @@ def _priced_root(form: Formulation, instance: Instance, problem: Problem, budget
     data = FormulationData(instance, problem, budget)
     if not data.symmetric:
         return None  # the builder says why
+    from .priced_root import priced_root  # HiGHS loads only for a priced root
     deadline = (None if time_limit is None
                 else best.t0 + time_limit * PRICED_ROOT_SHARE)
     priced = priced_root(data, best.objective, best.route, neighbours=settings.core_neighbours,

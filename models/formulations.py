@@ -66,15 +66,17 @@ def register_exact(name: str, formulation: Callable[[], Formulation], summary: s
         """Off the clock: import Pyomo, the driver and the solver's back end, compile the
         warm start's kernels and (cut loop) the repair's and the min-cut separation's."""
         from dcr_opt.errors import DcrError
-        from dcr_opt.registry import get_method, get_solver
+        from dcr_opt.registry import DEFAULT_SOLVER, get_method, get_solver
 
         from .warm_start import DEFAULT_WARM_START
 
         # The run itself reports an unknown or missing solver.
         with contextlib.suppress(DcrError, ImportError):
-            get_solver(options.get("solver", "highs")).factory  # noqa: B018 (imports it)
+            get_solver(options.get("solver", DEFAULT_SOLVER)).factory  # noqa: B018
 
         form = formulation()
+        if form.prices_edges:
+            from . import priced_root  # noqa: F401 (HiGHS, the priced root's LP)
         warm = options.get("warm_start", DEFAULT_WARM_START)
         if warm == DEFAULT_WARM_START:
             warm = "ils"

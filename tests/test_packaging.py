@@ -190,4 +190,5 @@ def test_listing_methods_and_a_greedy_solve_import_nothing_heavy():
         "from dcr_opt.cli import main\n"
         "main(['solve', '@example', '--budget', '40Wh', '--method', 'mtz', '--warm-start', "
         "'none'])")
-    assert "pyomo" in exact and "highspy" in exact and "pyscipopt" not in exact
+    # the default solver is scip: HiGHS stays unloaded (mtz has no priced root)
+    assert "pyomo" in exact and "pyscipopt" in exact and "highspy" not in exact

@@ -133,8 +133,9 @@ def test_cli_csp_lazy_json(capsys):
 def test_reduced_cost_fixing_keeps_the_optimum(grid_cases, optimum, problem):
     fixed = 0
     for inst, budget in grid_cases.values():
+        # the re-solve loop's fixing, on every edge (the priced root leaves it little)
         r = solve(inst, problem, budget, "lazy", solver="highs", time_limit=120,
-                  warm_start="ils")  # the re-solve loop's fixing
+                  warm_start="ils", settings={"priced_root": False})
         assert r.status is Status.OPTIMAL and r.objective == optimum(inst, problem, budget)
         fixed += r.stats.fixed_by_reduced_cost
     assert fixed > 0  # the fixing ran, and the optimum survived it
