@@ -14,7 +14,10 @@ loop in :mod:`.cut_loop`, the in-tree separation in :mod:`.in_tree`:
    validated; its time counts in the run. The packets within reach of the budget
    (:attr:`.FormulationData.reach_bound`) bound the run before any LP; a time limit that
    runs out while the model is built or loaded ends the run there (no solve is started).
-2. LP relaxation without subtour cuts: ``root_lp_bound``.
+   **Priced root** (``lazy`` with a warm start, :mod:`.priced_root`): the root LP on a
+   core of near edges, priced over every edge; its bound holds for every edge, and the
+   model is built on the edges a better route may use (the run is then ``restricted``).
+2. LP relaxation without subtour cuts: ``root_lp_bound`` (the priced root's, when it ran).
 3. Root cutting planes: GSECs separated from fractional LP solutions by minimum
    ``s``-``k`` cuts (max-flow), LP re-solved, until none is violated (``root_bound``).
    Every 10 rounds and before each MIP, reduced-cost fixing: an ``x`` or ``y`` at 0 in the
