@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from dcr_opt import Instance, generate, solve
+from dcr_opt.models.core_lp import CoreLP
 from dcr_opt.models.data import FormulationData
 from dcr_opt.models.lp_bounds import lazy_lp_bound
-from dcr_opt.models.priced_root import _CoreLP, priced_root
+from dcr_opt.models.priced_root import priced_root
 from dcr_opt.solution import Problem, Status
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
@@ -44,7 +45,7 @@ def test_any_duals_give_a_valid_bound(grid_cases, optimum):
     for problem in ("tsp", "csp"):
         for inst, budget in grid_cases.values():
             data = _data(inst, problem, budget)
-            lp = _CoreLP(data, 3, None, conflict_rows=True)
+            lp = CoreLP(data, 3, None, conflict_rows=True)
             lp.solve(None)
             lp.separate()
             lp.solve(None)
