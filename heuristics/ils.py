@@ -205,9 +205,12 @@ def _search_threads(instance: Instance, problem: Problem, budget: float, seed: i
     release the GIL (:data:`dcr_opt.compiled.JIT_OPTIONS`), so the threads share the
     cores; each has its own route state and numba's per-thread generator.
     """
-    if threads == 1:
-        return _search(instance, problem, budget, seed, iterations, time_limit, None, None,
+    def run(k: int, limit: float | None, start: list[int] | None) -> tuple[list[int], int]:
+        return _search(instance, problem, budget, seed + k, iterations, limit, start, None,
                        0.05, 1.5, 0.5)
+
+    if threads == 1:
+        return run(0, time_limit, None)
     from concurrent.futures import ThreadPoolExecutor
 
     time_limit = check_time_limit(time_limit)
@@ -216,9 +219,7 @@ def _search_threads(instance: Instance, problem: Problem, budget: float, seed: i
     start = greedy2_route(instance, problem, budget, deadline=t_end) + [instance.end]
     left = None if t_end is None else max(t_end - time.perf_counter(), 0.0)
     with ThreadPoolExecutor(threads) as pool:
-        runs = list(pool.map(lambda k: _search(
-            instance, problem, budget, seed + k, iterations, left, start, None, 0.05, 1.5,
-            0.5), range(threads)))
+        runs = list(pool.map(lambda k: run(k, left, start), range(threads)))
     scored = [(route_value(instance, problem, r), -route_length(instance, r), -k)
               for k, (r, _) in enumerate(runs)]
     best = max(range(threads), key=lambda k: scored[k])

@@ -23,7 +23,6 @@ PRICE_TOL = 1e-9
 LOGICAL_TOL = 1e-6
 
 
-
 class CoreLP:
     """The LP in HiGHS (a minimisation of minus the packets), with its rows' structure
     kept so that any edge's column, in the LP or not, can be priced."""
@@ -35,16 +34,12 @@ class CoreLP:
         self.n = len(self.nodes)
         self.pos = {int(v): i for i, v in enumerate(self.nodes)}
         self.ps, self.pt = self.pos[data.s], self.pos[data.t]
-        mask = data.arc_mask
-        a, b = np.nonzero(np.triu(mask | mask.T, 1))
-        if not data.closed and not np.any((a == self.ps) & (b == self.pt)):
-            a, b = np.append(a, self.ps), np.append(b, self.pt)
-        self.ea, self.eb = a.astype(np.int64), b.astype(np.int64)
+        self.ea, self.eb = data.edge_positions
         d = data.instance.dist
-        self.cost = np.asarray(d[self.nodes[a], self.nodes[b]], dtype=float)
+        self.cost = np.asarray(d[self.nodes[self.ea], self.nodes[self.eb]], dtype=float)
         depot = (self.ea == self.ps) | (self.eb == self.ps)
         self.ub = np.where(data.closed & depot, 2.0, 1.0)
-        self.column = np.full(a.size, -1, dtype=np.int64)  # LP column of each edge
+        self.column = np.full(self.ea.size, -1, dtype=np.int64)  # LP column of each edge
         self.both_stops = ~np.isin(self.ea, [self.ps, self.pt]) & ~np.isin(
             self.eb, [self.ps, self.pt])
         self.h = h = highspy.Highs()
@@ -52,6 +47,7 @@ class CoreLP:
         h.setOptionValue("presolve", "off")
         h.setOptionValue("threads", 1)
         self.logical: set[tuple[int, int]] = set()
+        self.ycol_at = np.full(self.n, -1, dtype=np.int64)  # y column by position
         # (row, node mask or None for a path row, inner form)
         self.secs: list[tuple[int, np.ndarray | None, bool]] = []
         self.keys: list[tuple[Any, ...]] = []
@@ -64,6 +60,7 @@ class CoreLP:
         data = self.data
         stops = list(data.stops)
         self.ycol = {v: i for i, v in enumerate(stops)}
+        self.ycol_at[[self.pos[v] for v in stops]] = np.arange(len(stops))
         cost = [0.0 if data.csp else -float(data.prize(v)) for v in stops]
         self.y0 = None
         if data.closed:
@@ -124,19 +121,24 @@ class CoreLP:
         keep[self.route_edges(route)] = True
         return np.flatnonzero(keep)
 
-    def route_edges(self, route: Sequence[int] | None) -> np.ndarray:
-        """The usable edges a route (instance indices) uses."""
-        if route is None or len(route) < 2 or self.ea.size == 0:
+    def edges_along(self, nodes: Sequence[int]) -> np.ndarray:
+        """The index of the usable edge between each consecutive pair of ``nodes``
+        (instance indices), -1 where there is none (a binary search on the edges' keys
+        ``a * n + b``)."""
+        if len(nodes) < 2 or self.ea.size == 0:
             return np.zeros(0, dtype=np.int64)
-        pu = np.array([self.pos[int(v)] for v in route[:-1]])
-        pv = np.array([self.pos[int(v)] for v in route[1:]])
+        pu = np.array([self.pos[int(v)] for v in nodes[:-1]])
+        pv = np.array([self.pos[int(v)] for v in nodes[1:]])
         key = np.minimum(pu, pv) * self.n + np.maximum(pu, pv)
         have = self.ea * self.n + self.eb
-        order = np.argsort(have)
-        at = np.searchsorted(have[order], key)
-        at = np.minimum(at, have.size - 1)
-        hit = have[order[at]] == key
-        return order[at[hit]]
+        order = np.argsort(have)  # the start-end edge comes last, out of key order
+        at = np.minimum(np.searchsorted(have[order], key), have.size - 1)
+        return np.where(have[order[at]] == key, order[at], -1)
+
+    def route_edges(self, route: Sequence[int] | None) -> np.ndarray:
+        """The usable edges a route (instance indices) uses."""
+        found = self.edges_along(route or [])
+        return found[found >= 0]
 
     def _rows_of(self, edges: np.ndarray) -> list[tuple[list[int], list[float]]]:
         """The entries of each edge's column in the rows so far."""
@@ -169,14 +171,10 @@ class CoreLP:
         """The path inequality ``x(P) <= y(inner stops)`` of a support-graph path: its
         edges are LP columns, so no edge outside the LP has a term in it."""
         nodes = key[0].nodes
-        index = {(int(self.nodes[a]), int(self.nodes[b])): t for t, (a, b) in
-                 enumerate(zip(self.ea, self.eb, strict=True)) if self.column[t] >= 0}
-        cols = []
-        for u, v in zip(nodes[:-1], nodes[1:], strict=True):
-            t = index.get((u, v), index.get((v, u)))
-            if t is None:
-                return  # not an LP edge after all: leave the cut out
-            cols.append(int(self.column[t]))
+        edges = self.edges_along(nodes)
+        if np.any(edges < 0) or np.any(self.column[edges] < 0):
+            return  # not LP edges after all: leave the cut out
+        cols = self.column[edges].tolist()
         inner = [self.ycol[v] for v in nodes[1:-1]]
         row = self._add_row(-INF, 0, [*cols, *inner], [*([1.0] * len(cols)),
                                                       *([-1.0] * len(inner))])
@@ -220,13 +218,13 @@ class CoreLP:
         both = live[self.both_stops[live]]
         xb = x[self.column[both]]
         for ends in (self.ea, self.eb):
-            yv = np.array([x[self.ycol[int(self.nodes[p])]] for p in ends[both]])
+            yv = x[self.ycol_at[ends[both]]]
             for t in both[xb > yv + LOGICAL_TOL]:
                 key = (int(t), int(ends[t]))
                 if key not in self.logical:
                     self.logical.add(key)
-                    self._add_row(-INF, 0, [int(self.column[t]),
-                                            self.ycol[int(self.nodes[ends[t]])]], [1.0, -1.0])
+                    self._add_row(-INF, 0, [int(self.column[t]), int(self.ycol_at[ends[t]])],
+                                  [1.0, -1.0])
                     added += 1
         if not cuts:
             return added

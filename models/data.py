@@ -139,6 +139,19 @@ class FormulationData:
         return mask
 
     @cached_property
+    def edge_positions(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(a, b)``, ``a < b``: the usable undirected edges over positions in
+        :attr:`nodes` (an arc either way within the budget), in row-major order, and the
+        start-end edge when they differ (the empty route) even if it is not usable."""
+        mask = self.arc_mask
+        a, b = np.nonzero(np.triu(mask | mask.T, 1))
+        if not self.closed:
+            s, t = 0, len(self.nodes) - 1
+            if not np.any((a == s) & (b == t)):
+                a, b = np.append(a, s), np.append(b, t)
+        return a.astype(np.int64), b.astype(np.int64)
+
+    @cached_property
     def nodes(self) -> tuple[int, ...]:
         """Start, reachable stops and (if distinct) end, as instance indices."""
         return (self.s, *self.stops) + (() if self.closed else (self.t,))

@@ -35,10 +35,8 @@ from .settings import DEFAULT, ExactSettings
 def _edges(data: FormulationData, only: Collection[tuple[int, int]] | None = None
            ) -> list[tuple[int, int]]:
     nodes = data.nodes
-    a, b = np.nonzero(np.triu(data.arc_mask | data.arc_mask.T, 1))
+    a, b = data.edge_positions
     out = [(nodes[i], nodes[j]) for i, j in zip(a.tolist(), b.tolist(), strict=True)]
-    if not data.closed and (data.s, data.t) not in out:
-        out.append((data.s, data.t))
     if only is not None:
         keep = set(only)
         out = [e for e in out if e in keep]
