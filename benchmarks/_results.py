@@ -5,8 +5,12 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import os
+import subprocess
 import sys
+import tempfile
+import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -46,11 +50,6 @@ def write_rows(rows: list[dict], path: Path, quiet: bool = False) -> None:
 def run_cli(argv: list[str]) -> tuple[dict | None, float, float]:
     """``python -m dcr_opt.cli ARGV`` in a new process: ``(its --json output or None, wall
     seconds, peak RSS in MB)``, the RSS from ``wait4`` (so the child is reaped here)."""
-    import json
-    import subprocess
-    import tempfile
-    import time
-
     t = time.perf_counter()
     with tempfile.TemporaryFile("w+") as err:
         proc = subprocess.Popen([sys.executable, "-m", "dcr_opt.cli", *argv],
