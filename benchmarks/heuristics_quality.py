@@ -38,7 +38,9 @@ Parts (each row of ``heuristics_quality.csv`` says which):
    0-400), each a fresh
    ``dcr-opt solve`` process, against the best-known values of ``best_known.csv`` (raised to
    any optimum this project proved) and EA4OP's; resumable, its own CSV
-   (``heuristics_best-known.csv``); a route above the best-known value is saved in
+   (``heuristics_best-known.csv``; ``_nMIN-MAX`` with ``--min-n``, ``_threadsN`` with
+   ``--threads N``); ``--peer`` runs PyVRP on each file too (beside ours with
+   ``--jobs 2``); a route above the best-known value is saved in
    ``--routes`` (default ``benchmarks/results/best-routes/``) as an OPLib solution file.
 """
 
@@ -166,51 +168,61 @@ def best_known_values(shared: Path = SHARED) -> dict[str, dict]:
 
 
 def _best_known(args, emit) -> None:
-    """``best-known``: ``ils`` on every OPLib Gen1-3 file with n <= ``--max-n`` at
-    ``--best-known-seconds``, each a fresh ``dcr-opt solve`` process (``--jobs`` at once),
-    against the best-known values; resumable (a case in the CSV is not run again). A route
-    above the best-known value is kept as ``best-routes/NAME.sol``."""
+    """``best-known``: ``ils`` on every OPLib Gen1-3 file with ``--min-n`` <= n <=
+    ``--max-n`` at ``--best-known-seconds`` with ``--threads``, each a fresh ``dcr-opt
+    solve`` process (``--jobs`` at once), against the best-known values; with ``--peer``
+    PyVRP too, its run of a file beside ours. Resumable (a case and method in the CSV is
+    not run again). A route of ours above the best-known value is kept as
+    ``best-routes/NAME.sol``."""
     import shutil
     import tempfile
 
     known = best_known_values()
     files = sorted(p for gen in ("gen1", "gen2", "gen3")
                    for p in (SHARED / "oplib" / "instances" / gen).glob("*.oplib"))
+    kinds = ("ils", "pyvrp") if args.peer else ("ils",)
     todo = []
     for path in files:
         with open(path, encoding="utf-8") as fh:
             n = next(int(line.split(":")[1]) for line in fh if line.startswith("DIMENSION"))
         if args.min_n <= n <= args.max_n and path.stem in known:
-            todo.append((path, n))
-    out = args.out / ("heuristics_best-known.csv" if args.min_n == 0 else
-                      f"heuristics_best-known_n{args.min_n}-{args.max_n}.csv")
+            todo += [(path, n, kind) for kind in kinds]
+    stem = ("heuristics_best-known" if args.min_n == 0 else
+            f"heuristics_best-known_n{args.min_n}-{args.max_n}")
+    out = args.out / (stem + (f"_threads{args.threads}" if args.threads > 1 else "") + ".csv")
     done: list[dict] = []
     if out.exists():
         with open(out, encoding="utf-8") as fh:
             done = [r for r in csv.DictReader(fh) if r.get("instance")]
-    seen = {r["instance"] for r in done}
-    todo = [(p, n) for p, n in todo if p.stem not in seen]
+    seen = {(r["instance"], r.get("method") or "ils") for r in done}
+    todo = [(p, n, kind) for p, n, kind in todo if (p.stem, kind) not in seen]
     routes = args.routes
     lock = threading.Lock()
     tmp = Path(tempfile.mkdtemp(prefix="dcr-opt-best-known-"))
     secs = args.best_known_seconds
 
-    def one(item: tuple[Path, int]) -> dict:
-        path, n = item
+    def one(item: tuple[Path, int, str]) -> dict:
+        path, n, kind = item
         sol = tmp / f"{path.stem}.sol"
-        cmd = [str(path), "--method", "ils", "--seed", "1", "--time-limit", f"{secs:g}",
-               "--save-route", str(sol)]
-        res = _run_cli(cmd)
+        if kind == "ils":
+            cmd = [str(path), "--method", "ils", "--seed", "1", "--time-limit", f"{secs:g}",
+                   *(("--threads", str(args.threads)) if args.threads > 1 else ()),
+                   "--save-route", str(sol)]
+            res = _run_cli(cmd)
+            command = "dcr-opt solve " + " ".join(cmd[:-2])
+        else:
+            res = _run_child("pyvrp", path, secs)
+            command = f"benchmarks/pyvrp_peer.py: pyvrp_route(instance, budget, {secs:g}, seed=1)"
         k = known[path.stem]
-        row = {"part": "best-known", "instance": path.stem, "n": n, "seconds": secs,
+        row = {"part": "best-known", "instance": path.stem, "n": n, "method": kind,
+               "threads": args.threads if kind == "ils" else 1, "seconds": secs,
                "seed": 1, **res, "best_known": k["best_known"], "best_known_source":
-               k["source"], "ea4op": k["ea4op"], "stale": k["stale"],
-               "command": "dcr-opt solve " + " ".join(cmd[:-2])}
+               k["source"], "ea4op": k["ea4op"], "stale": k["stale"], "command": command}
         if res.get("objective") is not None:
             obj = float(res["objective"])
             row["gap_to_best_known"] = (k["best_known"] - obj) / k["best_known"]
             row["gap_to_ea4op"] = None if not k["ea4op"] else (k["ea4op"] - obj) / k["ea4op"]
-            if obj > k["best_known"] and not k["stale"]:
+            if kind == "ils" and obj > k["best_known"] and not k["stale"]:
                 routes.mkdir(parents=True, exist_ok=True)
                 shutil.copy(sol, routes / sol.name)
         with lock:
@@ -221,12 +233,16 @@ def _best_known(args, emit) -> None:
 
     with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
         list(pool.map(one, todo))
-    gaps = [float(r["gap_to_best_known"]) for r in done
-            if r.get("gap_to_best_known") not in (None, "") and str(r.get("stale")) != "True"]
-    if gaps:
-        print(json.dumps({"part": "best-known-summary", "cases": len(gaps),
-                          "mean_gap": statistics.mean(gaps), "worst_gap": max(gaps),
-                          "above_best_known": sum(g < 0 for g in gaps)}), flush=True)
+    for kind in kinds:
+        gaps = [float(r["gap_to_best_known"]) for r in done
+                if (r.get("method") or "ils") == kind
+                and r.get("gap_to_best_known") not in (None, "")
+                and str(r.get("stale")) != "True"]
+        if gaps:
+            print(json.dumps({"part": "best-known-summary", "method": kind,
+                              "cases": len(gaps), "mean_gap": statistics.mean(gaps),
+                              "worst_gap": max(gaps),
+                              "above_best_known": sum(g < 0 for g in gaps)}), flush=True)
 
 
 def _exact_reference() -> dict[str, tuple[int, float]]:
@@ -335,6 +351,12 @@ def main() -> None:
     ap.add_argument("--min-n", type=int, default=0,
                     help="smallest instance of the best-known part (default 0; above 0 the "
                     "rows go to heuristics_best-known_nMIN-MAX.csv)")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="ils --threads of the best-known part (default 1; above 1 the rows "
+                    "go to a file named ..._threadsN.csv)")
+    ap.add_argument("--peer", action="store_true",
+                    help="the best-known part also runs PyVRP (pip install pyvrp) on each "
+                    "file, beside ours with --jobs 2")
     ap.add_argument("--reference-solver", default="highs",
                     help="solver of the exact references of marl-small and ils-random "
                          "(default highs: its re-solve loop; scip separates in the tree)")

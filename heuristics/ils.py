@@ -123,7 +123,7 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
               iterations: int | None = None, time_limit: float | None = None,
               start: Sequence[int] | None = None, max_stale: int | None = None,
               threshold: float = 0.05, accept_stops: float = 1.5,
-              tabu: float = 0.5) -> list[int]:
+              tabu: float = 0.5, recombine: bool = True) -> list[int]:
     """Best route (indices, start to end) found by the iterated local search.
 
     Starts from ``start`` (default: Greedy 2's route), polished. Each iteration ruins a
@@ -135,17 +135,19 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     when it is better or within ``min(threshold, accept_stops / stops)`` of the best
     (about ``accept_stops`` stops' worth of packets); after ``max_stale`` iterations
     without a new best (default ``STALE_PER_NODE = 5`` per node) the search restarts from a
-    new noisy construction, keeping the best. The result is never worse than
-    ``start``. Kernels: :mod:`.kernels` (numba).
+    new noisy construction, keeping the best; with ``recombine`` every second restart
+    instead goes on from the best route recombined with the construction's best (the stops
+    both visit, plus the best of the others within the budget). The result is never worse
+    than ``start``. Kernels: :mod:`.kernels` (numba).
     """
     return _search(instance, problem, budget, seed, iterations, time_limit, start, max_stale,
-                   threshold, accept_stops, tabu)[0]
+                   threshold, accept_stops, tabu, recombine)[0]
 
 
 def _search(instance: Instance, problem: Problem, budget: float, seed: int,
             iterations: int | None, time_limit: float | None, start: Sequence[int] | None,
             max_stale: int | None, threshold: float, accept_stops: float,
-            tabu: float) -> tuple[list[int], int]:
+            tabu: float, recombine: bool = True) -> tuple[list[int], int]:
     """:func:`ils_route`'s search: ``(best route, iterations run)``."""
     time_limit = check_time_limit(time_limit)
     iterations = resolve_count("iterations", iterations, time_limit, DEFAULT_ITERATIONS)
@@ -176,6 +178,8 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
         best[:] = cur
         best_k = cur_k
     stale, done = 0, 0
+    run = best.copy()  # the best route since the last restart: aux[0] its k, aux[1] restarts
+    aux = np.array([best_k, 0], dtype=np.int64)
     # Chunks of about CHUNK_S seconds, with or without a limit: the limit is checked, and a
     # signal handled, between chunks. The chunks change nothing but when control returns
     # (a chunk starts from the current and best routes the last one left).
@@ -187,7 +191,7 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
         step = min(chunk, iterations - done)
         cur_k, best_k, stale = gk.ils_chunk(data, st, cur, cur_k, best, best_k, step, stale,
                                             cap, max_stale, threshold, accept_stops, tabu,
-                                            gk.RUIN_MAX)
+                                            gk.RUIN_MAX, run, aux, np.bool_(recombine))
         done += step
         per = (time.perf_counter() - t) / step
         chunk = max(1, min(1000, int(CHUNK_S / max(per, 1e-9))))

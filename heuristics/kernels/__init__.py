@@ -16,7 +16,7 @@ modules, so :func:`dcr_opt.compiled.configure_numba` keeps the cache in a folder
 after a digest of every kernel module's source, and any change compiles them all again.
 """
 
-from .ils_loop import ils_chunk, restart, ruin, seed_rng
+from .ils_loop import ils_chunk, recombine, restart, ruin, seed_rng
 from .insertion import (
     best_insertion,
     cached_insertion,
@@ -96,6 +96,6 @@ __all__ = [
     "flush", "position", "other_end", "route_length_of", "insert", "remove", "reverse",
     "move_segment", "load_route", "queue_all", "edge_extra", "best_insertion", "cached_insertion",
     "insertion", "insertions", "fill", "drop_to", "two_opt_node", "or_opt_node", "exchange_node",
-    "improve", "two_opt_all", "local_search", "polish", "ruin", "restart", "ils_chunk",
+    "improve", "two_opt_all", "local_search", "polish", "ruin", "restart", "recombine", "ils_chunk",
     "seed_rng"
 ]

@@ -1,5 +1,6 @@
 """The ruin-and-recreate loop of ``ils``: one chunk of iterations from the current and
-best routes, the ruins, and the restarts from a new noisy construction."""
+best routes, the ruins, and the restarts (from a new noisy construction, or from the best
+route recombined with the last construction's best)."""
 
 from __future__ import annotations
 
@@ -123,8 +124,25 @@ def restart(D, st, cap):
 
 
 @jit
+def recombine(D, st, cap, other, other_k):
+    """Over-fill the state's route with every stop of ``other[:other_k]`` it lacks, each at
+    its cheapest position (budget ignored), shorten it (2-opt, Or-opt) and drop the stops
+    with the smallest loss / saving ratio back to the budget: the child keeps what both
+    parents visit and the best of what only one of them does."""
+    for p in range(1, other_k - 1):
+        u = other[p]
+        if st.inroute[u]:
+            continue
+        flush(D, st)
+        _, q = insertion(D, st, u)
+        insert(D, st, q, u)
+    improve(D, st, cap, NO, YES)
+    drop_to(D, st, cap)
+
+
+@jit
 def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, threshold,
-              accept_stops, tabu, ruin_max):
+              accept_stops, tabu, ruin_max, run, aux, recombine_on):
     """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
 
     Each iteration loads the current route, ruins it (removes a random segment, random
@@ -135,13 +153,21 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
     ratio insertion and runs :func:`local_search` from the touched nodes. The result
     replaces the current route when it is better, or within ``threshold`` (relative) of
     the best; after ``max_stale`` iterations without a new best the search restarts from a
-    new construction (:func:`restart`), the best kept. Returns ``(cur_k, best_k, stale)``;
-    the arrays are updated in place.
+    new construction (:func:`restart`), the best kept. With ``recombine_on`` every second
+    restart instead recombines the best route with ``run``, the best route since the
+    construction before (:func:`recombine`, then :func:`local_search`), and the search goes
+    on from the child: the construction's run brings stops from elsewhere in the field,
+    the child keeps the best of both. ``run[:aux[0]]`` is the best route since the last
+    restart and ``aux[1]`` counts the restarts; both carry over between chunks. Returns
+    ``(cur_k, best_k, stale)``; the arrays are updated in place.
     """
     load_route(D, st, best, best_k)
     best_val, best_len = st.fmeta[VAL], st.fmeta[LEN]
     load_route(D, st, cur, cur_k)
     cur_val, cur_len = st.fmeta[VAL], st.fmeta[LEN]
+    run_k = aux[0]
+    load_route(D, st, run, run_k)
+    run_val, run_len = st.fmeta[VAL], st.fmeta[LEN]
     for _ in range(iters):
         load_route(D, st, cur, cur_k)
         clear_queue(st)
@@ -159,18 +185,34 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
             stale = 0
         else:
             stale += 1
+        if _better(value, length, run_val, run_len):
+            copy_prefix(run, st.route, k)
+            run_k, run_val, run_len = k, value, length
         slack = min(threshold, accept_stops / max(best_k - 2, 1))
         if _better(value, length, cur_val, cur_len) or value >= best_val * (1.0 - slack):
             copy_prefix(cur, st.route, k)
             cur_k, cur_val, cur_len = k, value, length
         if stale >= max_stale and stale % max_stale == 0:
-            k = restart(D, st, cap)
+            aux[1] += 1
+            if recombine_on and aux[1] % 2 == 0:  # the last restart was a construction
+                load_route(D, st, best, best_k)
+                clear_queue(st)
+                clear(st.blocked)
+                recombine(D, st, cap, run, run_k)
+                fill(D, st, cap, 0.0, 1.0)
+                local_search(D, st, cap)
+                k = st.meta[K]
+            else:
+                k = restart(D, st, cap)
+            copy_prefix(run, st.route, k)
+            run_k, run_val, run_len = k, st.fmeta[VAL], st.fmeta[LEN]
             copy_prefix(cur, st.route, k)
             cur_k, cur_val, cur_len = k, st.fmeta[VAL], st.fmeta[LEN]
             if _better(cur_val, cur_len, best_val, best_len):
                 copy_prefix(best, cur, k)
                 best_k, best_val, best_len = k, cur_val, cur_len
                 stale = 0
+    aux[0] = run_k
     return cur_k, best_k, stale
 
 

@@ -94,11 +94,14 @@ def test_granular_moves_keep_the_state_exact(problem, seed):
     gk.seed_rng(seed)
     best = np.zeros(inst.size + 2, dtype=np.int64)
     best[:len(other)] = other
-    cur = best.copy()
+    cur, run = best.copy(), best.copy()
+    aux = np.array([len(other), 0], dtype=np.int64)
+    # max_stale 3 in 30 iterations: restarts from a construction and from a recombination
     k_cur, k_best, _ = gk.ils_chunk(data, st, cur, len(other), best, len(other), 30, 0, cap,
-                                    10, 0.05, 2.5, 0.5, gk.RUIN_MAX)
+                                    3, 0.05, 2.5, 0.5, gk.RUIN_MAX, run, aux, np.bool_(True))
     _check_state(inst, problem, data, st)
-    for arr, kk in ((cur, k_cur), (best, k_best)):
+    assert aux[1] >= 2 and 2 <= aux[0] <= inst.size + 2
+    for arr, kk in ((cur, k_cur), (best, k_best), (run, aux[0])):
         r = [int(v) for v in arr[:kk]]
         assert len(set(r[1:-1])) == kk - 2 and route_length(inst, r) <= cap + 1e-9
 
@@ -229,3 +232,42 @@ def test_granular_ils_finds_the_brute_force_optimum(problem):
     assert first == again
     assert route_value(inst, problem, first) == opt
     assert route_length(inst, first) <= budget_cap(budget)
+
+
+@pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
+@pytest.mark.parametrize("seed", range(3))
+def test_recombine_keeps_what_both_parents_visit_and_fits(problem, seed):
+    """The child of two routes fits the budget, the state stays exact, and where the union
+    of the parents fits, the child visits all of it (nothing is dropped that need not be)."""
+    inst = generate(60, 1000, 1000, seed=seed, transmission_range=120)
+    rng = np.random.default_rng(seed)
+    a, b = _random_route(inst, rng, 12), _random_route(inst, rng, 12)
+    data, st = _state(inst, problem, a)
+    cap = 0.7 * route_length(inst, list(a))
+    gk.drop_to(data, st, cap)
+    gk.recombine(data, st, cap, b, len(b))
+    _check_state(inst, problem, data, st)
+    assert st.fmeta[gk.LEN] <= cap + 1e-9
+    data, st = _state(inst, problem, a)
+    gk.recombine(data, st, 1e12, b, len(b))  # ample budget: the child is the union
+    _check_state(inst, problem, data, st)
+    child = set(int(v) for v in st.route[1:int(st.meta[gk.K]) - 1])
+    assert child == set(int(v) for v in a[1:-1]) | set(int(v) for v in b[1:-1])
+
+
+def test_recombination_restarts_change_the_search_and_keep_the_seed():
+    """``recombine`` is a real switch (a run with restarts differs with and without it),
+    and a run is still decided by its seed."""
+    inst = generate(80, 1000, 1000, seed=5)
+    budget = 2500.0
+    kw = dict(seed=3, iterations=400, max_stale=20)
+    with_it = ils_route(inst, Problem.TSP, budget, **kw)
+    assert with_it == ils_route(inst, Problem.TSP, budget, **kw)
+    without = ils_route(inst, Problem.TSP, budget, recombine=False, **kw)
+    assert without == ils_route(inst, Problem.TSP, budget, recombine=False, **kw)
+    for r in (with_it, without):
+        assert route_length(inst, r) <= budget + 1e-6
+    trials = [(ils_route(inst, Problem.TSP, budget, seed=s, iterations=300, max_stale=15),
+               ils_route(inst, Problem.TSP, budget, seed=s, iterations=300, max_stale=15,
+                         recombine=False)) for s in range(4)]
+    assert any(x != y for x, y in trials)
