@@ -178,6 +178,35 @@ def summary(rows: list[dict], limit: float) -> str:
     return "\n".join(lines)
 
 
+def summary_csp(rows: list[dict], limit: float) -> str:
+    """The ``--csp`` table: no classic code to compare with, so the gap instead."""
+    lines = ["| n | files | proved | within 180 s | within 2% | sgm ours (s) |",
+             "|---|---|---|---|---|---|"]
+    for lo, hi in ((0, 152), (153, 299), (300, 400), (0, 10**6)):
+        rs = [r for r in rows if lo <= int(r["n"]) <= hi]
+        if not rs:
+            continue
+        mine = [ours(r) for r in rs]
+        near = sum(r.get("gap") not in (None, "") and float(r["gap"]) <= 0.02 for r in rs)
+        label = "all" if hi == 10**6 else f"{lo}-{hi}"
+        lines.append(f"| {label} | {len(rs)} | {sum(t is not None for t in mine)} | "
+                     f"{sum(t is not None and t <= 180 for t in mine)} | {near} | "
+                     f"{sgm([limit if t is None else t for t in mine]):.1f} |")
+    lines += ["", "| file | n | Tr | budget | status | packets | bound | gap % | s | nodes | "
+              "root bound | priced root s | kept / usable edges | peak MB |",
+              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        gap = r.get("gap")
+        lines.append(
+            f"| {r['case']} | {r['n']} | {r.get('tr')} | {r.get('budget')} | "
+            f"{r.get('status')} | {r.get('objective')} | {r.get('bound')} | "
+            f"{'-' if gap in (None, '') else f'{100 * float(gap):.2f}'} | "
+            f"{_fmt(r.get('runtime_s'))} | {r.get('nodes')} | {_fmt(r.get('root_bound'))} | "
+            f"{_fmt(r.get('priced_root_s'))} | {r.get('kept_edges')} / "
+            f"{r.get('usable_edges')} | {r.get('peak_rss_mb')} |")
+    return "\n".join(lines)
+
+
 def _fmt(v: object) -> str:
     try:
         return f"{float(v):.1f}"  # type: ignore[arg-type]
@@ -263,11 +292,11 @@ def main(argv: list[str] | None = None) -> None:
             f"--solver {args.solver} --warm-start {args.warm_start} --jobs {args.jobs}\n\n"
             f"Code at `{commit}`, "
             f"{dt.date.today().isoformat()}; one thread a run, {args.jobs} runs at a time.\n\n")
-    (args.out / f"{stem}.md").write_text(head + summary(rows, args.time_limit) + "\n",
-                                         encoding="utf-8")
+    table = (summary_csp if args.csp else summary)(rows, args.time_limit)
+    (args.out / f"{stem}.md").write_text(head + table + "\n", encoding="utf-8")
     if not args.csp:
         profile(rows, args.time_limit, args.out / "exact_oplib_profile.png")
-    print(summary(rows, args.time_limit))
+    print(table)
 
 
 if __name__ == "__main__":

@@ -120,3 +120,21 @@ def test_path_cuts_in_the_priced_root_keep_the_bound_valid(grid_cases, optimum):
             plain = priced_root(data, 0, None)
             paths = priced_root(data, 0, None, path_cuts=True)
             assert best - 1e-7 <= paths.bound <= plain.bound + 1e-6
+
+
+def test_nothing_eliminated_gives_the_unpriced_model():
+    """When the priced root eliminates no edge (from the empty route), the MIP is the one
+    built without it: its tight GSECs are not added as rows, which on pr107-gen3 made SCIP
+    search 28% more nodes; when it does eliminate, the MIP is built on fewer edges."""
+    inst = generate(30, 1000, 1000, seed=0)
+    empty = inst.to_ids([inst.start, inst.end])
+    off = solve(inst, "tsp", 3000.0, "lazy", solver="highs", warm_start=empty,
+                settings={"priced_root": False})
+    on = solve(inst, "tsp", 3000.0, "lazy", solver="highs", warm_start=empty)
+    assert on.stats.kept_edges == on.stats.usable_edges
+    assert (on.stats.variables, on.stats.constraints) == (off.stats.variables,
+                                                          off.stats.constraints)
+    assert on.objective == off.objective
+    warm = solve(inst, "tsp", 3000.0, "lazy", solver="highs")
+    assert warm.stats.kept_edges < warm.stats.usable_edges
+    assert warm.stats.variables < off.stats.variables and warm.objective == off.objective
