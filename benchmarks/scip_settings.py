@@ -37,6 +37,8 @@ example ``@T1,200,200Wh,csp``; the default list is the 9 Gen3 instances and 2 fi
   (``ExactSettings.best_bound_first`` false); the results named ``best-bound``
   were run when best bound first was this script's setting and ``shipped`` had SCIP's
   default;
+- ``no-priced-rows``: the priced root's tight GSECs not added as rows of the MIP it
+  restricts (``ExactSettings.priced_root_rows``);
 - ``no-dual-reds``: SCIP's dual reductions off (``ExactSettings.dual_reductions``),
   as before 18 December; SCIP's reduced-cost fixing is one of them, so it does not run;
 - ``no-restarts``: no restart of SCIP after its root fixings (``presolving/maxrestarts``
@@ -104,7 +106,7 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
             "estimate-nodes", "no-dual-reds", "no-cutset-branching", "constraint-rows",
-            *SCIP_PARAMS)
+            "no-priced-rows", *SCIP_PARAMS)
 
 #: What each setting changes of :class:`dcr_opt.models.settings.ExactSettings`.
 SETTING_FIELDS: dict[str, dict] = {
@@ -114,6 +116,7 @@ SETTING_FIELDS: dict[str, dict] = {
     "no-dual-reds": {"dual_reductions": False},
     "no-cutset-branching": {"cutset_branching": False},
     "constraint-rows": {"pool_cuts": False},
+    "no-priced-rows": {"priced_root_rows": False},
 }
 
 

@@ -149,9 +149,9 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
     # 7,348 nodes against 5,743 without them), so the MIP is then the unpriced one.
     if priced is not None and len(priced.kept) < priced.edges:
         m = form.build_model(instance, problem, budget, settings, edges=priced.kept)
-        for key in priced.cuts:
+        for key in priced.cuts if settings.priced_root_rows else ():
             form.add_cut(m, *key)
-        stats.cuts += len(priced.cuts)
+            stats.cuts += 1
     else:
         m = (form.build_model(instance, problem, budget, settings) if form.takes_settings
              else form.build_model(instance, problem, budget))

@@ -49,6 +49,9 @@ class ExactSettings:
     #: that a route better than the warm start may use.
     priced_root: bool = True
     core_neighbours: int = 10
+    #: ``lazy``: the priced root's tight GSECs as rows of the MIP it restricts (never when
+    #: it eliminated nothing: then the MIP is the unpriced one).
+    priced_root_rows: bool = True
     #: ``scip``: further SCIP parameters, ``(("presolving/maxrestarts", 0), ...)``.
     scip_params: tuple[tuple[str, Any], ...] = ()
 
