@@ -29,6 +29,10 @@ from .layout import (
 from .moves import improve, local_search
 from .state import clear, clear_queue, copy_prefix, flush, insert, load_route, queue_all, remove
 
+#: ``overfill``'s first index as int64 values, not literals (numba compiles a kernel once
+#: more for each literal argument).
+ZERO, ONE = np.int64(0), np.int64(1)
+
 
 @jit
 def _better(val, length, ref_val, ref_len):
@@ -97,8 +101,16 @@ def ruin(D, st, cap, tabu, ruin_max):
                 free[got] = u
                 got += 1
         size = got
-    for t in range(size):
-        u = free[t]
+    overfill(D, st, cap, free, ZERO, size)
+
+
+@jit
+def overfill(D, st, cap, nodes, lo, hi):
+    """Insert each of ``nodes[lo:hi]`` that is not a stop at its cheapest position (budget
+    ignored), shorten the route (2-opt, Or-opt) and drop the stops with the smallest
+    loss / saving ratio until it fits ``cap``."""
+    for t in range(lo, hi):
+        u = nodes[t]
         if st.inroute[u]:
             continue
         flush(D, st)
@@ -129,15 +141,7 @@ def recombine(D, st, cap, other, other_k):
     its cheapest position (budget ignored), shorten it (2-opt, Or-opt) and drop the stops
     with the smallest loss / saving ratio back to the budget: the child keeps what both
     parents visit and the best of what only one of them does."""
-    for p in range(1, other_k - 1):
-        u = other[p]
-        if st.inroute[u]:
-            continue
-        flush(D, st)
-        _, q = insertion(D, st, u)
-        insert(D, st, q, u)
-    improve(D, st, cap, NO, YES)
-    drop_to(D, st, cap)
+    overfill(D, st, cap, other, ONE, other_k - 1)
 
 
 @jit
