@@ -144,9 +144,9 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
     deadline = None if time_limit is None else t0 + time_limit
     priced = _priced_root(form, instance, problem, budget, settings, best, stats, time_limit)
     tb = time.perf_counter()
-    # With nothing eliminated the priced root has only its bound to give: its tight GSECs
-    # as model rows (constraints, not SCIP pool cuts) made SCIP's search longer (pr107-gen3:
-    # 7,348 nodes against 5,743 without them), so the MIP is then the unpriced one.
+    # With nothing eliminated the priced root has only its bound to give, and its tight
+    # GSECs as model rows (constraints, not SCIP pool cuts) lengthen SCIP's search
+    # (docs/benchmarks.md), so the MIP is then the unpriced one.
     if priced is not None and len(priced.kept) < priced.edges:
         m = form.build_model(instance, problem, budget, settings, edges=priced.kept)
         for key in priced.cuts if settings.priced_root_rows else ():
