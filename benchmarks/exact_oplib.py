@@ -146,19 +146,27 @@ def theirs(r: dict) -> float | None:
     return float(r["bc_time_s"]) if proved and r.get("bc_time_s") not in (None, "") else None
 
 
+def _bands(rows: list[dict]) -> list[tuple[str, list[dict]]]:
+    """The rows by size band (the empty bands left out), then all of them."""
+    bands = [(0, 152), (153, 299), (300, 400), (401, 10**6), (0, 10**6)]
+    out = []
+    for lo, hi in bands:
+        rs = [r for r in rows if lo <= int(r["n"]) <= hi]
+        if rs:
+            label = ("all" if (lo, hi) == (0, 10**6) else f"{lo}-{hi}" if hi < 10**6
+                     else f">{lo - 1}")
+            out.append((label, rs))
+    return out
+
+
 def summary(rows: list[dict], limit: float) -> str:
     lines = ["| n | files | proved | within 180 s | classic proved (5 h) | classic within "
              "the limit | sgm ours (s) | sgm classic, capped (s) |", "|---|---|---|---|---|"
              "---|---|---|"]
-    bands = [(0, 152), (153, 299), (300, 400), (401, 10**6)]
-    for lo, hi in [*bands, (0, 10**6)]:
-        rs = [r for r in rows if lo <= int(r["n"]) <= hi]
-        if not rs:
-            continue
+    for label, rs in _bands(rows):
         mine = [ours(r) for r in rs]
         classic = [theirs(r) for r in rs]
         cap = [limit if t is None else min(t, limit) for t in classic]
-        label = "all" if (lo, hi) == (0, 10**6) else f"{lo}-{hi}" if hi < 10**6 else f">{lo - 1}"
         lines.append(
             f"| {label} | {len(rs)} | {sum(t is not None for t in mine)} | "
             f"{sum(t is not None and t <= 180 for t in mine)} | "
@@ -182,13 +190,9 @@ def summary_csp(rows: list[dict], limit: float) -> str:
     """The ``--csp`` table: no classic code to compare with, so the gap instead."""
     lines = ["| n | files | proved | within 180 s | within 2% | sgm ours (s) |",
              "|---|---|---|---|---|---|"]
-    for lo, hi in ((0, 152), (153, 299), (300, 400), (0, 10**6)):
-        rs = [r for r in rows if lo <= int(r["n"]) <= hi]
-        if not rs:
-            continue
+    for label, rs in _bands(rows):
         mine = [ours(r) for r in rs]
         near = sum(r.get("gap") not in (None, "") and float(r["gap"]) <= 0.02 for r in rs)
-        label = "all" if hi == 10**6 else f"{lo}-{hi}"
         lines.append(f"| {label} | {len(rs)} | {sum(t is not None for t in mine)} | "
                      f"{sum(t is not None and t <= 180 for t in mine)} | {near} | "
                      f"{sgm([limit if t is None else t for t in mine]):.1f} |")

@@ -14,6 +14,7 @@ from .layout import (
     LEN,
     LINEAR_RATIO_SHARE,
     NO,
+    ONE,
     RECREATE_NOISE,
     RESTART_NOISE,
     RUIN_OVERFILL,
@@ -24,14 +25,11 @@ from .layout import (
     RUIN_SPATIAL,
     VAL,
     YES,
+    ZERO,
     K,
 )
 from .moves import improve, local_search
 from .state import clear, clear_queue, copy_prefix, flush, insert, load_route, queue_all, remove
-
-#: ``overfill``'s first index as int64 values, not literals (numba compiles a kernel once
-#: more for each literal argument).
-ZERO, ONE = np.int64(0), np.int64(1)
 
 
 @jit

@@ -48,12 +48,13 @@ LENGTH_TOL = 1e-13
 #: the time of one kernel call (the deadline is checked between calls), never reached by a
 #: search that converges.
 MOVES_PER_NODE = 200
-#: "No position / no node", the two flags and :func:`add_cover`'s two signs as numpy
-#: scalars: numba types a Python literal argument (``-1``, ``True``) as a constant and
-#: compiles the callee once more for it.
+#: "No position / no node", the two flags, :func:`add_cover`'s two signs and two indices
+#: as numpy scalars: numba types a Python literal argument (``-1``, ``True``) as a
+#: constant and compiles the callee once more for it.
 NONE = np.int64(-1)
 YES, NO = np.bool_(True), np.bool_(False)
 IN, OUT = np.int64(1), np.int64(-1)  # add_cover's sign
+ZERO, ONE = np.int64(0), np.int64(1)  # overfill's first index
 
 #: Local search rounds at most (moves to a local optimum, then insertion), while value grows.
 POLISH_ROUNDS = 50
