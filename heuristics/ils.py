@@ -123,7 +123,8 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
               iterations: int | None = None, time_limit: float | None = None,
               start: Sequence[int] | None = None, max_stale: int | None = None,
               threshold: float = 0.05, accept_stops: float = 1.5,
-              tabu: float = 0.5, recombine: bool = True) -> list[int]:
+              tabu: float = 0.5, recombine: bool = True, adaptive: bool = False
+              ) -> list[int]:
     """Best route (indices, start to end) found by the iterated local search.
 
     Starts from ``start`` (default: Greedy 2's route), polished. Each iteration ruins a
@@ -137,17 +138,21 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     without a new best (default ``STALE_PER_NODE = 5`` per node) the search restarts from a
     new noisy construction, keeping the best; with ``recombine`` every second restart
     instead goes on from the best route recombined with the construction's best (the stops
-    both visit, plus the best of the others within the budget). The result is never worse
-    than ``start``. Kernels: :mod:`.kernels` (numba).
+    both visit, plus the best of the others within the budget). The ruins are drawn with
+    equal probability, and the two recreates too; with ``adaptive`` their weights follow
+    how often each led to a new best, a better or an accepted route (ALNS: every 100
+    iterations, :data:`.kernels.layout.ADAPT_SEGMENT`). The result is never worse than
+    ``start``. Kernels: :mod:`.kernels` (numba).
     """
     return _search(instance, problem, budget, seed, iterations, time_limit, start, max_stale,
-                   threshold, accept_stops, tabu, recombine)[0]
+                   threshold, accept_stops, tabu, recombine, adaptive)[0]
 
 
 def _search(instance: Instance, problem: Problem, budget: float, seed: int,
             iterations: int | None, time_limit: float | None, start: Sequence[int] | None,
             max_stale: int | None, threshold: float, accept_stops: float,
-            tabu: float, recombine: bool = True) -> tuple[list[int], int]:
+            tabu: float, recombine: bool = True, adaptive: bool = False
+            ) -> tuple[list[int], int]:
     """:func:`ils_route`'s search: ``(best route, iterations run)``."""
     time_limit = check_time_limit(time_limit)
     iterations = resolve_count("iterations", iterations, time_limit, DEFAULT_ITERATIONS)
@@ -180,6 +185,7 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
     stale, done = 0, 0
     run = best.copy()  # the best route since the last restart: aux[0] its k, aux[1] restarts
     aux = np.array([best_k, 0], dtype=np.int64)
+    adapt = gk.new_adapt()  # the operator weights, carried from chunk to chunk
     # Chunks of about CHUNK_S seconds, with or without a limit: the limit is checked, and a
     # signal handled, between chunks. The chunks change nothing but when control returns
     # (a chunk starts from the current and best routes the last one left).
@@ -191,7 +197,8 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
         step = min(chunk, iterations - done)
         cur_k, best_k, stale = gk.ils_chunk(data, st, cur, cur_k, best, best_k, step, stale,
                                             cap, max_stale, threshold, accept_stops, tabu,
-                                            gk.RUIN_MAX, run, aux, np.bool_(recombine))
+                                            gk.RUIN_MAX, run, aux, np.bool_(recombine),
+                                            adapt, np.bool_(adaptive))
         done += step
         per = (time.perf_counter() - t) / step
         chunk = max(1, min(1000, int(CHUNK_S / max(per, 1e-9))))

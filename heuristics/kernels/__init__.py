@@ -16,7 +16,17 @@ modules, so :func:`dcr_opt.compiled.configure_numba` keeps the cache in a folder
 after a digest of every kernel module's source, and any change compiles them all again.
 """
 
-from .ils_loop import ils_chunk, recombine, restart, ruin, seed_rng
+from .ils_loop import (
+    adapt_score,
+    adapt_segment,
+    ils_chunk,
+    new_adapt,
+    pick,
+    recombine,
+    restart,
+    ruin,
+    seed_rng,
+)
 from .insertion import (
     best_insertion,
     cached_insertion,
@@ -27,12 +37,17 @@ from .insertion import (
     insertions,
 )
 from .layout import (
+    ADAPT_SEGMENT,
+    ADAPT_SIZE,
     EPS,
     IN,
     LEN,
     LENGTH_TOL,
     LINEAR_RATIO_SHARE,
     MOVES_PER_NODE,
+    N_OPS,
+    N_RECREATES,
+    N_RUINS,
     NO,
     NONE,
     NT,
@@ -44,6 +59,7 @@ from .layout import (
     RECREATE_NOISE,
     RESTART_NOISE,
     RUIN_MAX,
+    RUIN_NEAR_FILL,
     RUIN_OVERFILL,
     RUIN_RANDOM,
     RUIN_SEGMENT,
@@ -90,6 +106,7 @@ from .state import (
 __all__ = [
     "EPS", "LENGTH_TOL", "MOVES_PER_NODE", "NONE", "YES", "NO", "IN", "OUT", "POLISH_ROUNDS",
     "OR_OPT_SEGMENT", "RUIN_SEGMENT", "RUIN_RANDOM", "RUIN_SPATIAL", "RUIN_OVERFILL",
+    "RUIN_NEAR_FILL", "N_RUINS", "N_RECREATES", "N_OPS", "ADAPT_SEGMENT", "ADAPT_SIZE",
     "RUIN_SHARE_MIN", "RUIN_SHARE_SPREAD", "RUIN_MAX", "RECREATE_NOISE", "RESTART_NOISE",
     "LINEAR_RATIO_SHARE", "Data", "State", "K", "NT", "QH", "QN", "LEN", "VAL", "new_state",
     "copy_prefix", "clear", "init_state", "add_cover", "loss_of", "touch", "pop", "clear_queue",
@@ -97,5 +114,5 @@ __all__ = [
     "move_segment", "load_route", "queue_all", "edge_extra", "best_insertion", "cached_insertion",
     "insertion", "insertions", "fill", "drop_to", "two_opt_node", "or_opt_node", "exchange_node",
     "improve", "two_opt_all", "local_search", "polish", "ruin", "restart", "recombine", "ils_chunk",
-    "seed_rng"
+    "seed_rng", "new_adapt", "pick", "adapt_score", "adapt_segment"
 ]

@@ -1,6 +1,7 @@
 """The ruin-and-recreate loop of ``ils``: one chunk of iterations from the current and
-best routes, the ruins, and the restarts (from a new noisy construction, or from the best
-route recombined with the last construction's best)."""
+best routes, the ruins, the (optionally adaptive) choice among ruins and recreates, and the
+restarts (from a new noisy construction, or from the best route recombined with the last
+construction's best)."""
 
 from __future__ import annotations
 
@@ -10,12 +11,23 @@ from dcr_opt.compiled import jit
 
 from .insertion import drop_to, fill, insertion
 from .layout import (
+    ADAPT_FLOOR,
+    ADAPT_REACTION,
+    ADAPT_SCORE_ACCEPTED,
+    ADAPT_SCORE_BEST,
+    ADAPT_SCORE_BETTER,
+    ADAPT_SEGMENT,
+    ADAPT_SIZE,
     EPS,
     LEN,
     LINEAR_RATIO_SHARE,
+    N_OPS,
+    N_RUINS,
     NO,
     ONE,
+    OPS_HI,
     RECREATE_NOISE,
+    RECREATES_LO,
     RESTART_NOISE,
     RUIN_OVERFILL,
     RUIN_RANDOM,
@@ -23,6 +35,7 @@ from .layout import (
     RUIN_SHARE_MIN,
     RUIN_SHARE_SPREAD,
     RUIN_SPATIAL,
+    RUINS_LO,
     VAL,
     YES,
     ZERO,
@@ -37,26 +50,76 @@ def _better(val, length, ref_val, ref_len):
     return val > ref_val + EPS or (val > ref_val - EPS and length < ref_len - 1e-7)
 
 
+def new_adapt() -> np.ndarray:
+    """The operator weights' array of :func:`ils_chunk` (layout: :data:`.layout.ADAPT_SIZE`),
+    every weight 1."""
+    adapt = np.zeros(ADAPT_SIZE, dtype=np.float64)
+    adapt[:N_OPS] = 1.0
+    return adapt
+
+
 @jit
-def ruin(D, st, cap, tabu, ruin_max):
-    """One random ruin of the state's route (see :func:`ils_chunk`)."""
+def pick(adapt, lo, hi):
+    """An index in ``[0, hi - lo)`` drawn with probability proportional to ``adapt[lo:hi]``
+    (one draw of the generator)."""
+    total = 0.0
+    for i in range(lo, hi):
+        total += adapt[i]
+    r = np.random.random() * total
+    acc = 0.0
+    for i in range(lo, hi - 1):
+        acc += adapt[i]
+        if r < acc:
+            return i - lo
+    return hi - 1 - lo
+
+
+@jit
+def adapt_score(adapt, op, score):
+    """Credit operator ``op`` with ``score`` for one use in the current segment."""
+    adapt[N_OPS + op] += score
+    adapt[2 * N_OPS + op] += 1.0
+
+
+@jit
+def adapt_segment(adapt):
+    """Count one iteration; at the end of a segment move each used operator's weight
+    ``ADAPT_REACTION`` of the way to its mean score (at least ``ADAPT_FLOOR``), and start a
+    new segment."""
+    adapt[3 * N_OPS] += 1.0
+    if adapt[3 * N_OPS] < ADAPT_SEGMENT:
+        return
+    for op in range(N_OPS):
+        uses = adapt[2 * N_OPS + op]
+        if uses > 0.0:
+            mean = adapt[N_OPS + op] / uses
+            adapt[op] = max(ADAPT_FLOOR, (1.0 - ADAPT_REACTION) * adapt[op]
+                            + ADAPT_REACTION * mean)
+        adapt[N_OPS + op] = 0.0
+        adapt[2 * N_OPS + op] = 0.0
+    adapt[3 * N_OPS] = 0.0
+
+
+@jit
+def ruin(D, st, cap, tabu, ruin_max, kind):
+    """Ruin ``kind`` (:data:`.layout.RUIN_SEGMENT` ...) of the state's route, at random
+    (see :func:`ils_chunk`)."""
     r = st.route
     k = st.meta[K]
     m = k - 2
-    kind = np.random.random()
     use_tabu = np.random.random() < tabu
     share = RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * np.random.random()
     size = 1 + np.random.randint(0, max(1, int(np.ceil(share * max(m, 1)))))
     size = min(size, ruin_max)
-    if kind < RUIN_SPATIAL:
+    if kind <= RUIN_SPATIAL:
         if m <= 0:
             return
         size = min(size, m)
-        if kind < RUIN_SEGMENT:  # a random segment
+        if kind == RUIN_SEGMENT:  # a random segment
             first = 1 + np.random.randint(0, m - size + 1)
             for _ in range(size):
                 st.blocked[remove(D, st, first)] = use_tabu
-        elif kind < RUIN_RANDOM:  # random stops
+        elif kind == RUIN_RANDOM:  # random stops
             for _ in range(size):
                 p = 1 + np.random.randint(0, st.meta[K] - 2)
                 st.blocked[remove(D, st, p)] = use_tabu
@@ -83,7 +146,7 @@ def ruin(D, st, cap, tabu, ruin_max):
     if nf == 0:
         return
     size = min(nf, 1 + np.random.randint(0, max(1, m // 3 + 2)), ruin_max)
-    if kind < RUIN_OVERFILL:
+    if kind == RUIN_OVERFILL:
         for t in range(size):
             x = t + np.random.randint(0, nf - t)
             free[t], free[x] = free[x], free[t]
@@ -144,15 +207,18 @@ def recombine(D, st, cap, other, other_k):
 
 @jit
 def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, threshold,
-              accept_stops, tabu, ruin_max, run, aux, recombine_on):
+              accept_stops, tabu, ruin_max, run, aux, recombine_on, adapt, adapt_on):
     """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
 
     Each iteration loads the current route, ruins it (removes a random segment, random
-    stops or the stops nearest a random stop, each with probability 0.2, at most
-    ``ruin_max``; or over-fills it with random nodes, or a random node and its
-    neighbours, each 0.2, shortens it and drops back to the budget); with probability
-    ``tabu`` the removed nodes may not return in that iteration. It recreates by noisy
-    ratio insertion and runs :func:`local_search` from the touched nodes. The result
+    stops or the stops nearest a random stop, at most ``ruin_max``; or over-fills it with
+    random nodes, or a random node and its neighbours, shortens it and drops back to the
+    budget); with probability ``tabu`` the removed nodes may not return in that iteration.
+    It recreates by noisy ``gain / extra`` or ``gain**2 / extra`` insertion and runs
+    :func:`local_search` from the touched nodes. The ruin and the recreate are drawn with
+    probabilities proportional to the weights ``adapt[:N_OPS]`` (:func:`pick`); with
+    ``adapt_on`` the weights follow the scores of their operators (:func:`adapt_segment`),
+    else they stay as given (all 1: every ruin 0.2, each recreate 0.5). The result
     replaces the current route when it is better, or within ``threshold`` (relative) of
     the best; after ``max_stale`` iterations without a new best the search restarts from a
     new construction (:func:`restart`), the best kept. With ``recombine_on`` every second
@@ -160,7 +226,8 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
     construction before (:func:`recombine`, then :func:`local_search`), and the search goes
     on from the child: the construction's run brings stops from elsewhere in the field,
     the child keeps the best of both. ``run[:aux[0]]`` is the best route since the last
-    restart and ``aux[1]`` counts the restarts; both carry over between chunks. Returns
+    restart and ``aux[1]`` counts the restarts; both carry over between chunks, as does
+    ``adapt``. Returns
     ``(cur_k, best_k, stale)``; the arrays are updated in place.
     """
     load_route(D, st, best, best_k)
@@ -174,26 +241,36 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
         load_route(D, st, cur, cur_k)
         clear_queue(st)
         clear(st.blocked)
-        ruin(D, st, cap, tabu, ruin_max)
-        power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
-        fill(D, st, cap, RECREATE_NOISE, power)
+        kind = pick(adapt, RUINS_LO, RECREATES_LO)
+        ruin(D, st, cap, tabu, ruin_max, kind)
+        how = pick(adapt, RECREATES_LO, OPS_HI)
+        fill(D, st, cap, RECREATE_NOISE, 1.0 + how)
         local_search(D, st, cap)
         k, value, length = st.meta[K], st.fmeta[VAL], st.fmeta[LEN]
         if length > cap:  # only if even the direct start-end trip breaks the budget
             continue
+        score = 0.0
         if _better(value, length, best_val, best_len):
             copy_prefix(best, st.route, k)
             best_k, best_val, best_len = k, value, length
             stale = 0
+            score = ADAPT_SCORE_BEST
         else:
             stale += 1
         if _better(value, length, run_val, run_len):
             copy_prefix(run, st.route, k)
             run_k, run_val, run_len = k, value, length
         slack = min(threshold, accept_stops / max(best_k - 2, 1))
-        if _better(value, length, cur_val, cur_len) or value >= best_val * (1.0 - slack):
+        better = _better(value, length, cur_val, cur_len)
+        if better or value >= best_val * (1.0 - slack):
+            if score == 0.0:
+                score = ADAPT_SCORE_BETTER if better else ADAPT_SCORE_ACCEPTED
             copy_prefix(cur, st.route, k)
             cur_k, cur_val, cur_len = k, value, length
+        if adapt_on:
+            adapt_score(adapt, kind, score)
+            adapt_score(adapt, N_RUINS + how, score)
+            adapt_segment(adapt)
         if stale >= max_stale and stale % max_stale == 0:
             aux[1] += 1
             if recombine_on and aux[1] % 2 == 0:  # the last restart was a construction

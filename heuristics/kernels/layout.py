@@ -60,10 +60,29 @@ ZERO, ONE = np.int64(0), np.int64(1)  # overfill's first index
 POLISH_ROUNDS = 50
 #: Or-opt moves segments of up to this many stops.
 OR_OPT_SEGMENT = 3
-#: Ruins of an ILS iteration, by cumulative probability: a random segment (< 0.2), random
-#: stops (< 0.4), the stops nearest a random stop (< 0.6), over-fill with random nodes
-#: (< 0.8), over-fill with a node and its neighbours (the rest).
-RUIN_SEGMENT, RUIN_RANDOM, RUIN_SPATIAL, RUIN_OVERFILL = 0.2, 0.4, 0.6, 0.8
+#: The ruins of an ILS iteration, by index: a random segment, random stops, the stops
+#: nearest a random stop, over-fill with random nodes, over-fill with a node and its
+#: neighbours. Each is drawn with probability proportional to its weight (all equal,
+#: unless the weights adapt: :data:`ADAPT_SEGMENT`).
+RUIN_SEGMENT, RUIN_RANDOM, RUIN_SPATIAL, RUIN_OVERFILL, RUIN_NEAR_FILL = 0, 1, 2, 3, 4
+N_RUINS = 5
+#: The recreates, by index: noisy insertion by ``gain / extra`` or by ``gain**2 / extra``.
+N_RECREATES = 2
+#: Adaptive weights (ALNS, Ropke and Pisinger 2006): every ``ADAPT_SEGMENT`` iterations an
+#: operator's weight moves ``ADAPT_REACTION`` of the way to its mean score per use in that
+#: segment (a new best, better than the current route, accepted: the three
+#: ``ADAPT_SCORE_*``; rejected: 0), and never below ``ADAPT_FLOOR``, so no operator dies
+#: out. Weights, the segment's scores and uses, and its iteration count share one float
+#: array of ``ADAPT_SIZE`` (:func:`.ils_loop.new_adapt`): weights ``[0:N_OPS]``, scores
+#: ``[N_OPS:2 N_OPS]``, uses ``[2 N_OPS:3 N_OPS]``, the count last. Fixed, every weight is 1.
+ADAPT_SEGMENT = 100
+ADAPT_REACTION = 0.2
+ADAPT_SCORE_BEST, ADAPT_SCORE_BETTER, ADAPT_SCORE_ACCEPTED = 3.0, 2.0, 1.0
+ADAPT_FLOOR = 0.1
+N_OPS = N_RUINS + N_RECREATES
+ADAPT_SIZE = 3 * N_OPS + 1
+#: Where the ruins' and the recreates' weights start and end, as int64 (see :data:`NONE`).
+RUINS_LO, RECREATES_LO, OPS_HI = np.int64(0), np.int64(N_RUINS), np.int64(N_OPS)
 #: A removal ruin takes ``RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * U(0, 1)`` of the stops ...
 RUIN_SHARE_MIN, RUIN_SHARE_SPREAD = 0.1, 0.4
 #: ... and at most this many, however long the route: a ruin stays local at scale.
@@ -72,7 +91,8 @@ RUIN_MAX = 60
 RECREATE_NOISE = 0.3
 #: A restart (after ``max_stale`` iterations without a new best) builds its route with this noise.
 RESTART_NOISE = 0.6
-#: Recreate ranks by ``gain / extra`` with this probability, else by ``gain**2 / extra``.
+#: A restart's construction ranks by ``gain / extra`` with this probability, else by
+#: ``gain**2 / extra``.
 LINEAR_RATIO_SHARE = 0.5
 
 #: The instance as the kernels see it: dense distances (``sym``: symmetric), candidate

@@ -98,7 +98,8 @@ def test_granular_moves_keep_the_state_exact(problem, seed):
     aux = np.array([len(other), 0], dtype=np.int64)
     # max_stale 3 in 30 iterations: restarts from a construction and from a recombination
     k_cur, k_best, _ = gk.ils_chunk(data, st, cur, len(other), best, len(other), 30, 0, cap,
-                                    3, 0.05, 2.5, 0.5, gk.RUIN_MAX, run, aux, np.bool_(True))
+                                    3, 0.05, 2.5, 0.5, gk.RUIN_MAX, run, aux, np.bool_(True),
+                                    gk.new_adapt(), np.bool_(True))
     _check_state(inst, problem, data, st)
     assert aux[1] >= 2 and 2 <= aux[0] <= inst.size + 2
     for arr, kk in ((cur, k_cur), (best, k_best), (run, aux[0])):
@@ -270,4 +271,57 @@ def test_recombination_restarts_change_the_search_and_keep_the_seed():
     trials = [(ils_route(inst, Problem.TSP, budget, seed=s, iterations=300, max_stale=15),
                ils_route(inst, Problem.TSP, budget, seed=s, iterations=300, max_stale=15,
                          recombine=False)) for s in range(4)]
+    assert any(x != y for x, y in trials)
+
+
+def test_pick_draws_only_operators_with_weight():
+    """:func:`pick` returns an index of the slice, never one whose weight is 0, and each
+    positive weight is drawn."""
+    adapt = gk.new_adapt()
+    assert adapt.shape == (gk.ADAPT_SIZE,) and np.all(adapt[:gk.N_OPS] == 1.0)
+    adapt[:gk.N_RUINS] = [0.0, 2.0, 0.0, 1.0, 0.0]
+    gk.seed_rng(1)
+    drawn = [gk.pick(adapt, 0, gk.N_RUINS) for _ in range(300)]
+    assert set(drawn) == {1, 3}
+    assert 0.55 < drawn.count(1) / 300 < 0.8  # two thirds
+    assert {gk.pick(adapt, gk.N_RUINS, gk.N_OPS) for _ in range(100)} == {0, 1}
+
+
+def test_adaptive_weights_move_to_the_mean_score_at_a_segment_end():
+    """Within a segment only scores and uses add up; at its end a used operator's weight
+    moves 0.2 of the way to its mean score (never below the floor), an unused one keeps its
+    weight, and the segment's tallies start again."""
+    adapt = gk.new_adapt()
+    adapt[2] = 0.1  # at the floor
+    for i in range(gk.ADAPT_SEGMENT - 1):
+        gk.adapt_score(adapt, 0, 3.0 if i % 2 else 1.0)  # mean 2
+        gk.adapt_score(adapt, 2, 0.0)
+        gk.adapt_segment(adapt)
+    assert np.all(adapt[:gk.N_OPS] == [1.0, 1.0, 0.1, 1.0, 1.0, 1.0, 1.0])
+    gk.adapt_score(adapt, 0, 1.0)  # mean (49 * 3 + 50 * 1 + 1) / 100 = 1.98
+    gk.adapt_score(adapt, 2, 0.0)
+    gk.adapt_segment(adapt)
+    assert adapt[0] == pytest.approx(0.8 * 1.0 + 0.2 * 1.98)
+    assert adapt[2] == pytest.approx(0.1)  # 0.8 * 0.1 would fall below the floor
+    assert np.all(adapt[[1, 3, 4, 5, 6]] == 1.0)
+    assert np.all(adapt[gk.N_OPS:] == 0.0)
+
+
+@pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
+def test_adaptive_weights_change_the_search_and_keep_the_seed(problem):
+    """``adaptive`` is a real switch: a run differs with and without it on some seed, each
+    route fits the budget and is never worse than the start, and the seed decides it."""
+    inst = generate(250, 1000, 1000, seed=6, transmission_range=60)
+    budget = 3000.0
+    start = inst.to_indices(solve(inst, problem, budget, "greedy2").route)
+    kw = dict(iterations=400, start=start)  # the weights first move after 100
+    trials = []
+    for s in range(4):
+        on = ils_route(inst, problem, budget, seed=s, adaptive=True, **kw)
+        assert on == ils_route(inst, problem, budget, seed=s, adaptive=True, **kw)
+        off = ils_route(inst, problem, budget, seed=s, **kw)
+        for r in (on, off):
+            assert route_length(inst, r) <= budget + 1e-6
+            assert route_value(inst, problem, r) >= route_value(inst, problem, start)
+        trials.append((on, off))
     assert any(x != y for x, y in trials)

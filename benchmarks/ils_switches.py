@@ -1,0 +1,92 @@
+"""``ils`` with one of its switches on and off, on the same files and seeds (run on demand;
+results go to ``benchmarks/results/ils_switches/SWITCH_N.csv``, ``N`` the iterations as
+``8000it`` or the time limit as ``60s``).
+
+Usage::
+
+    python benchmarks/ils_switches.py --switch recombine|adaptive
+        (--iterations N | --time-limit S) [--seeds 1,2,3] [--jobs 1] [--out DIR] [FILE ...]
+
+Each run is ``ils_route(..., seed=s, SWITCH=on/off)`` from Greedy 2's route, in a worker
+process (``--jobs`` of them; numba compiled or loaded before any clock starts). With
+``--iterations`` the seed alone decides the route, so the comparison does not depend on
+the machine's load. With ``--time-limit`` it does: run it with ``--jobs 2`` on an
+otherwise idle machine, and the on and off runs of a file and seed go side by side. The
+default files are the 400-1002-node OPLib files of the best-known table (rd400, pcb442,
+att532, u724, pr1002, Gen1-3, their own budgets). Resumable: a rerun skips the (file,
+seed, value) rows already in its CSV.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from _results import add_data_option, data_dir, read_rows, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+
+ROOT = Path(__file__).resolve().parents[1]
+FILES = tuple(f"gen{g}/{b}-gen{g}-50" for g in (1, 2, 3)
+              for b in ("rd400", "pcb442", "att532", "u724", "pr1002"))
+SWITCHES = ("recombine", "adaptive")
+
+
+def _warm() -> None:
+    from dcr_opt.heuristics.ils import warm_up
+
+    warm_up()
+
+
+def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
+            time_limit: float | None) -> dict:
+    """One seeded run of ``ils_route`` with ``switch`` set to ``on``: its row."""
+    from dcr_opt import read_instance
+    from dcr_opt.heuristics.ils import _search
+    from dcr_opt.solution import Problem, route_length, route_value
+
+    inst = read_instance(path)
+    flags = {"recombine": True, "adaptive": False, switch: on}
+    t = time.perf_counter()
+    route, done = _search(inst, Problem.TSP, float(inst.budget), seed, iterations, time_limit,
+                          None, None, 0.05, 1.5, 0.5, flags["recombine"], flags["adaptive"])
+    seconds = time.perf_counter() - t
+    return {"instance": Path(path).stem, "seed": seed, "switch": switch, "on": on,
+            "iterations": done, "time_limit": time_limit or "",
+            "objective": route_value(inst, Problem.TSP, route),
+            "length": round(route_length(inst, route), 3), "seconds": round(seconds, 1)}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    add_data_option(ap)
+    ap.add_argument("files", nargs="*")
+    ap.add_argument("--switch", choices=SWITCHES, required=True)
+    how = ap.add_mutually_exclusive_group(required=True)
+    how.add_argument("--iterations", type=int)
+    how.add_argument("--time-limit", type=float)
+    ap.add_argument("--seeds", default="1,2,3")
+    ap.add_argument("--jobs", type=int, default=1)
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "ils_switches")
+    args = ap.parse_args()
+    inst_dir = data_dir() / "oplib" / "instances"
+    files = [Path(f) for f in args.files] or [inst_dir / f"{f}.oplib" for f in FILES]
+    tag = f"{args.iterations}it" if args.iterations is not None else f"{args.time_limit:g}s"
+    out = args.out / f"{args.switch}_{tag}.csv"
+    rows = read_rows(out)
+    done = {(r["instance"], str(r["seed"]), str(r["on"])) for r in rows}
+    todo = [(str(p), on, int(s)) for p in files for s in args.seeds.split(",")
+            for on in (True, False) if (p.stem, s, str(on)) not in done]
+    print(f"{len(todo)} runs to do, {len(rows)} in {out} already", flush=True)
+    with ProcessPoolExecutor(args.jobs, initializer=_warm) as pool:
+        futures = [pool.submit(run_one, p, args.switch, on, s, args.iterations, args.time_limit)
+                   for p, on, s in todo]
+        for fut in futures:
+            rows.append(fut.result())
+            print(rows[-1], flush=True)
+            write_rows(rows, out, quiet=True)
+    write_rows(rows, out)
+
+
+if __name__ == "__main__":
+    main()
