@@ -294,7 +294,7 @@ def test_adaptive_weights_move_to_the_mean_score_at_a_segment_end():
     adapt = gk.new_adapt()
     adapt[2] = 0.1  # at the floor
     for i in range(gk.ADAPT_SEGMENT - 1):
-        gk.adapt_score(adapt, 0, 3.0 if i % 2 else 1.0)  # mean 2
+        gk.adapt_score(adapt, 0, 3.0 if i % 2 else 1.0)
         gk.adapt_score(adapt, 2, 0.0)
         gk.adapt_segment(adapt)
     assert np.all(adapt[:gk.N_OPS] == [1.0, 1.0, 0.1, 1.0, 1.0, 1.0, 1.0])
