@@ -4,11 +4,15 @@ results go to ``benchmarks/results/ils_switches/SWITCH_N.csv``, ``N`` the iterat
 
 Usage::
 
-    python benchmarks/ils_switches.py --switch recombine|adaptive
+    python benchmarks/ils_switches.py --switch recombine|adaptive|NAME=VALUE
         (--iterations N | --time-limit S) [--seeds 1,2,3] [--jobs 1] [--out DIR] [FILE ...]
 
 Each run is ``ils_route(..., seed=s, SWITCH=on/off)`` from Greedy 2's route, in a worker
-process (``--jobs`` of them; numba compiled or loaded before any clock starts). With
+process (``--jobs`` of them; numba compiled or loaded before any clock starts). A numeric
+parameter of the search is compared the same way: ``NAME=VALUE`` (one of
+:data:`PARAMETERS`: ``accept_stops``, ``threshold``, ``tabu``, or ``stale_per_node``, the
+iterations without a new best before a restart per node) runs it at ``VALUE`` ("on") and
+at its default ("off"); its CSV is ``NAMEVALUE_N.csv``. With
 ``--iterations`` the seed alone decides the route, so the comparison does not depend on
 the machine's load. With ``--time-limit`` it does: run it with ``--jobs 2`` on an
 otherwise idle machine, and the on and off runs of a file and seed go side by side. The
@@ -30,6 +34,33 @@ ROOT = Path(__file__).resolve().parents[1]
 FILES = tuple(f"gen{g}/{b}-gen{g}-50" for g in (1, 2, 3)
               for b in ("rd400", "pcb442", "att532", "u724", "pr1002"))
 SWITCHES = ("recombine", "adaptive")
+#: The numeric parameters ``--switch NAME=VALUE`` sets.
+PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node")
+
+
+def defaults() -> dict[str, float]:
+    """The values ``ils`` runs the :data:`PARAMETERS` at (read from the code)."""
+    import inspect
+
+    from dcr_opt.heuristics import ils
+
+    sig = inspect.signature(ils.ils_route).parameters
+    return {"accept_stops": sig["accept_stops"].default, "threshold": sig["threshold"].default,
+            "tabu": sig["tabu"].default, "stale_per_node": float(ils.STALE_PER_NODE)}
+
+
+def parse_switch(text: str) -> tuple[str, float | None]:
+    """``recombine`` -> ``("recombine", None)``; ``tabu=0.2`` -> ``("tabu", 0.2)``."""
+    name, eq, value = text.partition("=")
+    if not eq and name in SWITCHES:
+        return name, None
+    if eq and name in PARAMETERS:
+        try:
+            return name, float(value)
+        except ValueError:
+            pass
+    raise SystemExit(f"--switch: {text!r} is not one of {', '.join(SWITCHES)} or "
+                     f"NAME=VALUE with NAME one of {', '.join(PARAMETERS)}")
 
 
 def _warm() -> None:
@@ -39,19 +70,25 @@ def _warm() -> None:
 
 
 def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
-            time_limit: float | None) -> dict:
-    """One seeded run of ``ils_route`` with ``switch`` set to ``on``: its row."""
+            time_limit: float | None, value: float | None = None) -> dict:
+    """One seeded run of ``ils_route`` with ``switch`` set to ``on`` (a parameter: to
+    ``value`` when on, its default when off): its row."""
     from dcr_opt import read_instance
     from dcr_opt.heuristics.ils import _search
     from dcr_opt.solution import Problem, route_length, route_value
 
     inst = read_instance(path)
-    flags = {"recombine": True, "adaptive": False, switch: on}
+    base = defaults()
+    flags: dict[str, float | bool] = {"recombine": True, "adaptive": False, **base}
+    flags[switch] = on if value is None else (value if on else base[switch])
+    max_stale = max(1, round(flags["stale_per_node"] * inst.size))
     t = time.perf_counter()
     route, done = _search(inst, Problem.TSP, float(inst.budget), seed, iterations, time_limit,
-                          None, None, 0.05, 1.5, 0.5, flags["recombine"], flags["adaptive"])
+                          None, max_stale, flags["threshold"], flags["accept_stops"],
+                          flags["tabu"], flags["recombine"], flags["adaptive"])
     seconds = time.perf_counter() - t
-    return {"instance": Path(path).stem, "seed": seed, "switch": switch, "on": on,
+    name = switch if value is None else f"{switch}={value:g}"
+    return {"instance": Path(path).stem, "seed": seed, "switch": name, "on": on,
             "iterations": done, "time_limit": time_limit or "",
             "objective": route_value(inst, Problem.TSP, route),
             "length": round(route_length(inst, route), 3), "seconds": round(seconds, 1)}
@@ -61,7 +98,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_data_option(ap)
     ap.add_argument("files", nargs="*")
-    ap.add_argument("--switch", choices=SWITCHES, required=True)
+    ap.add_argument("--switch", required=True,
+                    help=f"{' | '.join(SWITCHES)} | NAME=VALUE, NAME one of "
+                         f"{', '.join(PARAMETERS)}")
     how = ap.add_mutually_exclusive_group(required=True)
     how.add_argument("--iterations", type=int)
     how.add_argument("--time-limit", type=float)
@@ -69,18 +108,19 @@ def main() -> None:
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "ils_switches")
     args = ap.parse_args()
+    switch, value = parse_switch(args.switch)
     inst_dir = data_dir() / "oplib" / "instances"
     files = [Path(f) for f in args.files] or [inst_dir / f"{f}.oplib" for f in FILES]
     tag = f"{args.iterations}it" if args.iterations is not None else f"{args.time_limit:g}s"
-    out = args.out / f"{args.switch}_{tag}.csv"
+    out = args.out / f"{switch}{'' if value is None else f'{value:g}'}_{tag}.csv"
     rows = read_rows(out)
     done = {(r["instance"], str(r["seed"]), str(r["on"])) for r in rows}
     todo = [(str(p), on, int(s)) for p in files for s in args.seeds.split(",")
             for on in (True, False) if (p.stem, s, str(on)) not in done]
     print(f"{len(todo)} runs to do, {len(rows)} in {out} already", flush=True)
     with ProcessPoolExecutor(args.jobs, initializer=_warm) as pool:
-        futures = [pool.submit(run_one, p, args.switch, on, s, args.iterations, args.time_limit)
-                   for p, on, s in todo]
+        futures = [pool.submit(run_one, p, switch, on, s, args.iterations, args.time_limit,
+                               value) for p, on, s in todo]
         for fut in futures:
             rows.append(fut.result())
             print(rows[-1], flush=True)
