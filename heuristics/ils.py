@@ -123,8 +123,8 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
               iterations: int | None = None, time_limit: float | None = None,
               start: Sequence[int] | None = None, max_stale: int | None = None,
               threshold: float = 0.05, accept_stops: float = 1.5,
-              tabu: float = 0.5, recombine: bool = True, adaptive: bool = False
-              ) -> list[int]:
+              tabu: float = 0.5, recombine: bool = True, adaptive: bool = False,
+              kick: bool = False) -> list[int]:
     """Best route (indices, start to end) found by the iterated local search.
 
     Starts from ``start`` (default: Greedy 2's route), polished. Each iteration ruins a
@@ -141,18 +141,20 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     both visit, plus the best of the others within the budget). The ruins are drawn with
     equal probability, and the two recreates too; with ``adaptive`` their weights follow
     how often each led to a new best, a better or an accepted route (ALNS: every 100
-    iterations, :data:`.kernels.layout.ADAPT_SEGMENT`). The result is never worse than
-    ``start``. Kernels: :mod:`.kernels` (numba).
+    iterations, :data:`.kernels.layout.ADAPT_SEGMENT`). With ``kick`` each new best route's
+    tour is shortened by local double bridges, each repaired by 2-opt and Or-opt and kept
+    when shorter (:func:`.kernels.kick_tour`), and the freed budget filled. The result is
+    never worse than ``start``. Kernels: :mod:`.kernels` (numba).
     """
     return _search(instance, problem, budget, seed, iterations, time_limit, start, max_stale,
-                   threshold, accept_stops, tabu, recombine, adaptive)[0]
+                   threshold, accept_stops, tabu, recombine, adaptive, kick)[0]
 
 
 def _search(instance: Instance, problem: Problem, budget: float, seed: int,
             iterations: int | None, time_limit: float | None, start: Sequence[int] | None,
             max_stale: int | None, threshold: float, accept_stops: float,
-            tabu: float, recombine: bool = True, adaptive: bool = False
-            ) -> tuple[list[int], int]:
+            tabu: float, recombine: bool = True, adaptive: bool = False,
+            kick: bool = False) -> tuple[list[int], int]:
     """:func:`ils_route`'s search: ``(best route, iterations run)``."""
     time_limit = check_time_limit(time_limit)
     iterations = resolve_count("iterations", iterations, time_limit, DEFAULT_ITERATIONS)
@@ -198,7 +200,7 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
         cur_k, best_k, stale = gk.ils_chunk(data, st, cur, cur_k, best, best_k, step, stale,
                                             cap, max_stale, threshold, accept_stops, tabu,
                                             gk.RUIN_MAX, run, aux, np.bool_(recombine),
-                                            adapt, np.bool_(adaptive))
+                                            adapt, np.bool_(adaptive), np.bool_(kick))
         done += step
         per = (time.perf_counter() - t) / step
         chunk = max(1, min(1000, int(CHUNK_S / max(per, 1e-9))))

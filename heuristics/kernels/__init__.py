@@ -41,6 +41,8 @@ from .layout import (
     ADAPT_SIZE,
     EPS,
     IN,
+    KICK_WINDOW,
+    KICKS_PER_STOP,
     LEN,
     LENGTH_TOL,
     LINEAR_RATIO_SHARE,
@@ -75,6 +77,7 @@ from .layout import (
 from .moves import (
     exchange_node,
     improve,
+    kick_tour,
     local_search,
     or_opt_node,
     polish,
@@ -113,6 +116,7 @@ __all__ = [
     "flush", "position", "other_end", "route_length_of", "insert", "remove", "reverse",
     "move_segment", "load_route", "queue_all", "edge_extra", "best_insertion", "cached_insertion",
     "insertion", "insertions", "fill", "drop_to", "two_opt_node", "or_opt_node", "exchange_node",
-    "improve", "two_opt_all", "local_search", "polish", "ruin", "restart", "recombine", "ils_chunk",
+    "improve", "two_opt_all", "local_search", "polish", "kick_tour", "KICKS_PER_STOP",
+    "KICK_WINDOW", "ruin", "restart", "recombine", "ils_chunk",
     "seed_rng", "new_adapt", "pick", "adapt_score", "adapt_segment"
 ]

@@ -19,6 +19,7 @@ from .layout import (
     ADAPT_SEGMENT,
     ADAPT_SIZE,
     EPS,
+    KICKS_PER_STOP,
     LEN,
     LINEAR_RATIO_SHARE,
     N_OPS,
@@ -41,7 +42,7 @@ from .layout import (
     ZERO,
     K,
 )
-from .moves import improve, local_search
+from .moves import improve, kick_tour, local_search
 from .state import clear, clear_queue, copy_prefix, flush, insert, load_route, queue_all, remove
 
 
@@ -207,7 +208,8 @@ def recombine(D, st, cap, other, other_k):
 
 @jit
 def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, threshold,
-              accept_stops, tabu, ruin_max, run, aux, recombine_on, adapt, adapt_on):
+              accept_stops, tabu, ruin_max, run, aux, recombine_on, adapt, adapt_on,
+              kick_on):
     """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
 
     Each iteration loads the current route, ruins it (removes a random segment, random
@@ -225,9 +227,11 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
     restart instead recombines the best route with ``run``, the best route since the
     construction before (:func:`recombine`, then :func:`local_search`), and the search goes
     on from the child: the construction's run brings stops from elsewhere in the field,
-    the child keeps the best of both. ``run[:aux[0]]`` is the best route since the last
-    restart and ``aux[1]`` counts the restarts; both carry over between chunks, as does
-    ``adapt``. Returns
+    the child keeps the best of both. With ``kick_on`` every new best route's tour is
+    shortened by :func:`.moves.kick_tour` (``KICKS_PER_STOP`` kicks per stop) and the
+    budget it frees filled (:func:`local_search`) before it is kept. ``run[:aux[0]]`` is
+    the best route since the last restart and ``aux[1]`` counts the restarts; both carry
+    over between chunks, as does ``adapt``. Returns
     ``(cur_k, best_k, stale)``; the arrays are updated in place.
     """
     load_route(D, st, best, best_k)
@@ -251,6 +255,10 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
             continue
         score = 0.0
         if _better(value, length, best_val, best_len):
+            if kick_on:  # never worse: kicks only shorten, the fill only adds
+                kick_tour(D, st, KICKS_PER_STOP * (k - 2))
+                local_search(D, st, cap)
+                k, value, length = st.meta[K], st.fmeta[VAL], st.fmeta[LEN]
             copy_prefix(best, st.route, k)
             best_k, best_val, best_len = k, value, length
             stale = 0

@@ -20,7 +20,9 @@ nearest nodes of ``a`` (``near``), and positions (``pos``) make a move's evaluat
   or at the neighbour's own cheapest position;
 * insertion: each candidate's cheapest position among the edges next to its neighbours
   and the two end edges, cached and recomputed only when an edge it looks at changed
-  (``touched`` nodes mark their reverse neighbours ``dirty``).
+  (``touched`` nodes mark their reverse neighbours ``dirty``);
+* kick (``kick_tour``, not granular): a double bridge of three segments within
+  ``KICK_WINDOW`` positions, repaired by the moves above and undone unless shorter.
 
 Moves are driven by a queue of touched nodes (don't-look bits): after a ruin only the
 nodes whose edges changed are examined again, so an iteration costs what the ruin
@@ -87,6 +89,10 @@ RUINS_LO, RECREATES_LO, OPS_HI = np.int64(0), np.int64(N_RUINS), np.int64(N_OPS)
 RUIN_SHARE_MIN, RUIN_SHARE_SPREAD = 0.1, 0.4
 #: ... and at most this many, however long the route: a ruin stays local at scale.
 RUIN_MAX = 60
+#: Tour kicks (``kick``: on each new best): this many local double bridges per stop, each
+#: cutting the route at three positions within ``KICK_WINDOW`` of each other.
+KICKS_PER_STOP = 2
+KICK_WINDOW = 50
 #: Recreate: every insertion ratio times ``U(1 - RECREATE_NOISE, 1 + RECREATE_NOISE)``.
 RECREATE_NOISE = 0.3
 #: A restart (after ``max_stale`` iterations without a new best) builds its route with this noise.

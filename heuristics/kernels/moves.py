@@ -1,7 +1,7 @@
 """The granular moves (2-opt, Or-opt, 1-1 exchange), the queue-driven local search that
-applies them to a local optimum, and ``polish`` (a route dropped to the budget, then
-locally optimal). A move is taken only when it truly shortens the route
-(:data:`.layout.LENGTH_TOL`)."""
+applies them to a local optimum, ``polish`` (a route dropped to the budget, then locally
+optimal) and ``kick_tour`` (double bridges that shorten a route's tour of its stops). A
+move is taken only when it truly shortens the route (:data:`.layout.LENGTH_TOL`)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from dcr_opt.compiled import jit
 from .insertion import best_insertion, cached_insertion, drop_to, fill, insertion
 from .layout import (
     EPS,
+    KICK_WINDOW,
     LEN,
     LENGTH_TOL,
     MOVES_PER_NODE,
@@ -235,3 +236,48 @@ def polish(D, st, route, k, cap):
     k = st.meta[K]
     copy_prefix(route, st.route, k)
     return k
+
+
+@jit
+def kick_tour(D, st, kicks):
+    """Shorten the route's tour of its stops (the stops stay): ``kicks`` local double
+    bridges, each repaired by 2-opt and Or-opt from the nodes at its cuts and kept only when
+    the route comes out shorter, else undone. Returns how much shorter it is.
+
+    A double bridge ``A B C D -> A C B D`` (three cuts within :data:`.layout.KICK_WINDOW`
+    positions) is the move 2-opt and Or-opt cannot undo, the kick of the classic TSP
+    iterated local search (Martin, Otto and Felten 1991; Johnson and McGeoch 1997).
+
+    Notes
+    -----
+    A kick costs :math:`O(w)` to apply plus the local search from six nodes; an undone one
+    :math:`O(k)` (the route is reloaded from a copy).
+    """
+    k = st.meta[K]
+    if k < 8:
+        return 0.0
+    save = np.empty(k, dtype=np.int64)
+    start = st.fmeta[LEN]
+    for _ in range(kicks):
+        k = st.meta[K]
+        m = k - 2
+        w = min(KICK_WINDOW, m)
+        if w < 4:
+            break
+        copy_prefix(save, st.route, k)
+        before = st.fmeta[LEN]
+        a = 1 + np.random.randint(0, m - w + 1)  # cuts p1 < p2 < p3 in [a + 1, a + w - 1]
+        p1 = a + 1 + np.random.randint(0, w - 3)
+        p2 = p1 + 1 + np.random.randint(0, a + w - 2 - p1)
+        p3 = p2 + 1 + np.random.randint(0, a + w - 1 - p2)
+        r = st.route
+        x0, b0, b1, c0, c1, d0 = r[p1 - 1], r[p1], r[p2 - 1], r[p2], r[p3 - 1], r[p3]
+        st.fmeta[LEN] += (D.dist[x0, c0] + D.dist[c1, b0] + D.dist[b1, d0]
+                          - D.dist[x0, b0] - D.dist[b1, c0] - D.dist[c1, d0])
+        move_segment(st, p1, p2 - p1, p3 - 1, NO)  # B between C and D
+        improve(D, st, np.inf, NO, YES)
+        if st.fmeta[LEN] < before - LENGTH_TOL * before:
+            continue
+        load_route(D, st, save, k)  # undone (the length recomputed)
+        clear_queue(st)
+    return start - st.fmeta[LEN]

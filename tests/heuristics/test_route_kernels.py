@@ -1,5 +1,7 @@
 """The compiled route moves behind ``ils``: they keep routes valid and do what they claim."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -99,7 +101,7 @@ def test_granular_moves_keep_the_state_exact(problem, seed):
     # max_stale 3 in 30 iterations: restarts from a construction and from a recombination
     k_cur, k_best, _ = gk.ils_chunk(data, st, cur, len(other), best, len(other), 30, 0, cap,
                                     3, 0.05, 2.5, 0.5, gk.RUIN_MAX, run, aux, np.bool_(True),
-                                    gk.new_adapt(), np.bool_(True))
+                                    gk.new_adapt(), np.bool_(True), np.bool_(True))
     _check_state(inst, problem, data, st)
     assert aux[1] >= 2 and 2 <= aux[0] <= inst.size + 2
     for arr, kk in ((cur, k_cur), (best, k_best), (run, aux[0])):
@@ -319,6 +321,54 @@ def test_adaptive_weights_change_the_search_and_keep_the_seed(problem):
     for s in range(4):
         on = ils_route(inst, problem, budget, seed=s, adaptive=True, **kw)
         assert on == ils_route(inst, problem, budget, seed=s, adaptive=True, **kw)
+        off = ils_route(inst, problem, budget, seed=s, **kw)
+        for r in (on, off):
+            assert route_length(inst, r) <= budget + 1e-6
+            assert route_value(inst, problem, r) >= route_value(inst, problem, start)
+        trials.append((on, off))
+    assert any(x != y for x, y in trials)
+
+
+@pytest.mark.parametrize("sym", [True, False])
+def test_kick_tour_keeps_the_stops_and_shortens_a_two_opt_optimum(sym):
+    """:func:`.kernels.kick_tour` changes only the order: the same stops, a consistent
+    state, never longer; from a 2-opt / Or-opt local optimum of 60 random stops its double
+    bridges find a shorter tour (on symmetric and asymmetric distances)."""
+    inst = generate(80, 1000, 1000, seed=3)
+    if not sym:  # an asymmetric copy: one direction of every pair 10% longer
+        d = np.array(inst.dist, dtype=float)
+        d[np.triu_indices_from(d, 1)] *= 1.1
+        inst = dataclasses.replace(inst, distance_rule="EXPLICIT", explicit=d)
+    rng = np.random.default_rng(0)
+    route = _random_route(inst, rng, 60)
+    data, st = _state(inst, Problem.TSP, route)
+    assert bool(data.sym) == sym
+    gk.queue_all(st)
+    gk.improve(data, st, np.inf, False, True)
+    gk.clear_queue(st)
+    k = int(st.meta[gk.K])
+    local = [int(v) for v in st.route[:k]]
+    gk.seed_rng(1)
+    saved = gk.kick_tour(data, st, 400)
+    _check_state(inst, Problem.TSP, data, st)
+    after = [int(v) for v in st.route[:int(st.meta[gk.K])]]
+    assert sorted(after) == sorted(local) and after[0] == local[0] and after[-1] == local[-1]
+    assert saved == pytest.approx(route_length(inst, local) - route_length(inst, after))
+    assert saved > 0.0
+
+
+@pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
+def test_kicks_change_the_search_and_keep_the_seed(problem):
+    """``kick`` is a real switch: a run differs with and without it on some seed, each
+    route fits the budget and is never worse than the start, and the seed decides it."""
+    inst = generate(250, 1000, 1000, seed=6, transmission_range=60)
+    budget = 3000.0
+    start = inst.to_indices(solve(inst, problem, budget, "greedy2").route)
+    kw = dict(iterations=200, start=start)
+    trials = []
+    for s in range(3):
+        on = ils_route(inst, problem, budget, seed=s, kick=True, **kw)
+        assert on == ils_route(inst, problem, budget, seed=s, kick=True, **kw)
         off = ils_route(inst, problem, budget, seed=s, **kw)
         for r in (on, off):
             assert route_length(inst, r) <= budget + 1e-6
