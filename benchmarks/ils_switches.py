@@ -40,13 +40,10 @@ PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node")
 
 def defaults() -> dict[str, float]:
     """The values ``ils`` runs the :data:`PARAMETERS` at (read from the code)."""
-    import inspect
-
     from dcr_opt.heuristics import ils
 
-    sig = inspect.signature(ils.ils_route).parameters
-    return {"accept_stops": sig["accept_stops"].default, "threshold": sig["threshold"].default,
-            "tabu": sig["tabu"].default, "stale_per_node": float(ils.STALE_PER_NODE)}
+    return {"accept_stops": ils.ACCEPT_STOPS, "threshold": ils.THRESHOLD, "tabu": ils.TABU,
+            "stale_per_node": float(ils.STALE_PER_NODE)}
 
 
 def parse_switch(text: str) -> tuple[str, float | None]:

@@ -38,6 +38,9 @@ DEFAULT_ITERATIONS = 2000
 #: nodes converge and gain from restarts, while at 400-1002 nodes a fixed restart interval
 #: cut the search short (docs/deviations.md has the runs).
 STALE_PER_NODE = 5
+#: The acceptance and tabu parameters of :func:`ils_route` (see there), which ``ils`` and
+#: its threads run at.
+THRESHOLD, ACCEPT_STOPS, TABU = 0.05, 1.5, 0.5
 
 
 def nearest(dist: np.ndarray, k: int) -> np.ndarray:
@@ -122,8 +125,8 @@ def repair_route(instance: Instance, problem: Problem, budget: float,
 def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
               iterations: int | None = None, time_limit: float | None = None,
               start: Sequence[int] | None = None, max_stale: int | None = None,
-              threshold: float = 0.05, accept_stops: float = 1.5,
-              tabu: float = 0.5, recombine: bool = True, adaptive: bool = False,
+              threshold: float = THRESHOLD, accept_stops: float = ACCEPT_STOPS,
+              tabu: float = TABU, recombine: bool = True, adaptive: bool = False,
               kick: bool = False) -> list[int]:
     """Best route (indices, start to end) found by the iterated local search.
 
@@ -152,9 +155,9 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
 
 def _search(instance: Instance, problem: Problem, budget: float, seed: int,
             iterations: int | None, time_limit: float | None, start: Sequence[int] | None,
-            max_stale: int | None, threshold: float, accept_stops: float,
-            tabu: float, recombine: bool = True, adaptive: bool = False,
-            kick: bool = False) -> tuple[list[int], int]:
+            max_stale: int | None = None, threshold: float = THRESHOLD,
+            accept_stops: float = ACCEPT_STOPS, tabu: float = TABU, recombine: bool = True,
+            adaptive: bool = False, kick: bool = False) -> tuple[list[int], int]:
     """:func:`ils_route`'s search: ``(best route, iterations run)``."""
     time_limit = check_time_limit(time_limit)
     iterations = resolve_count("iterations", iterations, time_limit, DEFAULT_ITERATIONS)
@@ -219,8 +222,7 @@ def _search_threads(instance: Instance, problem: Problem, budget: float, seed: i
     cores; each has its own route state and numba's per-thread generator.
     """
     def run(k: int, limit: float | None, start: list[int] | None) -> tuple[list[int], int]:
-        return _search(instance, problem, budget, seed + k, iterations, limit, start, None,
-                       0.05, 1.5, 0.5)
+        return _search(instance, problem, budget, seed + k, iterations, limit, start)
 
     if threads == 1:
         return run(0, time_limit, None)
