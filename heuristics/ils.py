@@ -117,9 +117,17 @@ def local_optimum(instance: Instance, problem: Problem, budget: float,
 
 @register_route_repair(prepare=lambda: warm_up())
 def repair_route(instance: Instance, problem: Problem, budget: float,
-                 route: Sequence[int] | None) -> list[int] | None:
-    """The exact methods' route repair: :func:`local_optimum`, None for None."""
-    return None if route is None else local_optimum(instance, problem, budget, route)
+                 route: Sequence[int] | None, *, search: int = 0, seed: int = 0,
+                 time_limit: float | None = None) -> list[int] | None:
+    """The exact methods' route repair: :func:`local_optimum`, None for None; with
+    ``search``, that many :func:`ils_route` iterations from ``route`` (which must fit the
+    budget), seeded ``seed``, within ``time_limit`` seconds."""
+    if route is None:
+        return None
+    if search:
+        return ils_route(instance, problem, budget, seed=seed, iterations=search,
+                         time_limit=time_limit, start=route)
+    return local_optimum(instance, problem, budget, route)
 
 
 def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,

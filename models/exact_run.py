@@ -20,7 +20,10 @@ from .backend import Backend, ValueOf
 from .incumbent import Incumbent
 
 #: ``repair(instance, problem, budget, route)``: a route (indices) dropped to the budget and
-#: made locally optimal, or None for None (the registry's route repair by default).
+#: made locally optimal, or None for None (the registry's route repair by default). The
+#: in-tree primal heuristic with ``settings.primal_search`` also calls it with the keywords
+#: ``search=N, seed=S, time_limit=T``: then ``N`` ``ils`` iterations from the repaired
+#: route, seeded ``S``, within ``T`` seconds (:func:`dcr_opt.heuristics.ils.repair_route`).
 Repair = Callable[[Instance, Problem, float, "list[int] | None"], "list[int] | None"]
 
 

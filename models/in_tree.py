@@ -3,11 +3,13 @@ own tree calls them (:class:`.Separation`; ``scip``, ``gurobi``)."""
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 from . import exact_run
 from .backend import Separation, ValueOf
 from .exact_run import RunState, subtour_cut
+from .settings import DEFAULT
 
 #: The in-tree primal heuristic repairs each LP rounding once (the repair is
 #: deterministic, so a rounding tried before gives no new route); it forgets them all
@@ -28,6 +30,25 @@ def separation(run: RunState) -> Separation:
         return [form.add_cut(m, *cut) for cut in cuts]
 
     tried: set[tuple[int, ...]] = set()  # LP roundings already repaired (deterministic)
+    settings = getattr(m, "dcr_settings", DEFAULT)
+    clock = {"start": time.perf_counter(), "spent": 0.0, "searches": 0}
+
+    def searched(route: list[int] | None) -> list[int] | None:
+        """``route`` improved by ``settings.primal_search`` ils iterations, when the
+        searches so far are within their share of the run's time."""
+        now = time.perf_counter()
+        if route is None or clock["spent"] > settings.primal_search_share * (
+                now - clock["start"]):
+            return route
+        left = run.remaining()
+        if left is not None and left <= 0:
+            return route
+        clock["searches"] += 1
+        better = run.repair(run.instance, run.problem, run.budget, route,
+                            search=settings.primal_search, seed=clock["searches"],
+                            time_limit=left)
+        clock["spent"] += time.perf_counter() - now
+        return better
 
     def primal(val: ValueOf) -> bool:
         start = exact_run.lp_route(run, val)
@@ -37,7 +58,10 @@ def separation(run: RunState) -> Separation:
             tried.clear()
         tried.add(tuple(start))
         route = run.repair(run.instance, run.problem, run.budget, start)
-        if not run.best.offer(route, "LP rounding, repaired"):
+        source = "LP rounding, repaired"
+        if settings.primal_search:
+            route, source = searched(route), "LP rounding, repaired and searched"
+        if not run.best.offer(route, source):
             return False
         try:
             form.set_start(m, route)

@@ -52,6 +52,11 @@ class ExactSettings:
     #: ``lazy``: the priced root's tight GSECs as rows of the MIP it restricts (never when
     #: it eliminated nothing: then the MIP is the unpriced one).
     priced_root_rows: bool = True
+    #: In-tree primal heuristic (``scip``, ``gurobi``): after its local-search repair, each
+    #: new LP rounding is improved by this many ``ils`` iterations (0: none), the searches
+    #: together held to at most ``primal_search_share`` of the run's time so far.
+    primal_search: int = 0
+    primal_search_share: float = 0.2
     #: ``scip``: further SCIP parameters, ``(("presolving/maxrestarts", 0), ...)``.
     scip_params: tuple[tuple[str, Any], ...] = ()
 

@@ -402,3 +402,34 @@ def test_settings_are_an_object_passed_in_the_solve(grid_cases, optimum):
         params[gomory] = (s.getParam("separating/gomory/freq"),
                           s.getParam("misc/allowweakdualreds"))
     assert params[False] == (-1, False) and params[True][0] != -1 and params[True][1]
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_the_in_tree_search_runs_ils_from_repaired_roundings_and_stays_exact(
+        grid_cases, optimum, problem, monkeypatch):
+    """``settings.primal_search``: each new repaired LP rounding goes through that many
+    ils iterations (seeded by the search's count, within the remaining time) and the run
+    still proves the brute-force optimum; with 0 (the default) no search runs."""
+    import dcr_opt.models.driver as driver
+
+    calls = []
+    real = driver.route_repair()
+
+    def repair(instance, problem_, budget, route, **kw):
+        calls.append(kw)
+        return real(instance, problem_, budget, route, **kw)
+
+    monkeypatch.setattr(driver, "route_repair", lambda: repair)
+    for name in ("n12-s0", "n12-s1", "n12-path"):
+        inst, budget = grid_cases[name]
+        r = solve(inst, problem, budget, "lazy", solver="scip", warm_start="none",
+                  settings={"primal_search": 30, "primal_search_share": 1.0})
+        assert r.status is Status.OPTIMAL and r.objective == optimum(inst, problem, budget)
+    searches = [kw for kw in calls if kw]
+    assert searches, "no search ran: the test does not exercise it"
+    assert all(kw["search"] == 30 and kw["time_limit"] is None for kw in searches)
+    assert min(kw["seed"] for kw in searches) == 1  # a solve's searches are seeded 1, 2, ...
+    calls.clear()
+    inst, budget = grid_cases["n12-s0"]
+    solve(inst, problem, budget, "lazy", solver="scip", warm_start="none")
+    assert calls and not any(calls)
