@@ -58,6 +58,8 @@ example ``@T1,200,200Wh,csp``; the default list is the 9 Gen3 instances and 2 fi
   BC-TSP the two are the same); the
   results named ``own-rows`` compare SCIP separating such constraints (``shipped`` then)
   with not (``own-rows``, on both problems);
+- ``primal-search``: the in-tree primal heuristic runs 200 ``ils`` iterations from each
+  new repaired LP rounding (``ExactSettings.primal_search``, within its share of the time);
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
 
 For each case the settings run two at a time (two processes at once on the 2-core machine),
@@ -106,7 +108,7 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
             "estimate-nodes", "no-dual-reds", "no-cutset-branching", "constraint-rows",
-            "no-priced-rows", *SCIP_PARAMS)
+            "no-priced-rows", "primal-search", *SCIP_PARAMS)
 
 #: What each setting changes of :class:`dcr_opt.models.settings.ExactSettings`.
 SETTING_FIELDS: dict[str, dict] = {
@@ -117,6 +119,7 @@ SETTING_FIELDS: dict[str, dict] = {
     "no-cutset-branching": {"cutset_branching": False},
     "constraint-rows": {"pool_cuts": False},
     "no-priced-rows": {"priced_root_rows": False},
+    "primal-search": {"primal_search": 200},
 }
 
 
