@@ -5,6 +5,7 @@ Usage::
     python benchmarks/exact_oplib.py [--max-n 400] [--min-n 0] [--gens 1,2,3]
         [--names rd400,pcb442] [--time-limit 600] [--jobs 2] [--solver scip] [--out DIR]
     python benchmarks/exact_oplib.py --csp [--time-limit 600] [--jobs 2] [--out DIR]
+    python benchmarks/exact_oplib.py ... --report-only   # summarise a merged results file
 
 Every ``gen{1,2,3}/*.oplib`` file of ``../shared/benchmarks/oplib/instances`` (or ``--data``)
 with ``min-n <= n <= max-n`` is solved by ``dcr-opt solve FILE --method lazy --solver S
@@ -267,6 +268,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--csp", action="store_true",
                     help="the csp-scale part: BC-CSP on 12 Gen2 files (see above)")
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "exact_oplib")
+    ap.add_argument("--report-only", action="store_true",
+                    help="run nothing: rewrite the summary (and figure) from the rows "
+                         "already in the results file, e.g. after merging chunks run apart")
     args = ap.parse_args(argv)
     names = set(filter(None, args.names.split(",")))
     todo = csp_cases() if args.csp else cases(args.gens.split(","), args.min_n, args.max_n,
@@ -277,7 +281,7 @@ def main(argv: list[str] | None = None) -> None:
     key = (args.solver, args.time_limit, args.warm_start)
     done = {(r["case"], r["solver"], float(r["time_limit"]), r.get("warm_start") or "default")
             for r in rows}
-    todo = [c for c in todo if (c["case"], *key) not in done]
+    todo = [] if args.report_only else [c for c in todo if (c["case"], *key) not in done]
     print(f"{len(todo)} to run, {len(rows)} in {csv_path} already", flush=True)
     with ThreadPoolExecutor(args.jobs) as pool:
         for row in pool.map(lambda c: run(c, args.solver, args.time_limit, args.warm_start),
@@ -296,6 +300,12 @@ def main(argv: list[str] | None = None) -> None:
             f"--solver {args.solver} --warm-start {args.warm_start} --jobs {args.jobs}\n\n"
             f"Code at `{commit}`, "
             f"{dt.date.today().isoformat()}; one thread a run, {args.jobs} runs at a time.\n\n")
+    if args.report_only:  # the rows were run elsewhere: their commit is not this one
+        head = (f"# exact_oplib.py {what} --time-limit {args.time_limit:g} "
+                f"--solver {args.solver} --warm-start {args.warm_start}\n\n"
+                f"The rows of `{stem}.csv`, summarised on {dt.date.today().isoformat()} "
+                f"(`--report-only`); `benchmarks/results/README.md` names the commit and "
+                f"the chunks that ran them.\n\n")
     table = (summary_csp if args.csp else summary)(rows, args.time_limit)
     (args.out / f"{stem}.md").write_text(head + table + "\n", encoding="utf-8")
     if not args.csp:

@@ -60,6 +60,9 @@ example ``@T1,200,200Wh,csp``; the default list is the 9 Gen3 instances and 2 fi
   with not (``own-rows``, on both problems);
 - ``primal-search``: the in-tree primal heuristic runs 200 ``ils`` iterations from each
   new repaired LP rounding (``ExactSettings.primal_search``, within its share of the time);
+- ``warm-stall``: the default warm start also stops once it has gone as long without a new
+  best route as it took to find the last one (``ExactSettings.warm_start_stall`` 1), not
+  only at its tenth of the limit;
 - settings joined with ``+`` combine, e.g. ``no-priority+pscost``.
 
 For each case the settings run two at a time (two processes at once on the 2-core machine),
@@ -108,7 +111,7 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
             "estimate-nodes", "no-dual-reds", "no-cutset-branching", "constraint-rows",
-            "no-priced-rows", "primal-search", *SCIP_PARAMS)
+            "no-priced-rows", "primal-search", "warm-stall", *SCIP_PARAMS)
 
 #: What each setting changes of :class:`dcr_opt.models.settings.ExactSettings`.
 SETTING_FIELDS: dict[str, dict] = {
@@ -120,6 +123,7 @@ SETTING_FIELDS: dict[str, dict] = {
     "constraint-rows": {"pool_cuts": False},
     "no-priced-rows": {"priced_root_rows": False},
     "primal-search": {"primal_search": 200},
+    "warm-stall": {"warm_start_stall": 1.0},
 }
 
 

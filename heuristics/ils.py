@@ -11,7 +11,7 @@ import numpy as np
 
 from dcr_opt.compiled import compile_notice
 from dcr_opt.instance import Instance
-from dcr_opt.options import check_int, check_seed, check_threads, check_time_limit
+from dcr_opt.options import check_int, check_real, check_seed, check_threads, check_time_limit
 from dcr_opt.registry import MethodKind, register_method, register_route_repair
 from dcr_opt.solution import (
     Problem,
@@ -41,6 +41,8 @@ STALE_PER_NODE = 5
 #: The acceptance and tabu parameters of :func:`ils_route` (see there), which ``ils`` and
 #: its threads run at.
 THRESHOLD, ACCEPT_STOPS, TABU = 0.05, 1.5, 0.5
+#: A search with a stall factor runs at least this long (seconds) without a new best.
+STALL_FLOOR_S = 1.0
 
 
 def nearest(dist: np.ndarray, k: int) -> np.ndarray:
@@ -165,8 +167,14 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
             iterations: int | None, time_limit: float | None, start: Sequence[int] | None,
             max_stale: int | None = None, threshold: float = THRESHOLD,
             accept_stops: float = ACCEPT_STOPS, tabu: float = TABU, recombine: bool = True,
-            adaptive: bool = False, kick: bool = False) -> tuple[list[int], int]:
-    """:func:`ils_route`'s search: ``(best route, iterations run)``."""
+            adaptive: bool = False, kick: bool = False, stall: float = 0.0
+            ) -> tuple[list[int], int]:
+    """:func:`ils_route`'s search: ``(best route, iterations run)``.
+
+    With ``stall > 0`` the search also stops, between chunks, once it has gone ``stall``
+    times as long without a new best route as it took to find the last one (and at least
+    :data:`STALL_FLOOR_S`), timed from its first chunk.
+    """
     time_limit = check_time_limit(time_limit)
     iterations = resolve_count("iterations", iterations, time_limit, DEFAULT_ITERATIONS)
     seed = check_seed(seed)
@@ -203,9 +211,13 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
     # signal handled, between chunks. The chunks change nothing but when control returns
     # (a chunk starts from the current and best routes the last one left).
     chunk = 1
+    t_first = time.perf_counter()
+    t_best = 0.0  # seconds from t_first to the last new best
     while done < iterations:
         t = time.perf_counter()
         if t_end is not None and t > t_end:
+            break
+        if stall > 0.0 and t - t_first - t_best > stall * max(t_best, STALL_FLOOR_S):
             break
         step = min(chunk, iterations - done)
         cur_k, best_k, stale = gk.ils_chunk(data, st, cur, cur_k, best, best_k, step, stale,
@@ -213,14 +225,16 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
                                             gk.RUIN_MAX, run, aux, np.bool_(recombine),
                                             adapt, np.bool_(adaptive), np.bool_(kick))
         done += step
+        if stale < step:  # a new best in this chunk (its stale count started again)
+            t_best = time.perf_counter() - t_first
         per = (time.perf_counter() - t) / step
         chunk = max(1, min(1000, int(CHUNK_S / max(per, 1e-9))))
     return [int(v) for v in best[:best_k]], done
 
 
 def _search_threads(instance: Instance, problem: Problem, budget: float, seed: int,
-                    iterations: int | None, time_limit: float | None, threads: int
-                    ) -> tuple[list[int], int]:
+                    iterations: int | None, time_limit: float | None, threads: int,
+                    stall: float = 0.0) -> tuple[list[int], int]:
     """``threads`` independent searches, thread ``k`` seeded ``seed + k``, from one Greedy 2
     start; the best route (ties to the lowest ``k``) and the iterations of all.
 
@@ -230,7 +244,8 @@ def _search_threads(instance: Instance, problem: Problem, budget: float, seed: i
     cores; each has its own route state and numba's per-thread generator.
     """
     def run(k: int, limit: float | None, start: list[int] | None) -> tuple[list[int], int]:
-        return _search(instance, problem, budget, seed + k, iterations, limit, start)
+        return _search(instance, problem, budget, seed + k, iterations, limit, start,
+                       stall=stall)
 
     if threads == 1:
         return run(0, time_limit, None)
@@ -274,13 +289,13 @@ def warm_up(options: dict | None = None) -> None:
 
 
 @register_method("ils", kind=MethodKind.HEURISTIC, randomized=True, prepare=warm_up,
-                 options=("seed", "iterations", "time_limit", "threads"),
+                 options=("seed", "iterations", "time_limit", "threads", "stall"),
                  until_limit="iterations",
                  default_count=DEFAULT_ITERATIONS,
                  summary="Iterated local search: ruin & recreate, 2-opt, Or-opt, insertion")
 def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
         iterations: int | None = None, time_limit: float | None = None,
-        threads: int = 1) -> Result:
+        threads: int = 1, stall: float = 0.0) -> Result:
     """Iterated local search for the orienteering problem and its covering variant.
 
     Parameters
@@ -301,6 +316,10 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
         Independent searches run side by side, thread ``k`` seeded ``seed + k`` (each
         runs ``iterations``, or until the limit), and the best route is returned; thread 0
         is the one-thread run of ``seed``.
+    stall
+        With ``stall > 0``, each search also stops once it has gone ``stall`` times as long
+        without a new best route as it took to find the last one (at least 1 s): a run
+        that ends when it stops improving rather than at its limit. 0 (default): off.
 
     Returns
     -------
@@ -338,12 +357,23 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     True
     """
     threads = check_threads(threads)
+    stall = check_real("stall", stall, low=0.0)
+    t0 = time.perf_counter()
     route, done = _search_threads(instance, problem, budget, seed, iterations, time_limit,
-                                  threads)
+                                  threads, stall)
+    # A search that ended neither at its count nor at its limit ended by its stall stop.
+    stalled = stall > 0 and (iterations is None or done < iterations * threads) and (
+        time_limit is None or time.perf_counter() - t0 < time_limit - 2 * CHUNK_S)
     params = (("iterations", done), ("time_limit", time_limit),
-              *((("threads", threads),) if threads > 1 else ()))
-    notes = () if iterations is not None or time_limit is None else (
-        f"no iteration count: ran {done} iterations until the time limit",)
+              *((("threads", threads),) if threads > 1 else ()),
+              *((("stall", stall),) if stall > 0 else ()))
+    if stalled:
+        notes: tuple[str, ...] = (
+            f"stopped after {done} iterations: stalled (no new best route for {stall:g} "
+            f"x the time to the last one, at least {STALL_FLOOR_S:g} s)",)
+    else:
+        notes = () if iterations is not None or time_limit is None else (
+            f"no iteration count: ran {done} iterations until the time limit",)
     return Result.from_route(instance, problem, budget, instance.to_ids(route), method="ils",
                              stats=HeuristicStats(seed, params), notes=notes)
 

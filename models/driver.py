@@ -135,7 +135,8 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
     t0 = time.perf_counter()
     best = Incumbent(instance, problem, budget, t0)
     stats = ExactStats(form.name)
-    warm, warm_label = resolve_warm_start(instance, problem, budget, warm_start, time_limit)
+    warm, warm_label = resolve_warm_start(instance, problem, budget, warm_start, time_limit,
+                                          settings.warm_start_stall)
     if warm_label:
         stats.warm_start = warm_label
         if best.offer(warm, f"warm start ({warm_label})"):

@@ -57,6 +57,11 @@ class ExactSettings:
     #: together held to at most ``primal_search_share`` of the run's time so far.
     primal_search: int = 0
     primal_search_share: float = 0.2
+    #: The default warm start (``ils`` within a tenth of the limit) also stops once it has
+    #: gone this many times as long without a new best route as it took to find the last
+    #: one (``ils``'s ``stall``; 0: it runs its whole share), so that the tree starts
+    #: sooner where the search has settled.
+    warm_start_stall: float = 0.0
     #: ``scip``: further SCIP parameters, ``(("presolving/maxrestarts", 0), ...)``.
     scip_params: tuple[tuple[str, Any], ...] = ()
 
@@ -71,6 +76,9 @@ class ExactSettings:
                     isinstance(v, bool) or not isinstance(v, int)) or want is float and (
                     isinstance(v, bool) or not isinstance(v, int | float)):
                 raise DcrError(f"settings: {f.name} must be a {want.__name__}, got {v!r}")
+        if not 0 <= self.warm_start_stall < float("inf"):
+            raise DcrError(f"settings: warm_start_stall must be a finite number >= 0, got "
+                           f"{self.warm_start_stall!r}")
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
