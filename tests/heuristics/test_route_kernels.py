@@ -309,18 +309,23 @@ def test_adaptive_weights_move_to_the_mean_score_at_a_segment_end():
     assert np.all(adapt[gk.N_OPS:] == 0.0)
 
 
+@pytest.mark.parametrize(("switch", "iterations", "seeds"), [
+    ("adaptive", 400, 4),  # the weights first move after 100 iterations
+    ("kick", 200, 3)])
 @pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
-def test_adaptive_weights_change_the_search_and_keep_the_seed(problem):
-    """``adaptive`` is a real switch: a run differs with and without it on some seed, each
-    route fits the budget and is never worse than the start, and the seed decides it."""
+def test_a_search_switch_changes_the_search_and_keeps_the_seed(problem, switch, iterations,
+                                                               seeds):
+    """``adaptive`` and ``kick`` are real switches: a run differs with and without one on
+    some seed, each route fits the budget and is never worse than the start, and the seed
+    decides it."""
     inst = generate(250, 1000, 1000, seed=6, transmission_range=60)
     budget = 3000.0
     start = inst.to_indices(solve(inst, problem, budget, "greedy2").route)
-    kw = dict(iterations=400, start=start)  # the weights first move after 100
+    kw = dict(iterations=iterations, start=start)
     trials = []
-    for s in range(4):
-        on = ils_route(inst, problem, budget, seed=s, adaptive=True, **kw)
-        assert on == ils_route(inst, problem, budget, seed=s, adaptive=True, **kw)
+    for s in range(seeds):
+        on = ils_route(inst, problem, budget, seed=s, **{switch: True}, **kw)
+        assert on == ils_route(inst, problem, budget, seed=s, **{switch: True}, **kw)
         off = ils_route(inst, problem, budget, seed=s, **kw)
         for r in (on, off):
             assert route_length(inst, r) <= budget + 1e-6
@@ -355,23 +360,3 @@ def test_kick_tour_keeps_the_stops_and_shortens_a_two_opt_optimum(sym):
     assert sorted(after) == sorted(local) and after[0] == local[0] and after[-1] == local[-1]
     assert saved == pytest.approx(route_length(inst, local) - route_length(inst, after))
     assert saved > 0.0
-
-
-@pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
-def test_kicks_change_the_search_and_keep_the_seed(problem):
-    """``kick`` is a real switch: a run differs with and without it on some seed, each
-    route fits the budget and is never worse than the start, and the seed decides it."""
-    inst = generate(250, 1000, 1000, seed=6, transmission_range=60)
-    budget = 3000.0
-    start = inst.to_indices(solve(inst, problem, budget, "greedy2").route)
-    kw = dict(iterations=200, start=start)
-    trials = []
-    for s in range(3):
-        on = ils_route(inst, problem, budget, seed=s, kick=True, **kw)
-        assert on == ils_route(inst, problem, budget, seed=s, kick=True, **kw)
-        off = ils_route(inst, problem, budget, seed=s, **kw)
-        for r in (on, off):
-            assert route_length(inst, r) <= budget + 1e-6
-            assert route_value(inst, problem, r) >= route_value(inst, problem, start)
-        trials.append((on, off))
-    assert any(x != y for x, y in trials)
