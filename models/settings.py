@@ -57,10 +57,10 @@ class ExactSettings:
     #: together held to at most ``primal_search_share`` of the run's time so far.
     primal_search: int = 0
     primal_search_share: float = 0.2
-    #: The default warm start (``ils`` within a tenth of the limit) also stops once it has
-    #: gone this many times as long without a new best route as it took to find the last
-    #: one (``ils``'s ``stall``; 0: it runs its whole share), so that the tree starts
-    #: sooner where the search has settled.
+    #: The default warm start, where it runs for a tenth of the limit (from 200 sensors,
+    #: with a limit), also stops once it has gone this many times as long without a new
+    #: best route as it took to find the last one (``ils``'s ``stall``; 0: it runs its
+    #: whole share), so that the tree starts sooner where the search has settled.
     warm_start_stall: float = 0.0
     #: ``scip``: further SCIP parameters, ``(("presolving/maxrestarts", 0), ...)``.
     scip_params: tuple[tuple[str, Any], ...] = ()

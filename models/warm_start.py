@@ -33,9 +33,9 @@ def resolve_warm_start(instance: Instance, problem: Problem, budget: float, warm
 
     ``None`` and ``"none"`` mean no warm start; ``"default"`` a short ILS run (see
     :data:`DEFAULT_WARM_START`; with a time limit and at least
-    :data:`DEFAULT_WARM_UNCAPPED_FROM` sensors it runs for a tenth of the limit, and with
-    ``stall > 0`` it also stops once it settles: ``ils``'s ``stall``). A named heuristic
-    that takes a time limit gets at most half of ``time_limit``.
+    :data:`DEFAULT_WARM_UNCAPPED_FROM` sensors it runs for a tenth of the limit, and then
+    with ``stall > 0`` it also stops once it settles: ``ils``'s ``stall``). A named
+    heuristic that takes a time limit gets at most half of ``time_limit``.
     """
     if warm_start is None or warm_start == "none":
         return None, None
@@ -50,9 +50,9 @@ def resolve_warm_start(instance: Instance, problem: Problem, budget: float, warm
                 opts["iterations"] = 10**9  # the time share is the limit
                 label = (f"ils, a tenth of the time limit (default from "
                          f"{DEFAULT_WARM_UNCAPPED_FROM} sensors)")
-            if stall > 0:
-                opts["stall"] = stall
-                label += f", or until it stalls ({stall:g})"
+                if stall > 0:  # never below the capped start's 2000 iterations
+                    opts["stall"] = stall
+                    label += f", or until it stalls ({stall:g})"
         else:
             if get_method(warm_start).kind is not MethodKind.HEURISTIC:
                 raise DcrError(f"warm start {warm_start!r} must be a heuristic")

@@ -40,7 +40,8 @@ def test_a_bad_stall_is_a_one_line_error(bad):
 def test_the_exact_runs_warm_start_stall_ends_the_start_early_and_stays_exact(
         grid_cases, optimum):
     """``ExactSettings.warm_start_stall``: the default start (a tenth of the limit from 200
-    sensors) stops when it settles; the run is still proved against brute force."""
+    sensors) stops when it settles; below 200 sensors it keeps its 2000 iterations (so it
+    is never below ``ils`` alone), and the run is still proved against brute force."""
     from dcr_opt.models.settings import ExactSettings
     from dcr_opt.models.warm_start import resolve_warm_start
 
@@ -55,6 +56,7 @@ def test_the_exact_runs_warm_start_stall_ends_the_start_early_and_stays_exact(
         r = solve(inst, problem, budget, "lazy", solver="scip", time_limit=60,
                   settings={"warm_start_stall": 1.0})
         assert r.objective == optimum(inst, problem, budget) and r.gap == 0.0
-        assert "until it stalls (1)" in r.stats.warm_start
+        assert r.stats.warm_start.startswith("ils, 2000 iterations")
+        assert "stalls" not in r.stats.warm_start
     with pytest.raises(DcrError, match="warm_start_stall"):
         ExactSettings(warm_start_stall=-1.0)
