@@ -152,8 +152,12 @@ inst = load_instance(spec, tr=None if tr == "-" else float(tr))
 b = float(inst.budget) if budget == "-" else budget_distance(budget, inst.unit)
 r = solve(inst, problem, b, "lazy", solver="scip", time_limit=float(limit), threads=1,
           settings=settings)
+st = r.stats
 print(json.dumps({"status": r.status.value, "objective": r.objective, "bound": r.bound,
-                  "runtime_s": r.runtime_s, "nodes": r.stats.nodes, "cuts": r.stats.cuts}))
+                  "runtime_s": r.runtime_s, "nodes": st.nodes, "cuts": st.cuts,
+                  "warm_start_objective": st.warm_start_objective,
+                  "time_to_first_s": st.time_to_first_s, "time_to_best_s": st.time_to_best_s,
+                  "kept_edges": st.kept_edges, "usable_edges": st.usable_edges}))
 """
 
 
