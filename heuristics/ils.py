@@ -362,7 +362,8 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     route, done = _search_threads(instance, problem, budget, seed, iterations, time_limit,
                                   threads, stall)
     # A search that ended neither at its count nor at its limit ended by its stall stop.
-    stalled = stall > 0 and (iterations is None or done < iterations * threads) and (
+    count = resolve_count("iterations", iterations, time_limit, DEFAULT_ITERATIONS)
+    stalled = stall > 0 and done < count * threads and (
         time_limit is None or time.perf_counter() - t0 < time_limit - 2 * CHUNK_S)
     params = (("iterations", done), ("time_limit", time_limit),
               *((("threads", threads),) if threads > 1 else ()),

@@ -30,6 +30,15 @@ def test_without_stall_the_time_limit_is_the_end():
     assert any("until the time limit" in n for n in r.notes), r.notes
 
 
+def test_a_search_that_runs_its_count_is_not_called_stalled():
+    """No count and no limit: the default 2000 iterations finish long before a stall of 5
+    (at least 5 s) could end them, and the note says nothing of a stall."""
+    inst = generate(10, 1000, 1000, seed=0)
+    r = solve(inst, "tsp", 2000.0, "ils", seed=1, stall=5.0)
+    assert dict(r.stats.parameters)["iterations"] == 2000
+    assert not any("stall" in n for n in r.notes), r.notes
+
+
 @pytest.mark.parametrize("bad", [-1.0, float("nan"), "1", True])
 def test_a_bad_stall_is_a_one_line_error(bad):
     inst = generate(10, 1000, 1000, seed=0)
