@@ -81,9 +81,10 @@ def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
     flags[switch] = on if value is None else (value if on else base[switch])
     max_stale = max(1, round(flags["stale_per_node"] * inst.size))
     t = time.perf_counter()
-    route, done = _search(inst, Problem.TSP, float(inst.budget), seed, iterations, time_limit,
-                          None, max_stale, flags["threshold"], flags["accept_stops"],
-                          flags["tabu"], flags["recombine"], flags["adaptive"], flags["kick"])
+    route, done, _ = _search(inst, Problem.TSP, float(inst.budget), seed, iterations,
+                             time_limit, None, max_stale, flags["threshold"],
+                             flags["accept_stops"], flags["tabu"], flags["recombine"],
+                             flags["adaptive"], flags["kick"])
     seconds = time.perf_counter() - t
     name = switch if value is None else f"{switch}={value:g}"
     return {"instance": Path(path).stem, "seed": seed, "switch": name, "on": on,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -43,6 +43,14 @@ STALE_PER_NODE = 5
 THRESHOLD, ACCEPT_STOPS, TABU = 0.05, 1.5, 0.5
 #: A search with a stall factor runs at least this long (seconds) without a new best.
 STALL_FLOOR_S = 1.0
+
+
+class Searched(NamedTuple):
+    """What one search (or the best of several threads) returns."""
+
+    route: list[int]
+    done: int  # iterations run (of all threads)
+    stalled: bool  # ended by the stall stop (every thread), not by its count or limit
 
 
 def nearest(dist: np.ndarray, k: int) -> np.ndarray:
@@ -160,16 +168,16 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     never worse than ``start``. Kernels: :mod:`.kernels` (numba).
     """
     return _search(instance, problem, budget, seed, iterations, time_limit, start, max_stale,
-                   threshold, accept_stops, tabu, recombine, adaptive, kick)[0]
+                   threshold, accept_stops, tabu, recombine, adaptive, kick).route
 
 
 def _search(instance: Instance, problem: Problem, budget: float, seed: int,
             iterations: int | None, time_limit: float | None, start: Sequence[int] | None,
             max_stale: int | None = None, threshold: float = THRESHOLD,
             accept_stops: float = ACCEPT_STOPS, tabu: float = TABU, recombine: bool = True,
-            adaptive: bool = False, kick: bool = False, stall: float = 0.0
-            ) -> tuple[list[int], int]:
-    """:func:`ils_route`'s search: ``(best route, iterations run)``.
+            adaptive: bool = False, kick: bool = False, stall: float = 0.0) -> Searched:
+    """:func:`ils_route`'s search: the best route, the iterations run, and whether the
+    stall stop ended it.
 
     With ``stall > 0`` the search also stops, between chunks, once it has gone ``stall``
     times as long without a new best route as it took to find the last one (and at least
@@ -187,7 +195,7 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
         start = greedy2_route(instance, problem, budget, deadline=t_end) + [instance.end]
     start = [int(v) for v in start]
     if t_end is not None and time.perf_counter() > t_end:
-        return start, 0  # the limit ran out building the start
+        return Searched(start, 0, False)  # the limit ran out building the start
     best = np.zeros(instance.size + 2, dtype=np.int64)
     best[:len(start)] = start
     best_k = len(start)
@@ -195,7 +203,7 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
     cur = best.copy()
     data = kernel_data(instance, problem)
     if t_end is not None and time.perf_counter() > t_end:
-        return start, 0
+        return Searched(start, 0, False)
     st = gk.new_state(data, start[0], start[-1])
     cur_k = gk.polish(data, st, cur, best_k, cap)
     polished = list(cur[:cur_k])
@@ -213,11 +221,13 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
     chunk = 1
     t_first = time.perf_counter()
     t_best = 0.0  # seconds from t_first to the last new best
+    stalled = False
     while done < iterations:
         t = time.perf_counter()
         if t_end is not None and t > t_end:
             break
         if stall > 0.0 and t - t_first - t_best > stall * max(t_best, STALL_FLOOR_S):
+            stalled = True
             break
         step = min(chunk, iterations - done)
         cur_k, best_k, stale = gk.ils_chunk(data, st, cur, cur_k, best, best_k, step, stale,
@@ -229,21 +239,22 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
             t_best = time.perf_counter() - t_first
         per = (time.perf_counter() - t) / step
         chunk = max(1, min(1000, int(CHUNK_S / max(per, 1e-9))))
-    return [int(v) for v in best[:best_k]], done
+    return Searched([int(v) for v in best[:best_k]], done, stalled)
 
 
 def _search_threads(instance: Instance, problem: Problem, budget: float, seed: int,
                     iterations: int | None, time_limit: float | None, threads: int,
-                    stall: float = 0.0) -> tuple[list[int], int]:
+                    stall: float = 0.0) -> Searched:
     """``threads`` independent searches, thread ``k`` seeded ``seed + k``, from one Greedy 2
-    start; the best route (ties to the lowest ``k``) and the iterations of all.
+    start; the best route (ties to the lowest ``k``), the iterations of all, and whether
+    the stall stop ended every one of them.
 
     Thread 0 is the one-thread search of ``seed``, so with an iteration count (no limit)
     the result is never worse than ``threads=1`` and the seed decides it. The kernels
     release the GIL (:data:`dcr_opt.compiled.JIT_OPTIONS`), so the threads share the
     cores; each has its own route state and numba's per-thread generator.
     """
-    def run(k: int, limit: float | None, start: list[int] | None) -> tuple[list[int], int]:
+    def run(k: int, limit: float | None, start: list[int] | None) -> Searched:
         return _search(instance, problem, budget, seed + k, iterations, limit, start,
                        stall=stall)
 
@@ -258,10 +269,10 @@ def _search_threads(instance: Instance, problem: Problem, budget: float, seed: i
     left = None if t_end is None else max(t_end - time.perf_counter(), 0.0)
     with ThreadPoolExecutor(threads) as pool:
         runs = list(pool.map(lambda k: run(k, left, start), range(threads)))
-    scored = [(route_value(instance, problem, r), -route_length(instance, r), -k)
-              for k, (r, _) in enumerate(runs)]
+    scored = [(route_value(instance, problem, r.route), -route_length(instance, r.route), -k)
+              for k, r in enumerate(runs)]
     best = max(range(threads), key=lambda k: scored[k])
-    return runs[best][0], sum(done for _, done in runs)
+    return Searched(runs[best].route, sum(r.done for r in runs), all(r.stalled for r in runs))
 
 
 def warm_up_instance() -> Instance:
@@ -358,13 +369,8 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     """
     threads = check_threads(threads)
     stall = check_real("stall", stall, low=0.0)
-    t0 = time.perf_counter()
-    route, done = _search_threads(instance, problem, budget, seed, iterations, time_limit,
-                                  threads, stall)
-    # A search that ended neither at its count nor at its limit ended by its stall stop.
-    count = resolve_count("iterations", iterations, time_limit, DEFAULT_ITERATIONS)
-    stalled = stall > 0 and done < count * threads and (
-        time_limit is None or time.perf_counter() - t0 < time_limit - 2 * CHUNK_S)
+    route, done, stalled = _search_threads(instance, problem, budget, seed, iterations,
+                                           time_limit, threads, stall)
     params = (("iterations", done), ("time_limit", time_limit),
               *((("threads", threads),) if threads > 1 else ()),
               *((("stall", stall),) if stall > 0 else ()))
