@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from dcr_opt.errors import DcrError
+from dcr_opt.options import check_real
 
 
 @dataclass(frozen=True)
@@ -76,9 +77,7 @@ class ExactSettings:
                     isinstance(v, bool) or not isinstance(v, int)) or want is float and (
                     isinstance(v, bool) or not isinstance(v, int | float)):
                 raise DcrError(f"settings: {f.name} must be a {want.__name__}, got {v!r}")
-        if not 0 <= self.warm_start_stall < float("inf"):
-            raise DcrError(f"settings: warm_start_stall must be a finite number >= 0, got "
-                           f"{self.warm_start_stall!r}")
+        check_real("settings: warm_start_stall", self.warm_start_stall, low=0.0)
 
     def to_dict(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
