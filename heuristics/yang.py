@@ -28,7 +28,7 @@ from .common import Collector, collects
 def yang_route(instance: Instance, problem: Problem, budget: float, *,
                by_packets: bool = False) -> list[int]:
     """Route (indices, start to end) of the budget-constrained spanning-tree covering."""
-    from .ils import kernel_data
+    from .kernel_data import kernel_data
 
     data = kernel_data(instance, problem, neighbours=instance.size - 1)
     dist = data.dist

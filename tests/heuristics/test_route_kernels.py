@@ -9,7 +9,8 @@ from dcr_opt import generate, solve
 from dcr_opt.errors import DcrError
 from dcr_opt.heuristics import kernels as gk
 from dcr_opt.heuristics.common import collects
-from dcr_opt.heuristics.ils import ils_route, kernel_data, local_optimum, nearest
+from dcr_opt.heuristics.ils import ils_route, local_optimum
+from dcr_opt.heuristics.kernel_data import kernel_data, nearest
 from dcr_opt.solution import Problem, budget_cap, evaluate, route_length, route_value
 
 
