@@ -257,8 +257,11 @@ def test_the_default_warm_start_is_ils_with_its_own_defaults(problem, budget):
     route, _ = resolve_warm_start(inst, Problem.parse(problem), budget, "default",
                                   time_limit=60.0)
     assert route == list(inst.to_indices(alone.route))
-    # 10 s: its tenth lets the 2000 iterations finish (about 0.6 s at 110 sensors)
-    r = solve(inst, problem, budget, "lazy", solver="highs", time_limit=10)
+    # 60 s: its tenth lets the 2000 iterations (about 0.6 s at 110 sensors) finish even on
+    # a loaded machine (a 10 s limit did not, under CI beside other work); the 50% gap
+    # ends the tree as soon as the warm start is in, so the test stays short.
+    r = solve(inst, problem, budget, "lazy", solver="highs", time_limit=60, mip_gap=0.5)
+    assert r.stats.warm_start == "ils, 2000 iterations (default)"
     assert r.objective >= alone.objective
 
 
