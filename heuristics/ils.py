@@ -86,7 +86,7 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
               start: Sequence[int] | None = None, max_stale: int | None = None,
               threshold: float = THRESHOLD, accept_stops: float = ACCEPT_STOPS,
               tabu: float = TABU, recombine: bool = True, adaptive: bool = False,
-              kick: bool = False) -> list[int]:
+              kick: bool = False, region: bool = False) -> list[int]:
     """Best route (indices, start to end) found by the iterated local search.
 
     Starts from ``start`` (default: Greedy 2's route), polished. Each iteration ruins a
@@ -105,18 +105,22 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     how often each led to a new best, a better or an accepted route (ALNS: every 100
     iterations, :data:`.kernels.layout.ADAPT_SEGMENT`). With ``kick`` each new best route's
     tour is shortened by local double bridges, each repaired by 2-opt and Or-opt and kept
-    when shorter (:func:`.kernels.kick_tour`), and the freed budget filled. The result is
-    never worse than ``start``. Kernels: :mod:`.kernels` (numba).
+    when shorter (:func:`.kernels.kick_tour`), and the freed budget filled. With
+    ``region`` the restarts that are not recombinations start from the best route without
+    15-40% of its consecutive stops, refilled elsewhere (:func:`.kernels.region_restart`),
+    instead of from a new construction. The result is never worse than ``start``.
+    Kernels: :mod:`.kernels` (numba).
     """
     return _search(instance, problem, budget, seed, iterations, time_limit, start, max_stale,
-                   threshold, accept_stops, tabu, recombine, adaptive, kick).route
+                   threshold, accept_stops, tabu, recombine, adaptive, kick, region).route
 
 
 def _search(instance: Instance, problem: Problem, budget: float, seed: int,
             iterations: int | None, time_limit: float | None, start: Sequence[int] | None,
             max_stale: int | None = None, threshold: float = THRESHOLD,
             accept_stops: float = ACCEPT_STOPS, tabu: float = TABU, recombine: bool = True,
-            adaptive: bool = False, kick: bool = False, stall: float = 0.0) -> Searched:
+            adaptive: bool = False, kick: bool = False, region: bool = False,
+            stall: float = 0.0) -> Searched:
     """:func:`ils_route`'s search: the best route, the iterations run, and whether the
     stall stop ended it.
 
@@ -174,7 +178,8 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
         cur_k, best_k, stale = gk.ils_chunk(data, st, cur, cur_k, best, best_k, step, stale,
                                             cap, max_stale, threshold, accept_stops, tabu,
                                             gk.RUIN_MAX, run, aux, np.bool_(recombine),
-                                            adapt, np.bool_(adaptive), np.bool_(kick))
+                                            adapt, np.bool_(adaptive), np.bool_(kick),
+                                            np.bool_(region))
         done += step
         if stale < step:  # a new best in this chunk (its stale count started again)
             t_best = time.perf_counter() - t_first

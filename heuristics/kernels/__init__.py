@@ -23,6 +23,7 @@ from .ils_loop import (
     new_adapt,
     pick,
     recombine,
+    region_restart,
     restart,
     ruin,
     seed_rng,
@@ -117,6 +118,6 @@ __all__ = [
     "move_segment", "load_route", "queue_all", "edge_extra", "best_insertion", "cached_insertion",
     "insertion", "insertions", "fill", "drop_to", "two_opt_node", "or_opt_node", "exchange_node",
     "improve", "two_opt_all", "local_search", "polish", "kick_tour", "KICKS_PER_STOP",
-    "KICK_WINDOW", "ruin", "restart", "recombine", "ils_chunk",
+    "KICK_WINDOW", "ruin", "restart", "recombine", "region_restart", "ils_chunk",
     "seed_rng", "new_adapt", "pick", "adapt_score", "adapt_segment"
 ]

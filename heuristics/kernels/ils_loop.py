@@ -29,6 +29,8 @@ from .layout import (
     OPS_HI,
     RECREATE_NOISE,
     RECREATES_LO,
+    REGION_SHARE_MIN,
+    REGION_SHARE_SPREAD,
     RESTART_NOISE,
     RUIN_OVERFILL,
     RUIN_RANDOM,
@@ -198,6 +200,34 @@ def restart(D, st, cap):
 
 
 @jit
+def region_restart(D, st, cap, best, best_k):
+    """Replace the state's route by the best route ``best[:best_k]`` without a random run
+    of ``REGION_SHARE_MIN + REGION_SHARE_SPREAD * U(0, 1)`` of its consecutive stops,
+    refilled by a noisy construction that may not take them back, polished, and then
+    polished again with them allowed: a restart near the best route that has to look
+    elsewhere for part of its packets. Returns its ``k`` (a fresh :func:`restart` when the
+    best route has fewer than four stops)."""
+    load_route(D, st, best, best_k)
+    clear_queue(st)
+    clear(st.blocked)
+    m = st.meta[K] - 2
+    if m < 4:
+        return restart(D, st, cap)
+    size = max(1, int((REGION_SHARE_MIN + REGION_SHARE_SPREAD * np.random.random()) * m))
+    first = 1 + np.random.randint(0, m - size + 1)
+    for _ in range(size):
+        st.blocked[remove(D, st, first)] = True
+    power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
+    fill(D, st, cap, RESTART_NOISE, power)
+    queue_all(st)
+    local_search(D, st, cap)
+    clear(st.blocked)
+    queue_all(st)
+    local_search(D, st, cap)
+    return st.meta[K]
+
+
+@jit
 def recombine(D, st, cap, other, other_k):
     """Over-fill the state's route with every stop of ``other[:other_k]`` it lacks, each at
     its cheapest position (budget ignored), shorten it (2-opt, Or-opt) and drop the stops
@@ -209,7 +239,7 @@ def recombine(D, st, cap, other, other_k):
 @jit
 def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, threshold,
               accept_stops, tabu, ruin_max, run, aux, recombine_on, adapt, adapt_on,
-              kick_on):
+              kick_on, region_on):
     """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
 
     Each iteration loads the current route, ruins it (removes a random segment, random
@@ -229,7 +259,9 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
     on from the child: the construction's run brings stops from elsewhere in the field,
     the child keeps the best of both. With ``kick_on`` every new best route's tour is
     shortened by :func:`.moves.kick_tour` (``KICKS_PER_STOP`` kicks per stop) and the
-    budget it frees filled (:func:`local_search`) before it is kept. ``run[:aux[0]]`` is
+    budget it frees filled (:func:`local_search`) before it is kept. With ``region_on``
+    the restarts that are not recombinations start from the best route with a run of its
+    stops taken out (:func:`region_restart`) instead of from scratch. ``run[:aux[0]]`` is
     the best route since the last restart and ``aux[1]`` counts the restarts; both carry
     over between chunks, as does ``adapt``. Returns
     ``(cur_k, best_k, stale)``; the arrays are updated in place.
@@ -289,6 +321,8 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
                 fill(D, st, cap, 0.0, 1.0)
                 local_search(D, st, cap)
                 k = st.meta[K]
+            elif region_on:
+                k = region_restart(D, st, cap, best, best_k)
             else:
                 k = restart(D, st, cap)
             copy_prefix(run, st.route, k)

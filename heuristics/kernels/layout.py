@@ -97,6 +97,10 @@ KICK_WINDOW = 50
 RECREATE_NOISE = 0.3
 #: A restart (after ``max_stale`` iterations without a new best) builds its route with this noise.
 RESTART_NOISE = 0.6
+#: A region restart (``region``) removes a random run of consecutive stops of the best
+#: route, ``REGION_SHARE_MIN + REGION_SHARE_SPREAD * U(0, 1)`` of them (no cap: it is meant
+#: to leave the region), and keeps them out of the refill.
+REGION_SHARE_MIN, REGION_SHARE_SPREAD = 0.15, 0.25
 #: A restart's construction ranks by ``gain / extra`` with this probability, else by
 #: ``gain**2 / extra``.
 LINEAR_RATIO_SHARE = 0.5

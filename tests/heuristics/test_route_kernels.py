@@ -69,7 +69,8 @@ def _check_state(inst, problem, data, st):
 
 @pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
 @pytest.mark.parametrize("seed", range(3))
-def test_granular_moves_keep_the_state_exact(problem, seed):
+@pytest.mark.parametrize("region", [False, True])
+def test_granular_moves_keep_the_state_exact(problem, seed, region):
     """Each move (2-opt, Or-opt, exchange, insertion, removal, reload) leaves positions,
     counts, gains, length and value equal to a recomputation from the route."""
     inst = generate(60, 1000, 1000, seed=seed, transmission_range=120)
@@ -102,7 +103,8 @@ def test_granular_moves_keep_the_state_exact(problem, seed):
     # max_stale 3 in 30 iterations: restarts from a construction and from a recombination
     k_cur, k_best, _ = gk.ils_chunk(data, st, cur, len(other), best, len(other), 30, 0, cap,
                                     3, 0.05, 2.5, 0.5, gk.RUIN_MAX, run, aux, np.bool_(True),
-                                    gk.new_adapt(), np.bool_(True), np.bool_(True))
+                                    gk.new_adapt(), np.bool_(True), np.bool_(True),
+                                    np.bool_(region))
     _check_state(inst, problem, data, st)
     assert aux[1] >= 2 and 2 <= aux[0] <= inst.size + 2
     for arr, kk in ((cur, k_cur), (best, k_best), (run, aux[0])):
@@ -127,15 +129,37 @@ def test_restart_builds_a_new_route_within_the_budget(problem, seed):
 
 
 @pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
-def test_ils_with_a_restart_every_iteration_keeps_its_best(problem):
+@pytest.mark.parametrize("seed", range(3))
+def test_region_restart_leaves_a_run_of_the_best_route(problem, seed):
+    """A region restart keeps the best route but for a run of 15-40% of its consecutive
+    stops, refilled without them and polished: the state stays exact, the route fits, and
+    on these cases it is a route other than the best one."""
+    inst = generate(60, 1000, 1000, seed=seed, transmission_range=120)
+    cap = 3000.0
+    best = np.array(ils_route(inst, problem, cap, seed=seed, iterations=50), dtype=np.int64)
+    assert len(best) - 2 >= 4
+    data, st = _state(inst, problem, np.array([inst.start, inst.end], dtype=np.int64))
+    gk.seed_rng(seed)
+    k = gk.region_restart(data, st, cap, best, len(best))
+    _check_state(inst, problem, data, st)
+    assert k == st.meta[gk.K] and not st.blocked.any()
+    assert st.fmeta[gk.LEN] <= cap + 1e-9 and st.fmeta[gk.VAL] > 0
+    kept = set(best[1:-1].tolist()) & set(st.route[1:k - 1].tolist())
+    assert len(kept) >= 1 and st.route[:k].tolist() != best.tolist()
+
+
+@pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
+@pytest.mark.parametrize("region", [False, True])
+def test_ils_with_a_restart_every_iteration_keeps_its_best(problem, region):
     """``max_stale=1`` restarts after every iteration without a new best: the result is
-    still never worse than the start, within the budget, and the same for the same seed."""
+    still never worse than the start, within the budget, and the same for the same seed
+    (with region restarts too)."""
     inst = generate(50, 1000, 1000, seed=4, transmission_range=120)
     budget = 2500.0
     start = solve(inst, problem, budget, "greedy2")
     start_idx = inst.to_indices(start.route)
     runs = [ils_route(inst, problem, budget, seed=3, iterations=200, max_stale=1,
-                      start=start_idx) for _ in range(2)]
+                      start=start_idx, region=region) for _ in range(2)]
     assert runs[0] == runs[1]
     assert route_value(inst, problem, runs[0]) >= start.objective
     assert route_length(inst, runs[0]) <= budget + 1e-6
