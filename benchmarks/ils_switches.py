@@ -5,7 +5,8 @@ results go to ``benchmarks/results/ils_switches/SWITCH_N.csv``, ``N`` the iterat
 Usage::
 
     python benchmarks/ils_switches.py --switch recombine|adaptive|kick|region|NAME=VALUE
-        (--iterations N | --time-limit S) [--seeds 1,2,3] [--jobs 1] [--out DIR] [FILE ...]
+        (--iterations N | --time-limit S) [--with region,...] [--seeds 1,2,3] [--jobs 1]
+        [--out DIR] [FILE ...]
 
 Each run is ``ils_route(..., seed=s, SWITCH=on/off)`` from Greedy 2's route, in a worker
 process (``--jobs`` of them; numba compiled or loaded before any clock starts). A numeric
@@ -18,7 +19,9 @@ the machine's load. With ``--time-limit`` it does: run it with ``--jobs 2`` on a
 otherwise idle machine, and the on and off runs of a file and seed go side by side. The
 default files are the 400-1002-node OPLib files of the best-known table (rd400, pcb442,
 att532, u724, pr1002, Gen1-3, their own budgets). Resumable: a rerun skips the (file,
-seed, value) rows already in its CSV.
+seed, value) rows already in its CSV. ``--with`` turns further switches on in both
+runs (``--switch stale_per_node=2 --with region``: restarts twice as often, both with
+region restarts); the CSV's name then ends ``_with_region``.
 """
 
 from __future__ import annotations
@@ -67,9 +70,10 @@ def _warm() -> None:
 
 
 def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
-            time_limit: float | None, value: float | None = None) -> dict:
+            time_limit: float | None, value: float | None = None,
+            with_: tuple[str, ...] = ()) -> dict:
     """One seeded run of ``ils_route`` with ``switch`` set to ``on`` (a parameter: to
-    ``value`` when on, its default when off): its row."""
+    ``value`` when on, its default when off) and the switches ``with_`` on: its row."""
     from dcr_opt import read_instance
     from dcr_opt.heuristics.ils import _search
     from dcr_opt.solution import Problem, route_length, route_value
@@ -78,6 +82,7 @@ def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
     base = defaults()
     flags: dict[str, float | bool] = {"recombine": True, "adaptive": False, "kick": False,
                                       "region": False, **base}
+    flags.update(dict.fromkeys(with_, True))
     flags[switch] = on if value is None else (value if on else base[switch])
     max_stale = max(1, round(flags["stale_per_node"] * inst.size))
     t = time.perf_counter()
@@ -103,15 +108,22 @@ def main() -> None:
     how = ap.add_mutually_exclusive_group(required=True)
     how.add_argument("--iterations", type=int)
     how.add_argument("--time-limit", type=float)
+    ap.add_argument("--with", dest="with_", default="",
+                    help=f"comma-separated switches on in both runs, from {', '.join(SWITCHES)}")
     ap.add_argument("--seeds", default="1,2,3")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "ils_switches")
     args = ap.parse_args()
     switch, value = parse_switch(args.switch)
+    with_ = tuple(filter(None, args.with_.split(",")))
+    for w in with_:
+        if w not in SWITCHES or w == switch:
+            ap.error(f"--with: {w!r} is not one of {', '.join(SWITCHES)} other than --switch")
     inst_dir = data_dir() / "oplib" / "instances"
     files = [Path(f) for f in args.files] or [inst_dir / f"{f}.oplib" for f in FILES]
     tag = f"{args.iterations}it" if args.iterations is not None else f"{args.time_limit:g}s"
-    out = args.out / f"{switch}{'' if value is None else f'{value:g}'}_{tag}.csv"
+    suffix = "".join(f"_with_{w}" for w in with_)
+    out = args.out / f"{switch}{'' if value is None else f'{value:g}'}_{tag}{suffix}.csv"
     rows = read_rows(out)
     done = {(r["instance"], str(r["seed"]), str(r["on"])) for r in rows}
     todo = [(str(p), on, int(s)) for p in files for s in args.seeds.split(",")
@@ -119,7 +131,7 @@ def main() -> None:
     print(f"{len(todo)} runs to do, {len(rows)} in {out} already", flush=True)
     with ProcessPoolExecutor(args.jobs, initializer=_warm) as pool:
         futures = [pool.submit(run_one, p, switch, on, s, args.iterations, args.time_limit,
-                               value) for p, on, s in todo]
+                               value, with_) for p, on, s in todo]
         for fut in futures:
             rows.append(fut.result())
             print(rows[-1], flush=True)
