@@ -106,10 +106,10 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     iterations, :data:`.kernels.layout.ADAPT_SEGMENT`). With ``kick`` each new best route's
     tour is shortened by local double bridges, each repaired by 2-opt and Or-opt and kept
     when shorter (:func:`.kernels.kick_tour`), and the freed budget filled. With
-    ``region`` the restarts that are not recombinations start from the best route without
-    15-40% of its consecutive stops, refilled elsewhere (:func:`.kernels.region_restart`),
-    instead of from a new construction. The result is never worse than ``start``.
-    Kernels: :mod:`.kernels` (numba).
+    ``region`` every other restart that is not a recombination starts from the best route
+    without 15-40% of its consecutive stops, refilled elsewhere
+    (:func:`.kernels.region_restart`), instead of from a new construction. The result is
+    never worse than ``start``. Kernels: :mod:`.kernels` (numba).
     """
     return _search(instance, problem, budget, seed, iterations, time_limit, start, max_stale,
                    threshold, accept_stops, tabu, recombine, adaptive, kick, region).route

@@ -260,8 +260,9 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
     the child keeps the best of both. With ``kick_on`` every new best route's tour is
     shortened by :func:`.moves.kick_tour` (``KICKS_PER_STOP`` kicks per stop) and the
     budget it frees filled (:func:`local_search`) before it is kept. With ``region_on``
-    the restarts that are not recombinations start from the best route with a run of its
-    stops taken out (:func:`region_restart`) instead of from scratch. ``run[:aux[0]]`` is
+    every other restart that is not a recombination (the 3rd, 7th, ...) starts from the
+    best route with a run of its stops taken out (:func:`region_restart`) instead of from
+    a new construction. ``run[:aux[0]]`` is
     the best route since the last restart and ``aux[1]`` counts the restarts; both carry
     over between chunks, as does ``adapt``. Returns
     ``(cur_k, best_k, stale)``; the arrays are updated in place.
@@ -313,7 +314,7 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
             adapt_segment(adapt)
         if stale >= max_stale and stale % max_stale == 0:
             aux[1] += 1
-            if recombine_on and aux[1] % 2 == 0:  # the last restart was a construction
+            if recombine_on and aux[1] % 2 == 0:  # the last restart was not one
                 load_route(D, st, best, best_k)
                 clear_queue(st)
                 clear(st.blocked)
@@ -321,7 +322,7 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
                 fill(D, st, cap, 0.0, 1.0)
                 local_search(D, st, cap)
                 k = st.meta[K]
-            elif region_on:
+            elif region_on and aux[1] % 4 == 3:
                 k = region_restart(D, st, cap, best, best_k)
             else:
                 k = restart(D, st, cap)

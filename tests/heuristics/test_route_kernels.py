@@ -100,13 +100,14 @@ def test_granular_moves_keep_the_state_exact(problem, seed, region):
     best[:len(other)] = other
     cur, run = best.copy(), best.copy()
     aux = np.array([len(other), 0], dtype=np.int64)
-    # max_stale 3 in 30 iterations: restarts from a construction and from a recombination
+    # max_stale 3 in 30 iterations: restarts from a construction, a recombination and (region)
+    # the best route with a run of its stops taken out
     k_cur, k_best, _ = gk.ils_chunk(data, st, cur, len(other), best, len(other), 30, 0, cap,
                                     3, 0.05, 2.5, 0.5, gk.RUIN_MAX, run, aux, np.bool_(True),
                                     gk.new_adapt(), np.bool_(True), np.bool_(True),
                                     np.bool_(region))
     _check_state(inst, problem, data, st)
-    assert aux[1] >= 2 and 2 <= aux[0] <= inst.size + 2
+    assert aux[1] >= (3 if region else 2) and 2 <= aux[0] <= inst.size + 2
     for arr, kk in ((cur, k_cur), (best, k_best), (run, aux[0])):
         r = [int(v) for v in arr[:kk]]
         assert len(set(r[1:-1])) == kk - 2 and route_length(inst, r) <= cap + 1e-9
