@@ -4,7 +4,7 @@ results go to ``benchmarks/results/ils_switches/SWITCH_N.csv``, ``N`` the iterat
 
 Usage::
 
-    python benchmarks/ils_switches.py --switch recombine|adaptive|kick|region|NAME=VALUE
+    python benchmarks/ils_switches.py --switch recombine|adaptive|kick|region|mature|NAME=VALUE
         (--iterations N | --time-limit S) [--with region,...] [--seeds 1,2,3] [--jobs 1]
         [--out DIR] [FILE ...]
 
@@ -36,7 +36,7 @@ from _results import add_data_option, data_dir, read_rows, write_rows  # noqa: I
 ROOT = Path(__file__).resolve().parents[1]
 FILES = tuple(f"gen{g}/{b}-gen{g}-50" for g in (1, 2, 3)
               for b in ("rd400", "pcb442", "att532", "u724", "pr1002"))
-SWITCHES = ("recombine", "adaptive", "kick", "region")
+SWITCHES = ("recombine", "adaptive", "kick", "region", "mature")
 #: The numeric parameters ``--switch NAME=VALUE`` sets.
 PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node")
 
@@ -81,7 +81,7 @@ def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
     inst = read_instance(path)
     base = defaults()
     flags: dict[str, float | bool] = {"recombine": True, "adaptive": False, "kick": False,
-                                      "region": False, **base}
+                                      "region": False, "mature": False, **base}
     flags.update(dict.fromkeys(with_, True))
     flags[switch] = on if value is None else (value if on else base[switch])
     max_stale = max(1, round(flags["stale_per_node"] * inst.size))
@@ -89,7 +89,8 @@ def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
     route, done, _ = _search(inst, Problem.TSP, float(inst.budget), seed, iterations,
                              time_limit, None, max_stale, flags["threshold"],
                              flags["accept_stops"], flags["tabu"], flags["recombine"],
-                             flags["adaptive"], flags["kick"], flags["region"])
+                             flags["adaptive"], flags["kick"], flags["region"],
+                             flags["mature"])
     seconds = time.perf_counter() - t
     name = switch if value is None else f"{switch}={value:g}"
     return {"instance": Path(path).stem, "seed": seed, "switch": name, "on": on,

@@ -86,7 +86,8 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
               start: Sequence[int] | None = None, max_stale: int | None = None,
               threshold: float = THRESHOLD, accept_stops: float = ACCEPT_STOPS,
               tabu: float = TABU, recombine: bool = True, adaptive: bool = False,
-              kick: bool = False, region: bool = False) -> list[int]:
+              kick: bool = False, region: bool = False, mature: bool = False
+              ) -> list[int]:
     """Best route (indices, start to end) found by the iterated local search.
 
     Starts from ``start`` (default: Greedy 2's route), polished. Each iteration ruins a
@@ -108,11 +109,14 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     when shorter (:func:`.kernels.kick_tour`), and the freed budget filled. With
     ``region`` every other restart that is not a recombination starts from the best route
     without 15-40% of its consecutive stops, refilled elsewhere
-    (:func:`.kernels.region_restart`), instead of from a new construction. The result is
-    never worse than ``start``. Kernels: :mod:`.kernels` (numba).
+    (:func:`.kernels.region_restart`), instead of from a new construction. With ``mature``
+    a restart comes after ``max_stale`` iterations without a new best route *since the last
+    restart*, not without a new overall best, so each restart's search settles before the
+    next. The result is never worse than ``start``. Kernels: :mod:`.kernels` (numba).
     """
     return _search(instance, problem, budget, seed, iterations, time_limit, start, max_stale,
-                   threshold, accept_stops, tabu, recombine, adaptive, kick, region).route
+                   threshold, accept_stops, tabu, recombine, adaptive, kick, region,
+                   mature).route
 
 
 def _search(instance: Instance, problem: Problem, budget: float, seed: int,
@@ -120,7 +124,7 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
             max_stale: int | None = None, threshold: float = THRESHOLD,
             accept_stops: float = ACCEPT_STOPS, tabu: float = TABU, recombine: bool = True,
             adaptive: bool = False, kick: bool = False, region: bool = False,
-            stall: float = 0.0) -> Searched:
+            mature: bool = False, stall: float = 0.0) -> Searched:
     """:func:`ils_route`'s search: the best route, the iterations run, and whether the
     stall stop ended it.
 
@@ -157,8 +161,10 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
         best[:] = cur
         best_k = cur_k
     stale, done = 0, 0
-    run = best.copy()  # the best route since the last restart: aux[0] its k, aux[1] restarts
-    aux = np.array([best_k, 0], dtype=np.int64)
+    # the best route since the last restart: aux[0] its k, aux[1] the restarts, aux[2] the
+    # iterations since it last improved
+    run = best.copy()
+    aux = np.array([best_k, 0, 0], dtype=np.int64)
     adapt = gk.new_adapt()  # the operator weights, carried from chunk to chunk
     # Chunks of about CHUNK_S seconds, with or without a limit: the limit is checked, and a
     # signal handled, between chunks. The chunks change nothing but when control returns
@@ -179,7 +185,7 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
                                             cap, max_stale, threshold, accept_stops, tabu,
                                             gk.RUIN_MAX, run, aux, np.bool_(recombine),
                                             adapt, np.bool_(adaptive), np.bool_(kick),
-                                            np.bool_(region))
+                                            np.bool_(region), np.bool_(mature))
         done += step
         if stale < step:  # a new best in this chunk (its stale count started again)
             t_best = time.perf_counter() - t_first

@@ -239,7 +239,7 @@ def recombine(D, st, cap, other, other_k):
 @jit
 def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, threshold,
               accept_stops, tabu, ruin_max, run, aux, recombine_on, adapt, adapt_on,
-              kick_on, region_on):
+              kick_on, region_on, mature_on):
     """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
 
     Each iteration loads the current route, ruins it (removes a random segment, random
@@ -262,16 +262,20 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
     budget it frees filled (:func:`local_search`) before it is kept. With ``region_on``
     every other restart that is not a recombination (the 3rd, 7th, ...) starts from the
     best route with a run of its stops taken out (:func:`region_restart`) instead of from
-    a new construction. ``run[:aux[0]]`` is
-    the best route since the last restart and ``aux[1]`` counts the restarts; both carry
-    over between chunks, as does ``adapt``. Returns
+    a new construction. With ``mature_on`` a restart comes once the search has gone
+    ``max_stale`` iterations without improving on ``run`` (the best route since the last
+    restart), not on the best route: each restart's search is given time to settle, as an
+    independent run would be, before the next one replaces it. ``run[:aux[0]]`` is
+    the best route since the last restart, ``aux[1]`` counts the restarts and ``aux[2]``
+    the iterations since ``run`` last improved; all three carry over between chunks, as
+    does ``adapt``. Returns
     ``(cur_k, best_k, stale)``; the arrays are updated in place.
     """
     load_route(D, st, best, best_k)
     best_val, best_len = st.fmeta[VAL], st.fmeta[LEN]
     load_route(D, st, cur, cur_k)
     cur_val, cur_len = st.fmeta[VAL], st.fmeta[LEN]
-    run_k = aux[0]
+    run_k, run_stale = aux[0], aux[2]
     load_route(D, st, run, run_k)
     run_val, run_len = st.fmeta[VAL], st.fmeta[LEN]
     for _ in range(iters):
@@ -301,6 +305,9 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
         if _better(value, length, run_val, run_len):
             copy_prefix(run, st.route, k)
             run_k, run_val, run_len = k, value, length
+            run_stale = 0
+        else:
+            run_stale += 1
         slack = min(threshold, accept_stops / max(best_k - 2, 1))
         better = _better(value, length, cur_val, cur_len)
         if better or value >= best_val * (1.0 - slack):
@@ -312,8 +319,10 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
             adapt_score(adapt, kind, score)
             adapt_score(adapt, N_RUINS + how, score)
             adapt_segment(adapt)
-        if stale >= max_stale and stale % max_stale == 0:
+        if run_stale >= max_stale if mature_on else (
+                stale >= max_stale and stale % max_stale == 0):
             aux[1] += 1
+            run_stale = 0
             if recombine_on and aux[1] % 2 == 0:  # the last restart was not one
                 load_route(D, st, best, best_k)
                 clear_queue(st)
@@ -334,7 +343,7 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
                 copy_prefix(best, cur, k)
                 best_k, best_val, best_len = k, cur_val, cur_len
                 stale = 0
-    aux[0] = run_k
+    aux[0], aux[2] = run_k, run_stale
     return cur_k, best_k, stale
 
 

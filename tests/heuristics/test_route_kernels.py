@@ -69,8 +69,8 @@ def _check_state(inst, problem, data, st):
 
 @pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
 @pytest.mark.parametrize("seed", range(3))
-@pytest.mark.parametrize("region", [False, True])
-def test_granular_moves_keep_the_state_exact(problem, seed, region):
+@pytest.mark.parametrize(("region", "mature"), [(False, False), (True, True)])
+def test_granular_moves_keep_the_state_exact(problem, seed, region, mature):
     """Each move (2-opt, Or-opt, exchange, insertion, removal, reload) leaves positions,
     counts, gains, length and value equal to a recomputation from the route."""
     inst = generate(60, 1000, 1000, seed=seed, transmission_range=120)
@@ -99,15 +99,16 @@ def test_granular_moves_keep_the_state_exact(problem, seed, region):
     best = np.zeros(inst.size + 2, dtype=np.int64)
     best[:len(other)] = other
     cur, run = best.copy(), best.copy()
-    aux = np.array([len(other), 0], dtype=np.int64)
+    aux = np.array([len(other), 0, 0], dtype=np.int64)
     # max_stale 3 in 30 iterations: restarts from a construction, a recombination and (region)
     # the best route with a run of its stops taken out
     k_cur, k_best, _ = gk.ils_chunk(data, st, cur, len(other), best, len(other), 30, 0, cap,
                                     3, 0.05, 2.5, 0.5, gk.RUIN_MAX, run, aux, np.bool_(True),
                                     gk.new_adapt(), np.bool_(True), np.bool_(True),
-                                    np.bool_(region))
+                                    np.bool_(region), np.bool_(mature))
     _check_state(inst, problem, data, st)
     assert aux[1] >= (3 if region else 2) and 2 <= aux[0] <= inst.size + 2
+    assert not mature or 0 <= aux[2] < 3  # a run that went 3 without improving restarted
     for arr, kk in ((cur, k_cur), (best, k_best), (run, aux[0])):
         r = [int(v) for v in arr[:kk]]
         assert len(set(r[1:-1])) == kk - 2 and route_length(inst, r) <= cap + 1e-9
@@ -150,17 +151,17 @@ def test_region_restart_leaves_a_run_of_the_best_route(problem, seed):
 
 
 @pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
-@pytest.mark.parametrize("region", [False, True])
-def test_ils_with_a_restart_every_iteration_keeps_its_best(problem, region):
+@pytest.mark.parametrize(("region", "mature"), [(False, False), (True, False), (False, True)])
+def test_ils_with_a_restart_every_iteration_keeps_its_best(problem, region, mature):
     """``max_stale=1`` restarts after every iteration without a new best: the result is
     still never worse than the start, within the budget, and the same for the same seed
-    (with region restarts too)."""
+    (with region restarts, and with restarts timed by their own run, too)."""
     inst = generate(50, 1000, 1000, seed=4, transmission_range=120)
     budget = 2500.0
     start = solve(inst, problem, budget, "greedy2")
     start_idx = inst.to_indices(start.route)
     runs = [ils_route(inst, problem, budget, seed=3, iterations=200, max_stale=1,
-                      start=start_idx, region=region) for _ in range(2)]
+                      start=start_idx, region=region, mature=mature) for _ in range(2)]
     assert runs[0] == runs[1]
     assert route_value(inst, problem, runs[0]) >= start.objective
     assert route_length(inst, runs[0]) <= budget + 1e-6
