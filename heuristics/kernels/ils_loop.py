@@ -217,6 +217,8 @@ def region_restart(D, st, cap, best, best_k):
     first = 1 + np.random.randint(0, m - size + 1)
     for _ in range(size):
         st.blocked[remove(D, st, first)] = True
+    # a removal can lengthen a tour whose rounded distances break the triangle inequality
+    drop_to(D, st, cap)
     power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
     fill(D, st, cap, RESTART_NOISE, power)
     queue_all(st)
