@@ -49,6 +49,16 @@ def defaults() -> dict[str, float]:
             "stale_per_node": float(ils.STALE_PER_NODE)}
 
 
+def switch_defaults() -> dict[str, bool]:
+    """What ``ils_route`` sets each of the :data:`SWITCHES` to (read from its signature)."""
+    import inspect
+
+    from dcr_opt.heuristics.ils import ils_route
+
+    params = inspect.signature(ils_route).parameters
+    return {s: params[s].default for s in SWITCHES}
+
+
 def parse_switch(text: str) -> tuple[str, float | None]:
     """``recombine`` -> ``("recombine", None)``; ``tabu=0.2`` -> ``("tabu", 0.2)``."""
     name, eq, value = text.partition("=")
@@ -80,17 +90,15 @@ def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
 
     inst = read_instance(path)
     base = defaults()
-    flags: dict[str, float | bool] = {"recombine": True, "adaptive": False, "kick": False,
-                                      "region": False, "mature": False, **base}
+    flags: dict[str, float | bool] = {**switch_defaults(), **base}
     flags.update(dict.fromkeys(with_, True))
     flags[switch] = on if value is None else (value if on else base[switch])
     max_stale = max(1, round(flags["stale_per_node"] * inst.size))
     t = time.perf_counter()
     route, done, _ = _search(inst, Problem.TSP, float(inst.budget), seed, iterations,
-                             time_limit, None, max_stale, flags["threshold"],
-                             flags["accept_stops"], flags["tabu"], flags["recombine"],
-                             flags["adaptive"], flags["kick"], flags["region"],
-                             flags["mature"])
+                             time_limit, None, max_stale,
+                             **{p: flags[p] for p in ("threshold", "accept_stops", "tabu")},
+                             **{s: flags[s] for s in SWITCHES})
     seconds = time.perf_counter() - t
     name = switch if value is None else f"{switch}={value:g}"
     return {"instance": Path(path).stem, "seed": seed, "switch": name, "on": on,

@@ -192,11 +192,19 @@ def restart(D, st, cap):
     clear(st.blocked)
     while st.meta[K] > 2:
         remove(D, st, st.meta[K] - 2)
+    construct(D, st, cap)
+    return st.meta[K]
+
+
+@jit
+def construct(D, st, cap):
+    """A restart's construction on the state's route: noisy insertion (``RESTART_NOISE``;
+    by ``gain / extra`` with probability ``LINEAR_RATIO_SHARE``, else ``gain**2 /
+    extra``) while something fits, then :func:`local_search` from every stop."""
     power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
     fill(D, st, cap, RESTART_NOISE, power)
     queue_all(st)
     local_search(D, st, cap)
-    return st.meta[K]
 
 
 @jit
@@ -219,10 +227,7 @@ def region_restart(D, st, cap, best, best_k):
         st.blocked[remove(D, st, first)] = True
     # a removal can lengthen a tour whose rounded distances break the triangle inequality
     drop_to(D, st, cap)
-    power = 1.0 if np.random.random() < LINEAR_RATIO_SHARE else 2.0
-    fill(D, st, cap, RESTART_NOISE, power)
-    queue_all(st)
-    local_search(D, st, cap)
+    construct(D, st, cap)
     clear(st.blocked)
     queue_all(st)
     local_search(D, st, cap)
@@ -321,8 +326,11 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
             adapt_score(adapt, kind, score)
             adapt_score(adapt, N_RUINS + how, score)
             adapt_segment(adapt)
-        if run_stale >= max_stale if mature_on else (
-                stale >= max_stale and stale % max_stale == 0):
+        # a restart is due after max_stale iterations without a new best of the run
+        # (mature) or of the search (and every max_stale after that)
+        due = (run_stale >= max_stale) if mature_on else (
+            stale >= max_stale and stale % max_stale == 0)
+        if due:
             aux[1] += 1
             run_stale = 0
             if recombine_on and aux[1] % 2 == 0:  # the last restart was not one
