@@ -11,8 +11,9 @@ Usage::
 Each run is ``ils_route(..., seed=s, SWITCH=on/off)`` from Greedy 2's route, in a worker
 process (``--jobs`` of them; numba compiled or loaded before any clock starts). A numeric
 parameter of the search is compared the same way: ``NAME=VALUE`` (one of
-:data:`PARAMETERS`: ``accept_stops``, ``threshold``, ``tabu``, or ``stale_per_node``, the
-iterations without a new best before a restart per node) runs it at ``VALUE`` ("on") and
+:data:`PARAMETERS`: ``accept_stops``, ``threshold``, ``tabu``, ``stale_per_node``, the
+iterations without a new best before a restart per node, or ``runs``, independent searches
+one after another sharing the limit or the iterations) runs it at ``VALUE`` ("on") and
 at its default ("off"); its CSV is ``NAMEVALUE_N.csv``. With
 ``--iterations`` the seed alone decides the route, so the comparison does not depend on
 the machine's load. With ``--time-limit`` it does: run it with ``--jobs 2`` on an
@@ -38,7 +39,7 @@ FILES = tuple(f"gen{g}/{b}-gen{g}-50" for g in (1, 2, 3)
               for b in ("rd400", "pcb442", "att532", "u724", "pr1002"))
 SWITCHES = ("recombine", "adaptive", "kick", "region", "mature")
 #: The numeric parameters ``--switch NAME=VALUE`` sets.
-PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node")
+PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node", "runs")
 
 
 def defaults() -> dict[str, float]:
@@ -46,7 +47,7 @@ def defaults() -> dict[str, float]:
     from dcr_opt.heuristics import ils
 
     return {"accept_stops": ils.ACCEPT_STOPS, "threshold": ils.THRESHOLD, "tabu": ils.TABU,
-            "stale_per_node": float(ils.STALE_PER_NODE)}
+            "stale_per_node": float(ils.STALE_PER_NODE), "runs": 1.0}
 
 
 def switch_defaults() -> dict[str, bool]:
@@ -85,7 +86,7 @@ def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
     """One seeded run of ``ils_route`` with ``switch`` set to ``on`` (a parameter: to
     ``value`` when on, its default when off) and the switches ``with_`` on: its row."""
     from dcr_opt import read_instance
-    from dcr_opt.heuristics.ils import _search
+    from dcr_opt.heuristics.ils import _search_runs
     from dcr_opt.solution import Problem, route_length, route_value
 
     inst = read_instance(path)
@@ -95,10 +96,11 @@ def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
     flags[switch] = on if value is None else (value if on else base[switch])
     max_stale = max(1, round(flags["stale_per_node"] * inst.size))
     t = time.perf_counter()
-    route, done, _ = _search(inst, Problem.TSP, float(inst.budget), seed, iterations,
-                             time_limit, None, max_stale,
-                             **{p: flags[p] for p in ("threshold", "accept_stops", "tabu")},
-                             **{s: flags[s] for s in SWITCHES})
+    route, done, _ = _search_runs(
+        inst, Problem.TSP, float(inst.budget), seed, iterations, time_limit, None,
+        round(flags["runs"]), max_stale=max_stale,
+        **{p: flags[p] for p in ("threshold", "accept_stops", "tabu")},
+        **{s: flags[s] for s in SWITCHES})
     seconds = time.perf_counter() - t
     name = switch if value is None else f"{switch}={value:g}"
     return {"instance": Path(path).stem, "seed": seed, "switch": name, "on": on,

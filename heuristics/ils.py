@@ -25,7 +25,7 @@ from dcr_opt.solution import (
 from dcr_opt.stats import HeuristicStats
 
 from . import kernels as gk
-from .common import CHUNK_S, resolve_count
+from .common import CHUNK_S, UNLIMITED, resolve_count
 from .greedy import greedy2_route
 from .kernel_data import kernel_data
 
@@ -194,12 +194,61 @@ def _search(instance: Instance, problem: Problem, budget: float, seed: int,
     return Searched([int(v) for v in best[:best_k]], done, stalled)
 
 
+def _best(instance: Instance, problem: Problem, found: Sequence[Searched]) -> Searched:
+    """The best route of ``found`` (most packets, then shortest, ties to the first), the
+    iterations of all, and whether the stall stop ended every one of them."""
+    scored = [(route_value(instance, problem, r.route), -route_length(instance, r.route), -k)
+              for k, r in enumerate(found)]
+    best = max(range(len(found)), key=lambda k: scored[k])
+    return Searched(found[best].route, sum(r.done for r in found),
+                    all(r.stalled for r in found))
+
+
+def _search_runs(instance: Instance, problem: Problem, budget: float, seed: int,
+                 iterations: int | None, time_limit: float | None,
+                 start: Sequence[int] | None, runs: int, seed_step: int = 1,
+                 stall: float = 0.0, **search: float | bool) -> Searched:
+    """``runs`` independent searches one after another from one start (default Greedy 2's),
+    run ``r`` seeded ``seed + r * seed_step``, each with an equal share of what is left of
+    the limit and of the iterations (run ``r`` gets ``iterations // runs``, one more while
+    the remainder lasts); the best route (ties to the first run).
+
+    Nothing passes from one run to the next but the start: unlike a restart inside one
+    search, which keeps the best route and recombines it with the new construction's, a
+    run here cannot be pulled back into the basin of an earlier one. ``runs=1`` is
+    :func:`_search` itself; with an iteration count the first run is a prefix of the
+    one-run search of ``seed``, so the seed decides the result.
+    """
+    runs = check_int("runs", runs, low=1)
+    if runs == 1:
+        return _search(instance, problem, budget, seed, iterations, time_limit, start,
+                       stall=stall, **search)
+    time_limit = check_time_limit(time_limit)
+    count = resolve_count("iterations", iterations, time_limit, DEFAULT_ITERATIONS)
+    t_end = None if time_limit is None else time.perf_counter() + time_limit
+    if start is None:
+        start = greedy2_route(instance, problem, budget, deadline=t_end) + [instance.end]
+    found: list[Searched] = []
+    for r in range(runs):
+        left = None if t_end is None else t_end - time.perf_counter()
+        if left is not None and left <= 0.0:  # a share of nothing is no run
+            found.append(Searched([int(v) for v in start], 0, False))
+            break
+        share = None if left is None else left / (runs - r)
+        its = count // runs + (r < count % runs) if count < UNLIMITED else count
+        found.append(_search(instance, problem, budget, seed + r * seed_step, its, share,
+                             start, stall=stall, **search))
+    return _best(instance, problem, found)
+
+
 def _search_threads(instance: Instance, problem: Problem, budget: float, seed: int,
                     iterations: int | None, time_limit: float | None, threads: int,
-                    stall: float = 0.0) -> Searched:
+                    stall: float = 0.0, runs: int = 1) -> Searched:
     """``threads`` independent searches, thread ``k`` seeded ``seed + k``, from one Greedy 2
     start; the best route (ties to the lowest ``k``), the iterations of all, and whether
-    the stall stop ended every one of them.
+    the stall stop ended every one of them. With ``runs > 1`` each thread runs that many
+    searches one after another (:func:`_search_runs`; run ``r`` of thread ``k`` seeded
+    ``seed + k + r * threads``, so no two share a seed).
 
     Thread 0 is the one-thread search of ``seed``, so with an iteration count (no limit)
     the result is never worse than ``threads=1`` and the seed decides it. The kernels
@@ -207,8 +256,8 @@ def _search_threads(instance: Instance, problem: Problem, budget: float, seed: i
     cores; each has its own route state and numba's per-thread generator.
     """
     def run(k: int, limit: float | None, start: list[int] | None) -> Searched:
-        return _search(instance, problem, budget, seed + k, iterations, limit, start,
-                       stall=stall)
+        return _search_runs(instance, problem, budget, seed + k, iterations, limit, start,
+                            runs, seed_step=threads, stall=stall)
 
     if threads == 1:
         return run(0, time_limit, None)
@@ -218,13 +267,12 @@ def _search_threads(instance: Instance, problem: Problem, budget: float, seed: i
     t0 = time.perf_counter()
     t_end = None if time_limit is None else t0 + time_limit
     start = greedy2_route(instance, problem, budget, deadline=t_end) + [instance.end]
-    left = None if t_end is None else max(t_end - time.perf_counter(), 0.0)
+    left = None if t_end is None else t_end - time.perf_counter()
+    if left is not None and left <= 0.0:  # the limit ran out building the start
+        return Searched(start, 0, False)
     with ThreadPoolExecutor(threads) as pool:
-        runs = list(pool.map(lambda k: run(k, left, start), range(threads)))
-    scored = [(route_value(instance, problem, r.route), -route_length(instance, r.route), -k)
-              for k, r in enumerate(runs)]
-    best = max(range(threads), key=lambda k: scored[k])
-    return Searched(runs[best].route, sum(r.done for r in runs), all(r.stalled for r in runs))
+        found = list(pool.map(lambda k: run(k, left, start), range(threads)))
+    return _best(instance, problem, found)
 
 
 def warm_up_instance() -> Instance:
@@ -252,13 +300,13 @@ def warm_up(options: dict | None = None) -> None:
 
 
 @register_method("ils", kind=MethodKind.HEURISTIC, randomized=True, prepare=warm_up,
-                 options=("seed", "iterations", "time_limit", "threads", "stall"),
+                 options=("seed", "iterations", "time_limit", "threads", "stall", "runs"),
                  until_limit="iterations",
                  default_count=DEFAULT_ITERATIONS,
                  summary="Iterated local search: ruin & recreate, 2-opt, Or-opt, insertion")
 def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
         iterations: int | None = None, time_limit: float | None = None,
-        threads: int = 1, stall: float = 0.0) -> Result:
+        threads: int = 1, stall: float = 0.0, runs: int = 1) -> Result:
     """Iterated local search for the orienteering problem and its covering variant.
 
     Parameters
@@ -283,6 +331,13 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
         With ``stall > 0``, each search also stops once it has gone ``stall`` times as long
         without a new best route as it took to find the last one (at least 1 s): a run
         that ends when it stops improving rather than at its limit. 0 (default): off.
+    runs
+        Independent searches one after another in each thread, each given an equal share
+        of what is left of the time limit and of the iterations, all from Greedy 2's
+        route, run ``r`` of thread ``k`` seeded ``seed + k + r * threads``; the best route
+        is returned. Unlike the restarts inside a search, which keep its best route and
+        recombine it with each new construction, no run is drawn back into an earlier
+        run's basin. 1 (default): one search per thread.
 
     Returns
     -------
@@ -321,10 +376,12 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     """
     threads = check_threads(threads)
     stall = check_real("stall", stall, low=0.0)
+    runs = check_int("runs", runs, low=1)
     route, done, stalled = _search_threads(instance, problem, budget, seed, iterations,
-                                           time_limit, threads, stall)
+                                           time_limit, threads, stall, runs)
     params = (("iterations", done), ("time_limit", time_limit),
               *((("threads", threads),) if threads > 1 else ()),
+              *((("runs", runs),) if runs > 1 else ()),
               *((("stall", stall),) if stall > 0 else ()))
     if stalled:
         notes: tuple[str, ...] = (
