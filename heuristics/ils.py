@@ -206,10 +206,10 @@ def _best(instance: Instance, problem: Problem, found: Sequence[Searched]) -> Se
 
 def _search_runs(instance: Instance, problem: Problem, budget: float, seed: int,
                  iterations: int | None, time_limit: float | None,
-                 start: Sequence[int] | None, runs: int, seed_step: int = 1,
-                 stall: float = 0.0, **search: float | bool) -> Searched:
+                 start: Sequence[int] | None, runs: int, stall: float = 0.0,
+                 **search: float | bool) -> Searched:
     """``runs`` independent searches one after another from one start (default Greedy 2's),
-    run ``r`` seeded ``seed + r * seed_step``, each with an equal share of what is left of
+    run ``r`` seeded ``seed + r``, each with an equal share of what is left of
     the limit and of the iterations (run ``r`` gets ``iterations // runs``, one more while
     the remainder lasts); the best route (ties to the first run).
 
@@ -236,8 +236,8 @@ def _search_runs(instance: Instance, problem: Problem, budget: float, seed: int,
             break
         share = None if left is None else left / (runs - r)
         its = count // runs + (r < count % runs) if count < UNLIMITED else count
-        found.append(_search(instance, problem, budget, seed + r * seed_step, its, share,
-                             start, stall=stall, **search))
+        found.append(_search(instance, problem, budget, seed + r, its, share, start,
+                             stall=stall, **search))
     return _best(instance, problem, found)
 
 
@@ -247,17 +247,18 @@ def _search_threads(instance: Instance, problem: Problem, budget: float, seed: i
     """``threads`` independent searches, thread ``k`` seeded ``seed + k``, from one Greedy 2
     start; the best route (ties to the lowest ``k``), the iterations of all, and whether
     the stall stop ended every one of them. With ``runs > 1`` each thread runs that many
-    searches one after another (:func:`_search_runs`; run ``r`` of thread ``k`` seeded
-    ``seed + k + r * threads``, so no two share a seed).
+    searches one after another (:func:`_search_runs`; thread ``k`` seeded ``seed + k *
+    runs``, its run ``r`` ``seed + k * runs + r``, so no two share a seed).
 
-    Thread 0 is the one-thread search of ``seed``, so with an iteration count (no limit)
-    the result is never worse than ``threads=1`` and the seed decides it. The kernels
+    Thread 0 is the one-thread search of ``seed`` (with the same ``runs``), so with an
+    iteration count (no limit) the result is never worse than ``threads=1`` and the seed
+    decides it. The kernels
     release the GIL (:data:`dcr_opt.compiled.JIT_OPTIONS`), so the threads share the
     cores; each has its own route state and numba's per-thread generator.
     """
     def run(k: int, limit: float | None, start: list[int] | None) -> Searched:
-        return _search_runs(instance, problem, budget, seed + k, iterations, limit, start,
-                            runs, seed_step=threads, stall=stall)
+        return _search_runs(instance, problem, budget, seed + k * runs, iterations, limit,
+                            start, runs, stall=stall)
 
     if threads == 1:
         return run(0, time_limit, None)
@@ -334,7 +335,7 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     runs
         Independent searches one after another in each thread, each given an equal share
         of what is left of the time limit and of the iterations, all from Greedy 2's
-        route, run ``r`` of thread ``k`` seeded ``seed + k + r * threads``; the best route
+        route, run ``r`` of thread ``k`` seeded ``seed + k * runs + r``; the best route
         is returned. Unlike the restarts inside a search, which keep its best route and
         recombine it with each new construction, no run is drawn back into an earlier
         run's basin. 1 (default): one search per thread.

@@ -36,14 +36,19 @@ def test_runs_split_the_iterations_and_return_the_best_of_their_seeds(problem):
 
 
 @pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="two threads need two cores")
-def test_runs_in_two_threads_use_four_distinct_seeds():
-    """Thread ``k``'s run ``r`` is seeded ``seed + k + 2 r``: with seed 5, the seeds 5, 7
-    (thread 0) and 6, 8 (thread 1), 100 iterations each."""
+def test_runs_in_two_threads_use_four_distinct_seeds_and_thread_0_is_one_thread():
+    """Thread ``k``'s run ``r`` is seeded ``seed + 2 k + r``: with seed 5, the seeds 5, 6
+    (thread 0, the one-thread search with the same runs) and 7, 8 (thread 1), 100
+    iterations each; so two threads never collect less than one."""
     inst = generate(80, 2000, 2000, seed=12)
     r = solve(inst, "tsp", 5000.0, "ils", seed=5, iterations=200, runs=2, threads=2)
     assert (r.objective, -r.length) == pytest.approx(
         _best_of(inst, Problem.TSP, 5000.0, (5, 6, 7, 8), 100))
     assert r.stats.to_dict()["iterations"] == 400
+    one = solve(inst, "tsp", 5000.0, "ils", seed=5, iterations=200, runs=2)
+    assert (one.objective, -one.length) == pytest.approx(
+        _best_of(inst, Problem.TSP, 5000.0, (5, 6), 100))
+    assert (r.objective, -r.length) >= (one.objective, -one.length)
 
 
 def test_runs_keep_the_time_limit():
