@@ -44,10 +44,10 @@ PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node", "runs")
 
 def defaults() -> dict[str, float]:
     """The values ``ils`` runs the :data:`PARAMETERS` at (read from the code)."""
-    from dcr_opt.heuristics import ils
+    from dcr_opt.heuristics import ils_search as s
 
-    return {"accept_stops": ils.ACCEPT_STOPS, "threshold": ils.THRESHOLD, "tabu": ils.TABU,
-            "stale_per_node": float(ils.STALE_PER_NODE), "runs": 1.0}
+    return {"accept_stops": s.ACCEPT_STOPS, "threshold": s.THRESHOLD, "tabu": s.TABU,
+            "stale_per_node": float(s.STALE_PER_NODE), "runs": 1.0}
 
 
 def switch_defaults() -> dict[str, bool]:
@@ -86,7 +86,7 @@ def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
     """One seeded run of ``ils_route`` with ``switch`` set to ``on`` (a parameter: to
     ``value`` when on, its default when off) and the switches ``with_`` on: its row."""
     from dcr_opt import read_instance
-    from dcr_opt.heuristics.ils import _search_runs
+    from dcr_opt.heuristics.ils_search import search_runs
     from dcr_opt.solution import Problem, route_length, route_value
 
     inst = read_instance(path)
@@ -96,7 +96,7 @@ def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
     flags[switch] = on if value is None else (value if on else base[switch])
     max_stale = max(1, round(flags["stale_per_node"] * inst.size))
     t = time.perf_counter()
-    route, done, _ = _search_runs(
+    route, done, _ = search_runs(
         inst, Problem.TSP, float(inst.budget), seed, iterations, time_limit, None,
         round(flags["runs"]), max_stale=max_stale,
         **{p: flags[p] for p in ("threshold", "accept_stops", "tabu")},

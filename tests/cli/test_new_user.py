@@ -83,13 +83,14 @@ def test_methods_and_help_say_so(capsys):
 def test_ils_chunks_change_nothing(monkeypatch):
     """Without a limit the iterations also run in chunks (so a signal is seen between
     them): chunk sizes must not change the route."""
-    from dcr_opt.heuristics import ils as ils_mod
+    from dcr_opt.heuristics import ils_search
+    from dcr_opt.heuristics.ils import ils_route
 
     inst = generate(60, 1000, 1000, seed=4)
     routes = []
     for chunk_s in (1e-9, 1e9):
-        monkeypatch.setattr(ils_mod, "CHUNK_S", chunk_s)
-        routes.append([ils_mod.ils_route(inst, p, 3000.0, seed=s, iterations=150)
+        monkeypatch.setattr(ils_search, "CHUNK_S", chunk_s)
+        routes.append([ils_route(inst, p, 3000.0, seed=s, iterations=150)
                        for s in (1, 2) for p in Problem])
     assert routes[0] == routes[1]
 

@@ -9,7 +9,7 @@ import pytest
 from dcr_opt import Problem, generate, solve
 from dcr_opt.errors import DcrError
 from dcr_opt.heuristics.greedy import greedy2_route
-from dcr_opt.heuristics.ils import _search
+from dcr_opt.heuristics.ils_search import search
 from dcr_opt.solution import route_length, route_value
 
 
@@ -17,7 +17,7 @@ def _best_of(inst, problem, budget, seeds, iterations):
     """The best of one search per seed, each from Greedy 2's route (most packets, then
     shortest)."""
     start = greedy2_route(inst, problem, budget) + [inst.end]
-    routes = [_search(inst, problem, budget, s, iterations, None, start).route for s in seeds]
+    routes = [search(inst, problem, budget, s, iterations, None, start).route for s in seeds]
     return max((route_value(inst, problem, r), -route_length(inst, r)) for r in routes)
 
 
