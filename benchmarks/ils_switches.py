@@ -12,8 +12,9 @@ Each run is ``ils_route(..., seed=s, SWITCH=on/off)`` from Greedy 2's route, in 
 process (``--jobs`` of them; numba compiled or loaded before any clock starts). A numeric
 parameter of the search is compared the same way: ``NAME=VALUE`` (one of
 :data:`PARAMETERS`: ``accept_stops``, ``threshold``, ``tabu``, ``stale_per_node``, the
-iterations without a new best before a restart per node, or ``runs``, independent searches
-one after another sharing the limit or the iterations) runs it at ``VALUE`` ("on") and
+iterations without a new best before a restart per node, ``runs``, independent searches
+one after another sharing the limit or the iterations, or ``ruin_max``, the most stops a
+ruin removes or adds) runs it at ``VALUE`` ("on") and
 at its default ("off"); its CSV is ``NAMEVALUE_N.csv``. With
 ``--iterations`` the seed alone decides the route, so the comparison does not depend on
 the machine's load. With ``--time-limit`` it does: run it with ``--jobs 2`` on an
@@ -39,15 +40,17 @@ FILES = tuple(f"gen{g}/{b}-gen{g}-50" for g in (1, 2, 3)
               for b in ("rd400", "pcb442", "att532", "u724", "pr1002"))
 SWITCHES = ("recombine", "adaptive", "kick", "region", "mature")
 #: The numeric parameters ``--switch NAME=VALUE`` sets.
-PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node", "runs")
+PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node", "runs", "ruin_max")
 
 
 def defaults() -> dict[str, float]:
     """The values ``ils`` runs the :data:`PARAMETERS` at (read from the code)."""
     from dcr_opt.heuristics import ils_search as s
+    from dcr_opt.heuristics.kernels.layout import RUIN_MAX
 
     return {"accept_stops": s.ACCEPT_STOPS, "threshold": s.THRESHOLD, "tabu": s.TABU,
-            "stale_per_node": float(s.STALE_PER_NODE), "runs": 1.0}
+            "stale_per_node": float(s.STALE_PER_NODE), "runs": 1.0,
+            "ruin_max": float(RUIN_MAX)}
 
 
 def switch_defaults() -> dict[str, bool]:
@@ -98,7 +101,7 @@ def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
     t = time.perf_counter()
     route, done, _ = search_runs(
         inst, Problem.TSP, float(inst.budget), seed, iterations, time_limit, None,
-        round(flags["runs"]), max_stale=max_stale,
+        round(flags["runs"]), max_stale=max_stale, ruin_max=round(flags["ruin_max"]),
         **{p: flags[p] for p in ("threshold", "accept_stops", "tabu")},
         **{s: flags[s] for s in SWITCHES})
     seconds = time.perf_counter() - t

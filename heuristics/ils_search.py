@@ -46,9 +46,13 @@ def search(instance: Instance, problem: Problem, budget: float, seed: int,
            max_stale: int | None = None, threshold: float = THRESHOLD,
            accept_stops: float = ACCEPT_STOPS, tabu: float = TABU, recombine: bool = True,
            adaptive: bool = False, kick: bool = False, region: bool = False,
-           mature: bool = False, stall: float = 0.0) -> Searched:
+           mature: bool = False, stall: float = 0.0, ruin_max: int | None = None
+           ) -> Searched:
     """:func:`.ils.ils_route`'s search: the best route, the iterations run, and whether the
     stall stop ended it.
+
+    ``ruin_max`` caps the stops a ruin removes or adds (default the kernels'
+    :data:`.kernels.layout.RUIN_MAX`).
 
     With ``stall > 0`` the search also stops, between chunks, once it has gone ``stall``
     times as long without a new best route as it took to find the last one (and at least
@@ -60,6 +64,7 @@ def search(instance: Instance, problem: Problem, budget: float, seed: int,
     if max_stale is None:
         max_stale = STALE_PER_NODE * instance.size
     max_stale = check_int("max_stale", max_stale, low=1)
+    ruin_max = gk.RUIN_MAX if ruin_max is None else check_int("ruin_max", ruin_max, low=1)
     t_end = None if time_limit is None else time.perf_counter() + time_limit
     cap = budget_cap(budget)
     if start is None:
@@ -105,7 +110,7 @@ def search(instance: Instance, problem: Problem, budget: float, seed: int,
         step = min(chunk, iterations - done)
         cur_k, best_k, stale = gk.ils_chunk(data, st, cur, cur_k, best, best_k, step, stale,
                                             cap, max_stale, threshold, accept_stops, tabu,
-                                            gk.RUIN_MAX, run, aux, np.bool_(recombine),
+                                            ruin_max, run, aux, np.bool_(recombine),
                                             adapt, np.bool_(adaptive), np.bool_(kick),
                                             np.bool_(region), np.bool_(mature))
         done += step

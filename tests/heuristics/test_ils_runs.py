@@ -75,3 +75,19 @@ def test_a_bad_runs_is_a_one_line_error(bad):
     inst = generate(10, 1000, 1000, seed=0)
     with pytest.raises(DcrError, match="runs"):
         solve(inst, "tsp", 2000.0, "ils", iterations=10, runs=bad)
+
+
+def test_ruin_max_reaches_the_ruins_and_defaults_to_the_kernels_cap():
+    """``ruin_max`` (``ils_switches.py --switch ruin_max=N``) is the cap the kernels' ruins
+    obey: left out it is ``RUIN_MAX``; at 1 (one stop removed or added a ruin) the same
+    seed searches differently; below 1 it is refused."""
+    from dcr_opt.heuristics.kernels import RUIN_MAX
+
+    inst = generate(120, 2000, 2000, seed=4)
+    start = greedy2_route(inst, Problem.TSP, 5000.0) + [inst.end]
+    default = search(inst, Problem.TSP, 5000.0, 7, 400, None, start).route
+    assert search(inst, Problem.TSP, 5000.0, 7, 400, None, start,
+                  ruin_max=RUIN_MAX).route == default
+    assert search(inst, Problem.TSP, 5000.0, 7, 400, None, start, ruin_max=1).route != default
+    with pytest.raises(DcrError, match="ruin_max"):
+        search(inst, Problem.TSP, 5000.0, 7, 400, None, start, ruin_max=0)
