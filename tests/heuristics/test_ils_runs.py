@@ -79,7 +79,7 @@ def test_a_bad_runs_is_a_one_line_error(bad):
 
 def test_ruin_max_reaches_the_ruins_and_defaults_to_the_kernels_cap():
     """``ruin_max`` (``ils_switches.py --switch ruin_max=N``) is the cap the kernels' ruins
-    obey: left out it is ``RUIN_MAX``; at 1 (one stop removed or added a ruin) the same
+    obey: left out it is ``RUIN_MAX``; at 1 (one stop removed or added per ruin) the same
     seed searches differently; below 1 it is refused."""
     from dcr_opt.heuristics.kernels import RUIN_MAX
 
