@@ -4,7 +4,7 @@ results go to ``benchmarks/results/ils_switches/SWITCH_N.csv``, ``N`` the iterat
 
 Usage::
 
-    python benchmarks/ils_switches.py --switch recombine|adaptive|kick|region|mature|NAME=VALUE
+    python benchmarks/ils_switches.py --switch recombine|adaptive|kick|region|mature|swap|NAME=VALUE
         (--iterations N | --time-limit S) [--with region,...] [--seeds 1,2,3] [--jobs 1]
         [--out DIR] [FILE ...]
 
@@ -38,7 +38,7 @@ from _results import add_data_option, data_dir, read_rows, write_rows  # noqa: I
 ROOT = Path(__file__).resolve().parents[1]
 FILES = tuple(f"gen{g}/{b}-gen{g}-50" for g in (1, 2, 3)
               for b in ("rd400", "pcb442", "att532", "u724", "pr1002"))
-SWITCHES = ("recombine", "adaptive", "kick", "region", "mature")
+SWITCHES = ("recombine", "adaptive", "kick", "region", "mature", "swap")
 #: The numeric parameters ``--switch NAME=VALUE`` sets.
 PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node", "runs", "ruin_max")
 

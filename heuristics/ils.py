@@ -69,8 +69,8 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
               start: Sequence[int] | None = None, max_stale: int | None = None,
               threshold: float = THRESHOLD, accept_stops: float = ACCEPT_STOPS,
               tabu: float = TABU, recombine: bool = True, adaptive: bool = False,
-              kick: bool = False, region: bool = False, mature: bool = False
-              ) -> list[int]:
+              kick: bool = False, region: bool = False, mature: bool = False,
+              swap: bool = False) -> list[int]:
     """Best route (indices, start to end) found by the iterated local search.
 
     Starts from ``start`` (default: Greedy 2's route), polished. Each iteration ruins a
@@ -95,11 +95,14 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     (:func:`.kernels.region_restart`), instead of from a new construction. With ``mature``
     a restart comes after ``max_stale`` iterations without a new best route *since the last
     restart*, not without a new overall best, so each restart's search settles before the
-    next. The result is never worse than ``start``. Kernels: :mod:`.kernels` (numba).
+    next. With ``swap`` one ruin in six is a region swap: the stops around a random stop
+    out (they may not return in that iteration), the non-stops around another node in, then
+    dropped back to the budget (:func:`.kernels.region_swap`). The result is never worse
+    than ``start``. Kernels: :mod:`.kernels` (numba).
     """
     return search(instance, problem, budget, seed, iterations, time_limit, start, max_stale,
                   threshold, accept_stops, tabu, recombine, adaptive, kick, region,
-                  mature).route
+                  mature, swap=swap).route
 
 
 def warm_up_instance() -> Instance:

@@ -46,8 +46,8 @@ def search(instance: Instance, problem: Problem, budget: float, seed: int,
            max_stale: int | None = None, threshold: float = THRESHOLD,
            accept_stops: float = ACCEPT_STOPS, tabu: float = TABU, recombine: bool = True,
            adaptive: bool = False, kick: bool = False, region: bool = False,
-           mature: bool = False, stall: float = 0.0, ruin_max: int | None = None
-           ) -> Searched:
+           mature: bool = False, stall: float = 0.0, ruin_max: int | None = None,
+           swap: bool = False) -> Searched:
     """:func:`.ils.ils_route`'s search: the best route, the iterations run, and whether the
     stall stop ended it.
 
@@ -112,7 +112,8 @@ def search(instance: Instance, problem: Problem, budget: float, seed: int,
                                             cap, max_stale, threshold, accept_stops, tabu,
                                             ruin_max, run, aux, np.bool_(recombine),
                                             adapt, np.bool_(adaptive), np.bool_(kick),
-                                            np.bool_(region), np.bool_(mature))
+                                            np.bool_(region), np.bool_(mature),
+                                            np.bool_(swap))
         done += step
         if stale < step:  # a new best in this chunk (its stale count started again)
             t_best = time.perf_counter() - t_first

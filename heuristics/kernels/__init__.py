@@ -7,7 +7,8 @@ one family to a module:
 - :mod:`.state`: bookkeeping and primitive route edits;
 - :mod:`.insertion`: insertion costs, fill, drop to the budget;
 - :mod:`.moves`: 2-opt, Or-opt, exchanges, the local search, ``polish``;
-- :mod:`.ils_loop`: ruins, restarts and a chunk of ILS iterations.
+- :mod:`.ruins`: the ruins of an ILS iteration (removals, over-fills, the region swap);
+- :mod:`.ils_loop`: restarts, recombination and a chunk of ILS iterations.
 
 This package re-exports them (``from dcr_opt.heuristics import kernels as gk``).
 
@@ -25,7 +26,6 @@ from .ils_loop import (
     recombine,
     region_restart,
     restart,
-    ruin,
     seed_rng,
 )
 from .insertion import (
@@ -69,6 +69,8 @@ from .layout import (
     RUIN_SHARE_MIN,
     RUIN_SHARE_SPREAD,
     RUIN_SPATIAL,
+    RUIN_SWAP,
+    SWAP_SHARE,
     VAL,
     YES,
     Data,
@@ -85,6 +87,7 @@ from .moves import (
     two_opt_all,
     two_opt_node,
 )
+from .ruins import free_nodes, gather_near, overfill, region_swap, remove_near, ruin
 from .state import (
     add_cover,
     clear,
@@ -118,6 +121,7 @@ __all__ = [
     "move_segment", "load_route", "queue_all", "edge_extra", "best_insertion", "cached_insertion",
     "insertion", "insertions", "fill", "drop_to", "two_opt_node", "or_opt_node", "exchange_node",
     "improve", "two_opt_all", "local_search", "polish", "kick_tour", "KICKS_PER_STOP",
-    "KICK_WINDOW", "ruin", "restart", "recombine", "region_restart", "ils_chunk",
+    "KICK_WINDOW", "ruin", "region_swap", "overfill", "remove_near", "free_nodes",
+    "gather_near", "RUIN_SWAP", "SWAP_SHARE", "restart", "recombine", "region_restart", "ils_chunk",
     "seed_rng", "new_adapt", "pick", "adapt_score", "adapt_segment"
 ]

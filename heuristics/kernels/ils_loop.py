@@ -1,6 +1,6 @@
 """The ruin-and-recreate loop of ``ils``: one chunk of iterations from the current and
-best routes, the ruins, the (optionally adaptive) choice among ruins and recreates, and the
-restarts (from a new noisy construction, or from the best route recombined with the last
+best routes, the (optionally adaptive) choice among the ruins (:mod:`.ruins`) and recreates,
+and the restarts (from a new noisy construction, or from the best route recombined with the last
 construction's best)."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import numpy as np
 
 from dcr_opt.compiled import jit
 
-from .insertion import drop_to, fill, insertion
+from .insertion import drop_to, fill
 from .layout import (
     ADAPT_FLOOR,
     ADAPT_REACTION,
@@ -24,7 +24,6 @@ from .layout import (
     LINEAR_RATIO_SHARE,
     N_OPS,
     N_RUINS,
-    NO,
     ONE,
     OPS_HI,
     RECREATE_NOISE,
@@ -32,20 +31,15 @@ from .layout import (
     REGION_SHARE_MIN,
     REGION_SHARE_SPREAD,
     RESTART_NOISE,
-    RUIN_OVERFILL,
-    RUIN_RANDOM,
-    RUIN_SEGMENT,
-    RUIN_SHARE_MIN,
-    RUIN_SHARE_SPREAD,
-    RUIN_SPATIAL,
+    RUIN_SWAP,
     RUINS_LO,
+    SWAP_SHARE,
     VAL,
-    YES,
-    ZERO,
     K,
 )
-from .moves import improve, kick_tour, local_search
-from .state import clear, clear_queue, copy_prefix, flush, insert, load_route, queue_all, remove
+from .moves import kick_tour, local_search
+from .ruins import overfill, ruin
+from .state import clear, clear_queue, copy_prefix, load_route, queue_all, remove
 
 
 @jit
@@ -101,87 +95,6 @@ def adapt_segment(adapt):
         adapt[N_OPS + op] = 0.0
         adapt[2 * N_OPS + op] = 0.0
     adapt[3 * N_OPS] = 0.0
-
-
-@jit
-def ruin(D, st, cap, tabu, ruin_max, kind):
-    """Ruin ``kind`` (:data:`.layout.RUIN_SEGMENT` ...) of the state's route, at random
-    (see :func:`ils_chunk`)."""
-    r = st.route
-    k = st.meta[K]
-    m = k - 2
-    use_tabu = np.random.random() < tabu
-    share = RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * np.random.random()
-    size = 1 + np.random.randint(0, max(1, int(np.ceil(share * max(m, 1)))))
-    size = min(size, ruin_max)
-    if kind <= RUIN_SPATIAL:
-        if m <= 0:
-            return
-        size = min(size, m)
-        if kind == RUIN_SEGMENT:  # a random segment
-            first = 1 + np.random.randint(0, m - size + 1)
-            for _ in range(size):
-                st.blocked[remove(D, st, first)] = use_tabu
-        elif kind == RUIN_RANDOM:  # random stops
-            for _ in range(size):
-                p = 1 + np.random.randint(0, st.meta[K] - 2)
-                st.blocked[remove(D, st, p)] = use_tabu
-        else:  # the stops nearest to a random stop
-            c = r[1 + np.random.randint(0, m)]
-            removed = 0
-            for a in range(-1, D.near.shape[1]):
-                if removed >= size:
-                    break
-                v = c if a < 0 else D.near[c, a]
-                if st.pos[v] < 1:
-                    continue
-                remove(D, st, st.pos[v])
-                st.blocked[v] = use_tabu
-                removed += 1
-        return
-    # over-fill with random nodes (or a random node's neighbours), then drop to the budget
-    free = st.buf
-    nf = 0
-    for u in D.cand:
-        if not st.inroute[u] and st.gain[u] > 0.0:
-            free[nf] = u
-            nf += 1
-    if nf == 0:
-        return
-    size = min(nf, 1 + np.random.randint(0, max(1, m // 3 + 2)), ruin_max)
-    if kind == RUIN_OVERFILL:
-        for t in range(size):
-            x = t + np.random.randint(0, nf - t)
-            free[t], free[x] = free[x], free[t]
-    else:
-        c = free[np.random.randint(0, nf)]
-        free[0] = c
-        got = 1
-        for a in range(D.near.shape[1]):
-            if got >= size:
-                break
-            u = D.near[c, a]
-            if D.is_cand[u] and not st.inroute[u]:
-                free[got] = u
-                got += 1
-        size = got
-    overfill(D, st, cap, free, ZERO, size)
-
-
-@jit
-def overfill(D, st, cap, nodes, lo, hi):
-    """Insert each of ``nodes[lo:hi]`` that is not a stop at its cheapest position (budget
-    ignored), shorten the route (2-opt, Or-opt) and drop the stops with the smallest
-    loss / saving ratio until it fits ``cap``."""
-    for t in range(lo, hi):
-        u = nodes[t]
-        if st.inroute[u]:
-            continue
-        flush(D, st)
-        _, p = insertion(D, st, u)
-        insert(D, st, p, u)
-    improve(D, st, cap, NO, YES)
-    drop_to(D, st, cap)
 
 
 @jit
@@ -246,7 +159,7 @@ def recombine(D, st, cap, other, other_k):
 @jit
 def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, threshold,
               accept_stops, tabu, ruin_max, run, aux, recombine_on, adapt, adapt_on,
-              kick_on, region_on, mature_on):
+              kick_on, region_on, mature_on, swap_on):
     """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
 
     Each iteration loads the current route, ruins it (removes a random segment, random
@@ -272,7 +185,9 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
     a new construction. With ``mature_on`` a restart comes once the search has gone
     ``max_stale`` iterations without improving on ``run`` (the best route since the last
     restart), not on the best route: each restart's search is given time to settle, as an
-    independent run would be, before the next one replaces it. ``run[:aux[0]]`` is
+    independent run would be, before the next one replaces it. With ``swap_on`` an
+    iteration's ruin is, with probability ``SWAP_SHARE``, the region swap
+    (:func:`.ruins.region_swap`) instead of a weighted one. ``run[:aux[0]]`` is
     the best route since the last restart, ``aux[1]`` counts the restarts and ``aux[2]``
     the iterations since ``run`` last improved; all three carry over between chunks, as
     does ``adapt``. Returns
@@ -289,7 +204,10 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
         load_route(D, st, cur, cur_k)
         clear_queue(st)
         clear(st.blocked)
-        kind = pick(adapt, RUINS_LO, RECREATES_LO)
+        if swap_on and np.random.random() < SWAP_SHARE:
+            kind = RUIN_SWAP
+        else:
+            kind = pick(adapt, RUINS_LO, RECREATES_LO)
         ruin(D, st, cap, tabu, ruin_max, kind)
         how = pick(adapt, RECREATES_LO, OPS_HI)
         fill(D, st, cap, RECREATE_NOISE, 1.0 + how)
@@ -323,7 +241,8 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
             copy_prefix(cur, st.route, k)
             cur_k, cur_val, cur_len = k, value, length
         if adapt_on:
-            adapt_score(adapt, kind, score)
+            if kind < N_RUINS:  # the region swap has no weight
+                adapt_score(adapt, kind, score)
             adapt_score(adapt, N_RUINS + how, score)
             adapt_segment(adapt)
         # a restart is due after max_stale iterations without a new best of the run

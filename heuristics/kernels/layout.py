@@ -68,6 +68,12 @@ OR_OPT_SEGMENT = 3
 #: unless the weights adapt: :data:`ADAPT_SEGMENT`).
 RUIN_SEGMENT, RUIN_RANDOM, RUIN_SPATIAL, RUIN_OVERFILL, RUIN_NEAR_FILL = 0, 1, 2, 3, 4
 N_RUINS = 5
+#: The region swap (``swap``: the stops near one stop out, the non-stops near another node
+#: in, :func:`.ruins.region_swap`), drawn instead of the weighted ruins with probability
+#: ``SWAP_SHARE`` (as often as each of the five when their weights are equal); it has no
+#: adaptive weight.
+RUIN_SWAP = 5
+SWAP_SHARE = 1.0 / (N_RUINS + 1)
 #: The recreates, by index: noisy insertion by ``gain / extra`` or by ``gain**2 / extra``.
 N_RECREATES = 2
 #: Adaptive weights (ALNS, Ropke and Pisinger 2006): every ``ADAPT_SEGMENT`` iterations an

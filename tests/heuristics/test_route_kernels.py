@@ -69,8 +69,8 @@ def _check_state(inst, problem, data, st):
 
 @pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
 @pytest.mark.parametrize("seed", range(3))
-@pytest.mark.parametrize(("region", "mature"), [(False, False), (True, True)])
-def test_granular_moves_keep_the_state_exact(problem, seed, region, mature):
+@pytest.mark.parametrize(("region", "mature", "swap"), [(False, False, False), (True, True, True)])
+def test_granular_moves_keep_the_state_exact(problem, seed, region, mature, swap):
     """Each move (2-opt, Or-opt, exchange, insertion, removal, reload) leaves positions,
     counts, gains, length and value equal to a recomputation from the route."""
     inst = generate(60, 1000, 1000, seed=seed, transmission_range=120)
@@ -105,7 +105,7 @@ def test_granular_moves_keep_the_state_exact(problem, seed, region, mature):
     k_cur, k_best, _ = gk.ils_chunk(data, st, cur, len(other), best, len(other), 30, 0, cap,
                                     3, 0.05, 2.5, 0.5, gk.RUIN_MAX, run, aux, np.bool_(True),
                                     gk.new_adapt(), np.bool_(True), np.bool_(True),
-                                    np.bool_(region), np.bool_(mature))
+                                    np.bool_(region), np.bool_(mature), np.bool_(swap))
     _check_state(inst, problem, data, st)
     assert aux[1] >= (3 if region else 2) and 2 <= aux[0] <= inst.size + 2
     assert not mature or 0 <= aux[2] < 3  # a run that went 3 without improving restarted
@@ -338,11 +338,12 @@ def test_adaptive_weights_move_to_the_mean_score_at_a_segment_end():
 
 @pytest.mark.parametrize(("switch", "iterations", "seeds"), [
     ("adaptive", 400, 4),  # the weights first move after 100 iterations
-    ("kick", 200, 3)])
+    ("kick", 200, 3),
+    ("swap", 200, 3)])
 @pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
 def test_a_search_switch_changes_the_search_and_keeps_the_seed(problem, switch, iterations,
                                                                seeds):
-    """``adaptive`` and ``kick`` are real switches: a run differs with and without one on
+    """``adaptive``, ``kick`` and ``swap`` are real switches: a run differs with and without one on
     some seed, each route fits the budget and is never worse than the start, and the seed
     decides it."""
     inst = generate(250, 1000, 1000, seed=6, transmission_range=60)
