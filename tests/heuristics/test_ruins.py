@@ -35,7 +35,7 @@ def test_region_swap_trades_a_region_of_stops_for_another_within_the_budget(prob
     assert not set(out.tolist()) & set(after)
 
 
-def test_region_swap_removes_the_nearest_stops_and_no_more_than_ruin_max():
+def test_region_swap_with_ruin_max_one_trades_one_stop_for_one_new_stop():
     """With ``ruin_max=1`` and a budget nothing breaks, the swap removes exactly one stop
     (blocked) and brings in exactly one node that was not a stop."""
     inst = generate(80, 1000, 1000, seed=3)
