@@ -74,19 +74,25 @@ def gather_near(D, st, c, size, free):
 
 
 @jit
+def removal_size(m, ruin_max):
+    """A removal's size on a route of ``m`` stops: ``1 + U{0, ..., ceil(share * m) - 1}``,
+    ``share = RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * U(0, 1)``, at most ``ruin_max`` (two
+    draws of the generator, the share first)."""
+    share = RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * np.random.random()
+    return min(1 + np.random.randint(0, max(1, int(np.ceil(share * max(m, 1))))), ruin_max)
+
+
+@jit
 def ruin(D, st, cap, tabu, ruin_max, kind):
     """Ruin ``kind`` (:data:`.layout.RUIN_SEGMENT` ...) of the state's route, at random
     (see :func:`.ils_loop.ils_chunk`)."""
-    r = st.route
-    k = st.meta[K]
-    m = k - 2
     if kind == RUIN_SWAP:
         region_swap(D, st, cap, ruin_max)
         return
+    r = st.route
+    m = st.meta[K] - 2
     use_tabu = np.random.random() < tabu
-    share = RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * np.random.random()
-    size = 1 + np.random.randint(0, max(1, int(np.ceil(share * max(m, 1)))))
-    size = min(size, ruin_max)
+    size = removal_size(m, ruin_max)  # drawn for every kind, as the draws' order requires
     if kind <= RUIN_SPATIAL:
         if m <= 0:
             return
@@ -132,8 +138,7 @@ def region_swap(D, st, cap, ruin_max):
     m = st.meta[K] - 2
     if m <= 0:
         return
-    share = RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * np.random.random()
-    size = min(1 + np.random.randint(0, max(1, int(np.ceil(share * m)))), ruin_max, m)
+    size = min(removal_size(m, ruin_max), m)
     removed = remove_near(D, st, st.route[1 + np.random.randint(0, m)], size, YES)
     free = st.buf
     nf = free_nodes(D, st, free)
