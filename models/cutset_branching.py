@@ -36,6 +36,7 @@ from scipy.sparse.csgraph import minimum_spanning_tree
 from .backend import Condition, ValueOf
 from .data import FormulationData
 from .lazy import edge_masks, edge_values, unfixed
+from .linear import stop_values
 from .settings import DEFAULT
 
 #: A crossing within this distance of 0 or 2 counts as settled.
@@ -124,8 +125,8 @@ def choose_cutset(m: pyo.ConcreteModel, val: ValueOf) -> frozenset[int] | None:
     inside = cands.member
     cross = (inside[:, ends[keep, 0]] != inside[:, ends[keep, 1]]) @ x[keep]
     y = np.zeros(inside.shape[1])
-    for v in data.stops:
-        y[v] = val(m.y[v])
+    stops, ys = stop_values(m, val)
+    y[stops] = ys
     stake = (inside @ (cands.prize * y)) * np.minimum(cross, 2 - cross)
     open_ = (cross > SETTLED) & (cross < 2 - SETTLED)
     if not open_.any():

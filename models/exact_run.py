@@ -9,6 +9,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 import pyomo.environ as pyo
 from pyomo.repn import generate_standard_repn
 
@@ -18,6 +19,7 @@ from dcr_opt.stats import ExactStats
 
 from .backend import Backend, ValueOf
 from .incumbent import Incumbent
+from .linear import stop_values
 
 #: ``repair(instance, problem, budget, route)``: a route (indices) dropped to the budget and
 #: made locally optimal, or None for None (the registry's route repair by default). The
@@ -101,15 +103,20 @@ def lp_route(run: RunState, val: ValueOf) -> list[int] | None:
     """The stops with ``y >= 1/2`` in an LP solution, in nearest-neighbour order from the
     start (the repair then drops stops to the budget and reorders by 2-opt and Or-opt)."""
     m = run.model
-    left = {v for v in m.V if val(m.y[v]) >= 0.5}
-    if not left:
+    stops, y = stop_values(m, val)
+    left = np.array(sorted(v for v, yv in zip(stops, y.tolist(), strict=True) if yv >= 0.5),
+                    dtype=np.int64)
+    if not left.size:
         return None
     d = run.instance.dist
     s, t = m.dcr.s, m.dcr.t
     route, here = [s], s
-    while left:
-        here = min(left, key=lambda v: (d[here, v], v))
-        left.discard(here)
+    gone = np.zeros(left.size, dtype=bool)
+    for _ in range(left.size):
+        # the nearest stop left, the smallest index among equally near ones (left is sorted)
+        i = int(np.argmin(np.where(gone, np.inf, d[here, left])))
+        gone[i] = True
+        here = int(left[i])
         route.append(here)
     return [*route, t]
 

@@ -21,6 +21,7 @@ from typing import Any, NamedTuple
 import networkx as nx
 import numpy as np
 import pyomo.environ as pyo
+from pyomo.core.expr.numeric_expr import LinearExpression
 
 from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
@@ -201,11 +202,22 @@ def add_gsec(m: pyo.ConcreteModel, subset: frozenset[int], k: int,
     """
     cut, inner = edge_masks(m, subset)
     need = m.z[k] if covered else m.y[k]
+    # The rows are built as the linear expressions they are (as ``sum(x) <= sum(y) - need``
+    # and ``sum(x) >= 2 need`` would read, terms in the same order): a separation round
+    # adds many, and Pyomo's generic sums cost several times more.
     if np.count_nonzero(inner) + len(subset) < np.count_nonzero(cut):
-        return m.gsec.add(sum(m.x[e] for e in unfixed(m, inner))
-                          <= sum(m.y[v] for v in sorted(subset) if covered or v != k)
-                          - (need if covered else 0))
-    return m.gsec.add(sum(m.x[e] for e in unfixed(m, cut)) >= 2 * need)
+        xs = unfixed_vars(m, inner)
+        ys = [m.y[v] for v in sorted(subset) if covered or v != k]
+        tail = [need] if covered else []
+        if not xs:  # every inner edge fixed out: the row Pyomo made of ``0 <= y(S) - ...``
+            return m.gsec.add(LinearExpression(
+                linear_coefs=[1.0] * len(ys) + [-1.0] * len(tail), linear_vars=ys + tail) >= 0)
+        return m.gsec.add(LinearExpression(
+            linear_coefs=[1.0] * len(xs) + [-1.0] * len(ys) + [1.0] * len(tail),
+            linear_vars=xs + ys + tail) <= 0)
+    xs = unfixed_vars(m, cut)
+    return m.gsec.add(LinearExpression(linear_coefs=[2.0] + [-1.0] * len(xs),
+                                       linear_vars=[need, *xs]) <= 0)
 
 
 def edge_masks(m: pyo.ConcreteModel, subset: frozenset[int]) -> tuple[np.ndarray, np.ndarray]:
@@ -219,9 +231,16 @@ def edge_masks(m: pyo.ConcreteModel, subset: frozenset[int]) -> tuple[np.ndarray
 
 
 def unfixed(m: pyo.ConcreteModel, mask: np.ndarray) -> list[tuple[int, int]]:
-    """The edges of ``mask`` not fixed to 0 (reduced-cost fixing: their term is 0)."""
-    edges = m.edge_list
-    return [e for e in (edges[i] for i in np.flatnonzero(mask)) if m.x[e].ub != 0]
+    """The edges of ``mask`` (over :func:`edge_masks`' order) not fixed to 0 (reduced-cost
+    fixing: their term is 0)."""
+    edges, ev = m.edge_list, m.edge_vars
+    return [edges[i] for i in np.flatnonzero(mask).tolist() if ev[i].ub != 0]
+
+
+def unfixed_vars(m: pyo.ConcreteModel, mask: np.ndarray) -> list[Any]:
+    """The variables ``x[e]`` of :func:`unfixed`, in its order."""
+    ev = m.edge_vars
+    return [v for v in (ev[i] for i in np.flatnonzero(mask).tolist()) if v.ub != 0]
 
 
 def _edge_ends(m: pyo.ConcreteModel) -> np.ndarray:

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pyomo.environ as pyo
+from pyomo.core.expr.numeric_expr import LinearExpression, MonomialTermExpression
 from pyomo.repn import generate_standard_repn
 
 from .backend import ValueOf
@@ -214,10 +215,31 @@ def linear(expr: Any) -> tuple[float, list[tuple[float, Any]]]:
 def row_bounds(c: Any) -> tuple[list[tuple[float, Any]], float | None, float | None]:
     """A Pyomo row as (terms, lower, upper), the body's constant moved to the sides (a fixed
     variable is part of that constant, not a term)."""
-    const, terms = linear(c.body)
+    body = c.body
+    read = _plain_linear(body) if type(body) is LinearExpression else None
+    const, terms = linear(body) if read is None else read
     lo = None if c.lower is None else pyo.value(c.lower) - const
     up = None if c.upper is None else pyo.value(c.upper) - const
     return terms, lo, up
+
+
+def _plain_linear(expr: Any) -> tuple[float, list[tuple[float, Any]]] | None:
+    """:func:`linear` of a ``LinearExpression`` of distinct, unfixed variables with
+    nonzero numeric coefficients (the rows the formulations' cuts build), read off its
+    terms in their order; ``None`` for any other, which Pyomo's repn then reads."""
+    terms, seen = [], set()
+    for arg in expr.args:
+        if type(arg) is MonomialTermExpression:
+            coef, v = arg.args
+        else:
+            coef, v = 1, arg
+        is_var = getattr(v, "is_variable_type", None)
+        if (type(coef) not in (int, float) or not coef or is_var is None or not is_var()
+                or v.fixed or id(v) in seen):
+            return None
+        seen.add(id(v))
+        terms.append((float(coef), v))
+    return 0.0, terms
 
 
 def violation(c: Any, val: ValueOf) -> float:
@@ -231,3 +253,20 @@ def terms_violation(terms: list[tuple[float, Any]], lo: float | None, up: float 
     act = sum(coef * val(v) for coef, v in terms)
     return max(0.0, (-math.inf if lo is None else lo) - act,
                act - (math.inf if up is None else up))
+
+
+def stop_values(m: pyo.ConcreteModel, val: ValueOf) -> tuple[list[Any], np.ndarray]:
+    """``(stops, y)``: the model's stops ``m.V`` and ``val`` of each one's ``y[v]``, the list
+    and its variables kept on the model (every separation round and LP rounding reads
+    them all, and Pyomo's indexing costs more than the values)."""
+    kept = getattr(m, "stop_vars", None)
+    if kept is None:
+        m.stop_list = list(m.V)
+        kept = m.stop_vars = [m.y[v] for v in m.stop_list]
+    return m.stop_list, values_of(val, kept)
+
+
+def stop_value_map(m: pyo.ConcreteModel, val: ValueOf) -> dict[Any, float]:
+    """:func:`stop_values` as ``{stop: y}``."""
+    stops, y = stop_values(m, val)
+    return dict(zip(stops, y.tolist(), strict=True))

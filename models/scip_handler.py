@@ -108,7 +108,7 @@ class GsecHandler(Conshdlr):
     def conssepalp(self, constraints, nusefulconss):
         if self.backend.lp_mode or self._tailing_off():
             return {"result": SCIP_RESULT.DIDNOTRUN}
-        val = self.backend.translation.values()
+        val = self.backend.translation.lp_values()
         if self.model.getDepth() == 0:  # the root's LP value after the cuts so far
             self.backend.root_lp = self.backend.translation.objective_at(val)
         self._primal(val)
@@ -138,7 +138,7 @@ class GsecHandler(Conshdlr):
     def consenfolp(self, constraints, nusefulconss, solinfeasible):
         if self.backend.lp_mode:
             return {"result": SCIP_RESULT.FEASIBLE}
-        val = self.backend.translation.values()
+        val = self.backend.translation.lp_values()
         rows = self.backend.separation.integral(val)
         if not rows:
             return {"result": SCIP_RESULT.FEASIBLE}
@@ -186,7 +186,7 @@ class DisjunctionBranching(Branchrule):
         b = self.backend
         if b.lp_mode or not allowaddcons:
             return {"result": SCIP_RESULT.DIDNOTRUN}
-        children = b.separation.branch(b.translation.values())
+        children = b.separation.branch(b.translation.lp_values())
         if not children:
             return {"result": SCIP_RESULT.DIDNOTRUN}
         rows = [[b.translation.local_row(c) for c in child] for child in children]

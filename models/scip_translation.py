@@ -7,7 +7,7 @@ import math
 from typing import Any
 
 import pyomo.environ as pyo
-from pyscipopt import Model, quicksum
+from pyscipopt import SCIP_LPSOLSTAT, Model, quicksum
 
 from . import linear
 from .backend import Condition, ValueOf
@@ -28,6 +28,8 @@ class Translation:
         self.vars = linear.Columns()  # the Pyomo variable of each SCIP column
         self.columns: list[Any] = []  # the SCIP columns, in vars' order
         self.types: list[str] = []
+        self._lp_key: tuple[int, int, int] | None = None  # see lp_values
+        self._lp_val: ValueOf | None = None
         for j, v in enumerate(compiled.columns):
             self.add_var(v, compiled.lb[j], compiled.ub[j])
         columns = self.columns
@@ -126,6 +128,25 @@ class Translation:
         get = self.scip.getSolVal
         # a separation round reads them all
         return self.vars.values([get(sol, var) for var in self.columns])
+
+    def lp_values(self) -> ValueOf:
+        """:meth:`values` of the current LP solution, for the callbacks that run on one
+        (separation, LP enforcement, branching).
+
+        Read by each variable's LP value (the same numbers as ``getSolVal`` there, at a
+        quarter of the cost), and kept for as long as SCIP has solved no other LP at this
+        node: the branching rule reads the LP solution the last separation round read.
+        Any other LP state falls back to :meth:`values`.
+        """
+        s = self.scip
+        if s.getLPSolstat() != SCIP_LPSOLSTAT.OPTIMAL:
+            self._lp_key, self._lp_val = None, None
+            return self.values()
+        key = (s.getCurrentNode().getNumber(), s.getNLPs(), s.getNLPIterations())
+        if key != self._lp_key or self._lp_val is None:
+            self._lp_val = self.vars.values([var.getLPSol() for var in self.columns])
+            self._lp_key = key
+        return self._lp_val
 
 
 def _bounded(expr: Any, lo: float, up: float) -> Any:

@@ -13,6 +13,7 @@ from scipy.sparse.csgraph import connected_components
 from .backend import ValueOf
 from .data import FormulationData
 from .lazy import InfeasiblePath, edge_values
+from .linear import stop_value_map
 from .min_cut import arc_lists, min_cut
 from .settings import DEFAULT
 
@@ -87,8 +88,8 @@ def fractional_gsecs(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
     :math:`O(n m^2)` each at worst, usually a few dozen breadth-first searches; a flow
     stops as soon as it reaches ``2 y[k] - eps``.
     """
-    return gsecs_of(SupportGraph.of_model(m, val), m.dcr,
-                    {v: val(m.y[v]) for v in m.V}, eps, max_cuts)
+    return gsecs_of(SupportGraph.of_model(m, val), m.dcr, stop_value_map(m, val), eps,
+                    max_cuts)
 
 
 def gsecs_of(g: SupportGraph, data: FormulationData, y: Mapping[int, float],
@@ -154,7 +155,7 @@ def fractional_cover_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-4,
     data = m.dcr
     if not data.csp or not hasattr(m, "z"):
         return []
-    y = {v: val(m.y[v]) for v in m.V}
+    y = stop_value_map(m, val)
     z = {j: val(m.z[j]) for j in m.J}
     return cover_cuts_of(lambda: SupportGraph.of_model(m, val), data, y, z, eps, max_cuts)
 
@@ -229,8 +230,8 @@ def fractional_path_cuts(m: pyo.ConcreteModel, val: ValueOf, eps: float = 1e-2,
     J. J. Salazar-Gonzalez and P. Toth, *Solving the orienteering problem through
     branch-and-cut*, INFORMS Journal on Computing 10 (1998) 133-148.
     """
-    return path_cuts_of(SupportGraph.of_model(m, val, eps), m.dcr,
-                        {v: val(m.y[v]) for v in m.V}, eps, max_cuts, max_steps)
+    return path_cuts_of(SupportGraph.of_model(m, val, eps), m.dcr, stop_value_map(m, val),
+                        eps, max_cuts, max_steps)
 
 
 def path_cuts_of(g: SupportGraph, data: FormulationData, y: Mapping[int, float],

@@ -433,3 +433,28 @@ def test_the_in_tree_search_runs_ils_from_repaired_roundings_and_stays_exact(
     inst, budget = grid_cases["n12-s0"]
     solve(inst, problem, budget, "lazy", solver="scip", warm_start="none")
     assert calls and not any(calls)
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_lp_values_are_the_lp_solution_getsolval_reads(monkeypatch, problem):
+    """The handler reads LP solutions by the columns' LP values, kept while SCIP solves no
+    other LP at the node: at every read they are what ``getSolVal`` gives there."""
+    import numpy as np
+
+    from dcr_opt.models import scip_translation
+
+    real = scip_translation.Translation.lp_values
+    reads = []
+
+    def lp_values(self):
+        val = real(self)  # and read again at the same LP: the same read
+        reads.append(np.array_equal(val.x, self.values().x) and real(self) is val)
+        return val
+
+    monkeypatch.setattr(scip_translation.Translation, "lp_values", lp_values)
+    from dcr_opt import generate
+
+    inst = generate(25, 1000, 1000, seed=1, transmission_range=120)
+    r = solve(inst, problem, 2500, "lazy", solver="scip", warm_start="none")
+    assert r.status is Status.OPTIMAL
+    assert len(reads) > 5 and all(reads), len(reads)
