@@ -196,6 +196,7 @@ class ScipBackend:
         self.incumbents = []
         self.failure = None
         self.root_lp = None
+        self.translation.forget_lp()
         self.t0 = time.perf_counter()
         try:
             with log_to_stderr(self.options.verbose):

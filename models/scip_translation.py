@@ -155,10 +155,11 @@ class Translation:
         """:meth:`values` of the current LP solution, for the callbacks that run on one
         (separation, LP enforcement, branching).
 
-        Read by each variable's LP value (the same numbers as ``getSolVal`` there, at a
-        quarter of the cost), and kept for as long as SCIP has solved no other LP at this
-        node: the branching rule reads the LP solution the last separation round read.
-        Any other LP state falls back to :meth:`values`.
+        Read by each variable's LP value (the numbers ``getSolVal`` gives there, without a
+        solution object per variable), and kept for as long as SCIP has solved no other
+        LP at this node: the branching rule reads the LP solution the last separation
+        round read. SCIP's LP count only grows within a solve; :meth:`forget_lp` is called
+        before each one. Any other LP state falls back to :meth:`values`.
         """
         s = self.scip
         if s.getLPSolstat() != SCIP_LPSOLSTAT.OPTIMAL:
@@ -169,6 +170,10 @@ class Translation:
             self._lp_val = self.vars.values([var.getLPSol() for var in self.columns])
             self._lp_key = key
         return self._lp_val
+
+    def forget_lp(self) -> None:
+        """Drop the LP solution :meth:`lp_values` keeps (a new solve counts LPs afresh)."""
+        self._lp_key, self._lp_val = None, None
 
 
 def _bounded(expr: Any, lo: float, up: float) -> Any:
