@@ -21,7 +21,7 @@ from typing import Any, NamedTuple
 import networkx as nx
 import numpy as np
 import pyomo.environ as pyo
-from pyomo.core.expr.numeric_expr import LinearExpression
+from pyomo.core.expr.numeric_expr import LinearExpression, MonomialTermExpression
 
 from dcr_opt.errors import DcrError
 from dcr_opt.instance import Instance
@@ -203,21 +203,24 @@ def add_gsec(m: pyo.ConcreteModel, subset: frozenset[int], k: int,
     cut, inner = edge_masks(m, subset)
     need = m.z[k] if covered else m.y[k]
     # The rows are built as the linear expressions they are (as ``sum(x) <= sum(y) - need``
-    # and ``sum(x) >= 2 need`` would read, terms in the same order): a separation round
-    # adds many, and Pyomo's generic sums cost several times more.
+    # and ``sum(x) >= 2 need`` would read, terms in the same order, a term of coefficient
+    # 1 as its bare variable, as Pyomo's sums keep it): a separation round adds many, and
+    # Pyomo's generic sums cost several times more.
     if np.count_nonzero(inner) + len(subset) < np.count_nonzero(cut):
         xs = unfixed_vars(m, inner)
         ys = [m.y[v] for v in sorted(subset) if covered or v != k]
-        tail = [need] if covered else []
         if not xs:  # every inner edge fixed out: the row Pyomo made of ``0 <= y(S) - ...``
             return m.gsec.add(LinearExpression(
-                linear_coefs=[1.0] * len(ys) + [-1.0] * len(tail), linear_vars=ys + tail) >= 0)
+                args=ys + ([_times(-1.0, need)] if covered else [])) >= 0)
         return m.gsec.add(LinearExpression(
-            linear_coefs=[1.0] * len(xs) + [-1.0] * len(ys) + [1.0] * len(tail),
-            linear_vars=xs + ys + tail) <= 0)
+            args=xs + [_times(-1.0, v) for v in ys] + ([need] if covered else [])) <= 0)
     xs = unfixed_vars(m, cut)
-    return m.gsec.add(LinearExpression(linear_coefs=[2.0] + [-1.0] * len(xs),
-                                       linear_vars=[need, *xs]) <= 0)
+    return m.gsec.add(LinearExpression(
+        args=[_times(2.0, need), *(_times(-1.0, v) for v in xs)]) <= 0)
+
+
+def _times(coef: float, v: Any) -> MonomialTermExpression:
+    return MonomialTermExpression((coef, v))
 
 
 def edge_masks(m: pyo.ConcreteModel, subset: frozenset[int]) -> tuple[np.ndarray, np.ndarray]:
