@@ -21,6 +21,9 @@ file's TSP tour (half its ``COST_LIMIT``, which OPLib sets to half the optimal t
 nodes within ``Tr`` nearest 4 on average (TSPLIB distances, the ones coverage uses).
 Its rows go to ``exact_oplib_csp.csv`` and ``.md``.
 
+A route above its file's best-known value is kept as ``DIR/routes/CASE.sol`` (OPLib's
+solution format, which ``dcr-opt validate FILE --route CASE.sol`` re-checks).
+
 Resumable: rows already in ``DIR/exact_oplib.csv`` for the same file, solver and limit are
 kept and not run again, so a long table is made in chunks (stop it at any time; every
 finished run is written at once). ``DIR/exact_oplib.md`` gets the summary: proved counts,
@@ -106,10 +109,22 @@ def _num(text: str | None) -> float | None:
     return None if text in (None, "") else float(text)
 
 
-def run(case: dict, solver: str, limit: float, warm_start: str) -> dict:
+def run(case: dict, solver: str, limit: float, warm_start: str,
+        routes: Path | None = None) -> dict:
+    """One run of ``case``; with ``routes``, a route above the case's best-known value is
+    kept there as ``CASE.sol`` (``dcr-opt solve --save-route``), any other is not."""
+    sol = None
+    if routes is not None and case["best_known"] is not None:
+        routes.mkdir(parents=True, exist_ok=True)
+        sol = routes / f"{case['case']}.sol"
     res, wall, rss = run_cli(["solve", case["path"], *case.get("extra", ()), "--method",
                               "lazy", "--solver", solver, "--threads", "1", "--time-limit",
-                              str(limit), "--warm-start", warm_start, "--json"])
+                              str(limit), "--warm-start", warm_start, "--json",
+                              *(("--save-route", str(sol)) if sol is not None else ())])
+    if sol is not None and sol.exists() and not (
+            res is not None and res.get("objective") is not None
+            and res["objective"] > case["best_known"]):
+        sol.unlink()
     row = {**{k: case[k] for k in ("case", "n", "gen", "best_known", "bc_time_s",
                                    "bc_proved")},
            **{k: case[k] for k in ("problem", "tr", "budget") if k in case},
@@ -284,8 +299,8 @@ def main(argv: list[str] | None = None) -> None:
     todo = [] if args.report_only else [c for c in todo if (c["case"], *key) not in done]
     print(f"{len(todo)} to run, {len(rows)} in {csv_path} already", flush=True)
     with ThreadPoolExecutor(args.jobs) as pool:
-        for row in pool.map(lambda c: run(c, args.solver, args.time_limit, args.warm_start),
-                            todo):
+        for row in pool.map(lambda c: run(c, args.solver, args.time_limit, args.warm_start,
+                                          args.out / "routes"), todo):
             rows.append(row)
             print(json.dumps(row), flush=True)
             write_rows(rows, csv_path, quiet=True)
