@@ -62,14 +62,12 @@ class GsecHandler(Conshdlr):
         loop)."""
         violated = []
         infeasible = False
-        tr = self.backend.translation
         for c in rows:
             self.backend.tree_rows.append(c)
-            row = linear.row_bounds(c)  # (terms, lo, up), read once
-            cols = tr.term_columns(row[0])  # each term's column, looked up once
-            violated.append(tr.row_violation(row, cols, val) > 1e-6)
+            row = linear.row_bounds(c)  # (terms, lo, up), read once (Pyomo's repn)
+            violated.append(linear.terms_violation(*row, val) > 1e-6)
             if self.backend.settings.pool_cuts:
-                infeasible |= self._pool_cut(c, row, cols, violated[-1])
+                infeasible |= self._pool_cut(c, row, violated[-1])
             else:  # a linear constraint, which SCIP's linear handler does not separate
                 self.backend.translation.add_row(c, removable=True, separate=False)
         if not any(violated):
@@ -79,14 +77,12 @@ class GsecHandler(Conshdlr):
         return SCIP_RESULT.CUTOFF if infeasible else SCIP_RESULT.SEPARATED
 
     def _pool_cut(self, c: Any, row: tuple[list[tuple[float, Any]], float | None,
-                                           float | None], cols: list[int] | None,
-                  cuts_off: bool) -> bool:
+                                           float | None], cuts_off: bool) -> bool:
         """The Pyomo row ``c``, read as ``row`` (:func:`.linear.row_bounds`: fixed variables
-        already in the bounds) with its terms' columns ``cols``, as a global cut in SCIP's
-        cut pool, and in the LP if it cuts off the LP solution; whether the node's local
-        bounds make it infeasible."""
+        already in the bounds), as a global cut in SCIP's cut pool, and in the LP if it cuts
+        off the LP solution; whether the node's local bounds make it infeasible."""
         m = self.model
-        cut = self.backend.translation.cut_row(c, row, cols)
+        cut = self.backend.translation.cut_row(c, row)
         m.addPoolCut(cut)
         infeasible = bool(m.addCut(cut, forcecut=True)) if cuts_off else False
         m.releaseRow(cut)

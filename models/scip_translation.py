@@ -4,7 +4,6 @@ objective, and the rows of cuts and branching conditions added later."""
 from __future__ import annotations
 
 import math
-import operator
 from typing import Any
 
 import pyomo.environ as pyo
@@ -82,36 +81,15 @@ class Translation:
     def add_row(self, c: Any, **flags: Any) -> None:
         self.scip.addCons(self.row(c), **flags)
 
-    def term_columns(self, terms: list[tuple[float, Any]]) -> list[int] | None:
-        """The column of each term's variable, or ``None`` if one of them has none."""
-        get = self.vars.get
-        cols = [get(v) for _, v in terms]
-        return None if None in cols else cols
-
-    def row_violation(self, row: tuple[list[tuple[float, Any]], float | None, float | None],
-                      cols: list[int] | None, val: ValueOf) -> float:
-        """:func:`.linear.terms_violation` of ``row``, whose terms' columns are ``cols``
-        (:meth:`term_columns`), at ``val``: read off the solution's column array when it
-        has every one of them, and summed in the terms' order as there."""
-        x = getattr(val, "x", None)
-        if cols is None or x is None or (cols and max(cols) >= len(x)):
-            return linear.terms_violation(*row, val)
-        terms, lo, up = row
-        act = sum(map(operator.mul, [coef for coef, _ in terms], x[cols].tolist()))
-        return max(0.0, (-math.inf if lo is None else lo) - act,
-                   act - (math.inf if up is None else up))
-
     def cut_row(self, c: Any, row: tuple[list[tuple[float, Any]], float | None,
-                                         float | None], cols: list[int] | None = None) -> Any:
+                                         float | None]) -> Any:
         """A global, removable SCIP LP row of the Pyomo row ``c``, read as ``row``
-        (:func:`.linear.row_bounds`) with its terms' columns ``cols`` (:meth:`term_columns`),
-        for a cut added during the solve; the caller releases it."""
+        (:func:`.linear.row_bounds`), for a cut added during the solve; the caller releases
+        it."""
         terms, lo, up = row
-        if cols is None:
-            cols = self.term_columns(terms)
-        if cols is None:  # SCIP takes no new column during its solve
+        cols = [self.var(v) for _, v in terms]
+        if any(var is None for var in cols):  # SCIP takes no new column during its solve
             raise ValueError(f"a cut names a variable with no SCIP column: {c.name}")
-        cols = [self.columns[j] for j in cols]
         s = self.scip
         cut = s.createEmptyRowUnspec(lhs=lo, rhs=up, local=False, modifiable=False,
                                      removable=True)

@@ -114,24 +114,3 @@ def test_lp_rounding_is_nearest_neighbour_with_ties_to_the_smaller_index(seed):
     assert exact_run.lp_route(run, val) == _reference_rounding(inst, m, val)
     none = lambda v: 0.0  # noqa: E731
     assert exact_run.lp_route(run, none) is None
-
-
-def test_a_rows_violation_off_the_column_array_is_the_termwise_one():
-    """``scip``'s handler reads a cut's violation off the LP solution's column array; it
-    is the same number, bit for bit, as reading the terms one by one."""
-    pytest.importorskip("pyscipopt")
-    from dcr_opt.models.scip_translation import Translation
-
-    inst = generate(9, 1000, 1000, seed=5)
-    m = lazy.build_model(inst, "tsp", 2500.0)
-    tr = Translation(m, quiet=True)
-    rng = np.random.default_rng(5)
-    val = tr.vars.values(rng.random(len(tr.columns)))
-    stops = list(m.V)
-    for r in (2, 3, 4, 6):
-        for subset in itertools.islice(itertools.combinations(stops, r), 5):
-            row = linear.row_bounds(lazy.add_gsec(m, frozenset(subset), subset[0]))
-            cols = tr.term_columns(row[0])
-            assert cols is not None
-            assert tr.row_violation(row, cols, val) == linear.terms_violation(*row, val)
-            assert tr.row_violation(row, None, val) == linear.terms_violation(*row, val)

@@ -47,9 +47,9 @@ def test_the_handlers_rows_are_cuts_of_scips_pool_not_constraints(
         constraints.append(kw)
         return real_row(self, c, **kw)
 
-    def pool_cut(self, c, row, cols, cuts_off):
+    def pool_cut(self, c, row, cuts_off):
         cuts.append(cuts_off)
-        return real_cut(self, c, row, cols, cuts_off)
+        return real_cut(self, c, row, cuts_off)
 
     monkeypatch.setattr(scip_translation.Translation, "add_row", add_row)
     monkeypatch.setattr(scip_handler.GsecHandler, "_pool_cut", pool_cut)
