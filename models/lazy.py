@@ -236,14 +236,20 @@ def edge_masks(m: pyo.ConcreteModel, subset: frozenset[int]) -> tuple[np.ndarray
 def unfixed(m: pyo.ConcreteModel, mask: np.ndarray) -> list[tuple[int, int]]:
     """The edges of ``mask`` (over :func:`edge_masks`' order) not fixed to 0 (reduced-cost
     fixing: their term is 0)."""
-    edges, ev = m.edge_list, m.edge_vars
-    return [edges[i] for i in np.flatnonzero(mask).tolist() if ev[i].ub != 0]
+    edges = m.edge_list
+    return [edges[i] for i in _unfixed_positions(m, mask)]
 
 
 def unfixed_vars(m: pyo.ConcreteModel, mask: np.ndarray) -> list[Any]:
     """The variables ``x[e]`` of :func:`unfixed`, in its order."""
     ev = m.edge_vars
-    return [v for v in (ev[i] for i in np.flatnonzero(mask).tolist()) if v.ub != 0]
+    return [ev[i] for i in _unfixed_positions(m, mask)]
+
+
+def _unfixed_positions(m: pyo.ConcreteModel, mask: np.ndarray) -> list[int]:
+    """The positions in ``m.edge_list`` of :func:`unfixed`'s edges."""
+    ev = m.edge_vars
+    return [i for i in np.flatnonzero(mask).tolist() if ev[i].ub != 0]
 
 
 def _edge_ends(m: pyo.ConcreteModel) -> np.ndarray:

@@ -141,7 +141,7 @@ class Translation:
         """
         s = self.scip
         if s.getLPSolstat() != SCIP_LPSOLSTAT.OPTIMAL:
-            self._lp_key, self._lp_val = None, None
+            self.forget_lp()
             return self.values()
         key = (s.getCurrentNode().getNumber(), s.getNLPs(), s.getNLPIterations())
         if key != self._lp_key or self._lp_val is None:
