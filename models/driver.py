@@ -17,7 +17,9 @@ loop in :mod:`.cut_loop`, the in-tree separation in :mod:`.in_tree`:
    **Priced root** (``lazy`` with a warm start, :mod:`.priced_root`): the root LP on a
    core of near edges, priced over every edge; its bound holds for every edge, and the
    model is built on the edges a better route may use (the run is then ``restricted``).
-2. LP relaxation without subtour cuts: ``root_lp_bound`` (the priced root's, when it ran).
+2. LP relaxation without subtour cuts: ``root_lp_bound`` (the priced root's, when it ran;
+   then a back end that separates in its tree solves no LP before its MIP, whose root
+   is that LP).
 3. Root cutting planes: GSECs separated from fractional LP solutions by minimum
    ``s``-``k`` cuts (max-flow), LP re-solved, until none is violated (``root_bound``).
    Every 10 rounds and before each MIP, reduced-cost fixing: an ``x`` or ``y`` at 0 in the
@@ -171,14 +173,18 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
                                                settings))
     if out_of_time(run, f"loading the model into {solver}"):
         return finish(run, mip_gap, solver)
-    if form.separate is not None:
-        if isinstance(run.backend, SeparatingBackend):
-            run.backend.set_separation(in_tree.separation(run))
-            root_rounds = 0  # the solver separates at the root and in the tree
-            stats.separation = "in the tree"
-        else:
-            stats.separation = "re-solve loop"
-    root_cutting_planes(run, root_rounds, time_limit)
+    in_tree_cuts = form.separate is not None and isinstance(run.backend, SeparatingBackend)
+    if in_tree_cuts:
+        run.backend.set_separation(in_tree.separation(run))
+        root_rounds = 0  # the solver separates at the root and in the tree
+        stats.separation = "in the tree"
+    elif form.separate is not None:
+        stats.separation = "re-solve loop"
+    # In-tree, the MIP's root solves the same LP: after a priced root (which gave
+    # root_lp_bound) a separate LP relaxation would only solve it twice, and at 1,000
+    # nodes (500,000 columns) that first copy alone outlasted the time limit.
+    if not (in_tree_cuts and stats.priced_root_bound is not None):
+        root_cutting_planes(run, root_rounds, time_limit)
     resolve_loop(run)
     return finish(run, mip_gap, solver)
 

@@ -458,3 +458,33 @@ def test_lp_values_are_the_lp_solution_getsolval_reads(monkeypatch, problem):
     r = solve(inst, problem, 2500, "lazy", solver="scip", warm_start="none")
     assert r.status is Status.OPTIMAL
     assert len(reads) > 5 and all(reads), len(reads)
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_after_a_priced_root_scip_solves_no_lp_before_its_mip(grid_cases, optimum, problem,
+                                                              monkeypatch):
+    """The priced root gives ``root_lp_bound``, and SCIP's root solves the same LP: a
+    separate LP relaxation first would solve it twice (at 1,000 nodes that first copy
+    alone outlasted a 240 s limit). Without a priced root the relaxation still runs: it is
+    then the only ``root_lp_bound``."""
+    from dcr_opt.models.scip_backend import ScipBackend
+
+    calls: list[float | None] = []
+    real = ScipBackend.solve_lp
+
+    def counted(self, time_limit=None):
+        calls.append(time_limit)
+        return real(self, time_limit)
+
+    monkeypatch.setattr(ScipBackend, "solve_lp", counted)
+    for inst, budget in grid_cases.values():
+        best = optimum(inst, problem, budget)
+        priced = solve(inst, problem, budget, "lazy", solver="scip")
+        assert priced.status is Status.OPTIMAL and priced.objective == best
+        assert priced.stats.priced_root_bound is not None and calls == []
+        assert priced.stats.root_lp_bound is None or priced.stats.root_lp_bound >= best - 1e-6
+        plain = solve(inst, problem, budget, "lazy", solver="scip",
+                      settings={"priced_root": False})
+        assert plain.status is Status.OPTIMAL and plain.objective == best
+        assert len(calls) == 1 and plain.stats.root_lp_bound >= best - 1e-6
+        calls.clear()
