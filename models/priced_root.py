@@ -43,6 +43,17 @@ from .data import FormulationData
 #: Every this many LP solves, the slack cuts with zero duals leave the LP
 #: (:meth:`.CoreLP.purge`).
 PURGE_EVERY = 5
+#: LP solves that may separate cuts. A cap, not the stop: on u724-gen1 the LP's bound fell
+#: from 449.7 after 500 solves (not priced out) to 440.8 once no cut was violated, after
+#: about 2,500 (the optimum is 439).
+MAX_ROUNDS = 20_000
+#: The share of the time to the deadline in which cuts are separated; the rest is for
+#: pricing the last LP out, since a bound from an LP that still has improving edges
+#: outside it counts their reduced costs and is weaker.
+CUT_SHARE = 0.8
+#: Solves after the cuts stop that only price (each adds the edges that improve the LP;
+#: none left ends it).
+PRICING_ROUNDS = 1_000
 
 @dataclass(frozen=True)
 class PricedRoot:
@@ -85,7 +96,7 @@ class PricedRoot:
 
 def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | None, *,
                 neighbours: int = 10, deadline: float | None = None,
-                max_rounds: int = 500, conflict_rows: bool = True,
+                max_rounds: int = MAX_ROUNDS, conflict_rows: bool = True,
                 path_cuts: bool = False) -> PricedRoot | None:
     """Solve ``lazy``'s root LP on a priced core and eliminate edges (module docstring).
 
@@ -99,9 +110,11 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
         The core's edges per node (its ``neighbours`` cheapest usable ones).
     deadline
         ``time.perf_counter()`` value at which to stop: the bound of the last LP solved is
-        returned (valid, if weaker).
+        returned (valid, if weaker). Cuts are separated during the first
+        :data:`CUT_SHARE` of the time to it; the rest prices the last LP out.
     max_rounds
-        LP solves at most.
+        LP solves that may separate cuts; after them the LP is priced out (at most
+        :data:`PRICING_ROUNDS` more solves).
     conflict_rows
         ``lazy``'s conflict rows in the LP (:attr:`.settings.ExactSettings.conflict_rows`).
     path_cuts
@@ -124,9 +137,11 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
     lp = CoreLP(data, neighbours, route, conflict_rows, path_cuts)
     if lp.ea.size == 0:
         return None
+    cut_until = None if deadline is None else t0 + CUT_SHARE * (deadline - t0)
     rounds, cut_rounds, priced_out, solved, lp_bound = 0, 0, False, None, None
-    while rounds < max_rounds:
-        left = None if deadline is None else deadline - time.perf_counter()
+    while rounds < max_rounds + PRICING_ROUNDS:
+        now = time.perf_counter()
+        left = None if deadline is None else deadline - now
         if left is not None and left <= 0:
             break
         rounds += 1
@@ -135,7 +150,11 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
         if rounds % PURGE_EVERY == 0 and lp.purge() and not lp.solve(left):
             break  # the same point: the rows deleted were slack, with zero duals
         solved = lp.duals()
-        if lp.separate(cuts=lp_bound is not None):
+        # before the LP bound is known only logical rows are separated (that LP is the
+        # model's relaxation); the cuts stop at max_rounds or at cut_until
+        cutting = lp_bound is None or (rounds <= max_rounds
+                                       and (cut_until is None or now < cut_until))
+        if cutting and lp.separate(cuts=lp_bound is not None):
             cut_rounds += lp_bound is not None
             continue
         _, d_edges = lp.reduced_costs(solved)

@@ -138,3 +138,33 @@ def test_nothing_eliminated_gives_the_unpriced_model():
     warm = solve(inst, "tsp", 3000.0, "lazy", solver="highs")
     assert warm.stats.kept_edges < warm.stats.usable_edges
     assert warm.stats.variables < off.stats.variables and warm.objective == off.objective
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_the_cut_cap_is_followed_by_pricing_out(grid_cases, optimum, problem):
+    """After ``max_rounds`` the LP is priced out, not left with improving edges outside it
+    (whose reduced costs a Lagrangian bound has to count): the bound stays valid and is
+    that LP's value; separating to the end gives no weaker a bound."""
+    for inst, budget in grid_cases.values():
+        data = _data(inst, problem, budget)
+        best = optimum(inst, problem, budget)
+        capped = priced_root(data, 0, None, neighbours=2, max_rounds=1)
+        full = priced_root(data, 0, None, neighbours=2)
+        assert capped.priced_out and full.priced_out
+        assert best - 1e-7 <= full.bound <= capped.bound + 1e-6
+
+
+def test_cuts_stop_at_their_share_of_the_time(monkeypatch):
+    """With a deadline, cuts are separated only during ``CUT_SHARE`` of the time to it;
+    the rest prices out. A share of 0: no cut round, and still a priced-out LP whose bound
+    is no better than with cuts."""
+    from dcr_opt.models import priced_root as module
+
+    inst = generate(40, 1000, 1000, seed=3)
+    data = _data(inst, "tsp", 2000.0)
+    with_cuts = priced_root(data, 0, None, deadline=time.perf_counter() + 600)
+    monkeypatch.setattr(module, "CUT_SHARE", 0.0)
+    no_cuts = priced_root(data, 0, None, deadline=time.perf_counter() + 600)
+    assert with_cuts.cut_rounds > 0 and no_cuts.cut_rounds == 0
+    assert no_cuts.priced_out and no_cuts.bound >= with_cuts.bound - 1e-6
+    assert no_cuts.lp_bound == pytest.approx(with_cuts.lp_bound)
