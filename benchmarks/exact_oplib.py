@@ -19,7 +19,7 @@ nodes (:data:`CSP_FILES`), each rebuilt from the file alone: the budget is a qua
 file's TSP tour (half its ``COST_LIMIT``, which OPLib sets to half the optimal tour), and
 ``Tr`` is the distance between two of its nodes at which a node has the number of other
 nodes within ``Tr`` nearest 4 on average (TSPLIB distances, the ones coverage uses).
-Its rows go to ``exact_oplib_csp.csv`` and ``.md``.
+Its rows go to ``exact_oplib_csp.csv`` and ``.md``; ``--names`` picks some of its files.
 
 A route above its file's best-known value is kept as ``DIR/routes/CASE.sol`` (OPLib's
 solution format, which ``dcr-opt validate FILE --route CASE.sol`` re-checks).
@@ -288,8 +288,8 @@ def main(argv: list[str] | None = None) -> None:
                          "already in the results file, e.g. after merging chunks run apart")
     args = ap.parse_args(argv)
     names = set(filter(None, args.names.split(",")))
-    todo = csp_cases() if args.csp else cases(args.gens.split(","), args.min_n, args.max_n,
-                                             names)
+    todo = ([c for c in csp_cases() if not names or c["case"].split("-")[0] in names]
+            if args.csp else cases(args.gens.split(","), args.min_n, args.max_n, names))
     stem = "exact_oplib_csp" if args.csp else "exact_oplib"
     csv_path = args.out / f"{stem}.csv"
     rows = read_rows(csv_path)
@@ -310,7 +310,7 @@ def main(argv: list[str] | None = None) -> None:
     commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
                             capture_output=True, text=True).stdout.strip()
     what = ("--csp" if args.csp else f"--gens {args.gens} --min-n {args.min_n} --max-n "
-            f"{args.max_n}{f' --names {args.names}' if names else ''}")
+            f"{args.max_n}") + (f" --names {args.names}" if names else "")
     head = (f"# exact_oplib.py {what} --time-limit {args.time_limit:g} "
             f"--solver {args.solver} --warm-start {args.warm_start} --jobs {args.jobs}\n\n"
             f"Code at `{commit}`, "
