@@ -3,22 +3,26 @@
 Usage::
 
     python benchmarks/priced_root_profile.py FILE [--problem csp --tr TR --budget B]
-        [--purge-every 5] [--out DIR]
+        [--purge-every 5] [--max-rounds N] [--commit REV] [--out DIR]
 
 One process: an ``ils`` warm start (2000 iterations, seed 0), then
 :func:`dcr_opt.models.priced_root.priced_root` with every LP solve timed. Prints and writes
 (``DIR/priced_root_profile.csv``, one row per call, appended) the total time, the LP's share,
-the solves, the simplex iterations, the largest LP (rows, nonzeros), the bounds and the edges
-kept. ``--purge-every 0`` never deletes slack cuts (the setting measured against the
-default in docs/benchmarks.md).
+the solves (and those that separated cuts), whether the last LP was priced out, the
+simplex iterations, the largest LP (rows, nonzeros), the bounds and the edges kept.
+``--purge-every 0`` never deletes slack cuts (the setting measured against the default in
+docs/benchmarks.md); ``--max-rounds N`` caps the solves that separate cuts (default the
+module's ``MAX_ROUNDS``); ``--commit`` is written in the row (the code measured, from a
+frozen clone). The priced root runs without a deadline.
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import time
 from pathlib import Path
+
+from _results import read_rows, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -30,6 +34,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--tr", type=float)
     ap.add_argument("--budget", type=float, help="distance (default: the file's own)")
     ap.add_argument("--purge-every", type=int, default=None)
+    ap.add_argument("--max-rounds", type=int, default=None)
+    ap.add_argument("--commit", default="")
     ap.add_argument("--out", type=Path,
                     default=ROOT / "benchmarks" / "results" / "priced_root_profile")
     args = ap.parse_args(argv)
@@ -61,10 +67,14 @@ def main(argv: list[str] | None = None) -> None:
 
     core_lp.CoreLP.solve = timed
     t = time.perf_counter()
-    pr = priced_root.priced_root(data, warm.objective, inst.to_indices(warm.route))
+    caps = {} if args.max_rounds is None else {"max_rounds": args.max_rounds}
+    pr = priced_root.priced_root(data, warm.objective, inst.to_indices(warm.route), **caps)
     total = time.perf_counter() - t
     row = {"case": inst.name, "problem": args.problem, "tr": args.tr, "budget": budget,
            "purge_every": priced_root.PURGE_EVERY, "warm_start": warm.objective,
+           "max_rounds": args.max_rounds or getattr(priced_root, "MAX_ROUNDS", 500),
+           "commit": args.commit, "cut_rounds": pr and pr.cut_rounds,
+           "priced_out": pr and pr.priced_out,
            "total_s": round(total, 2), "lp_s": round(seen["lp_s"], 2),
            "lp_share": round(seen["lp_s"] / total, 3), "solves": seen["solves"],
            "iterations": seen["iterations"], "max_rows": seen["rows"],
@@ -73,14 +83,7 @@ def main(argv: list[str] | None = None) -> None:
            "usable_edges": pr and pr.edges}
     print(row)
     path = args.out / "priced_root_profile.csv"
-    path.parent.mkdir(parents=True, exist_ok=True)
-    new = not path.exists()
-    with open(path, "a", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(row))
-        if new:
-            w.writeheader()
-        w.writerow(row)
-
+    write_rows([*read_rows(path), row], path)
 
 if __name__ == "__main__":
     main()

@@ -43,9 +43,8 @@ from .data import FormulationData
 #: Every this many LP solves, the slack cuts with zero duals leave the LP
 #: (:meth:`.CoreLP.purge`).
 PURGE_EVERY = 5
-#: LP solves that may separate cuts. A cap, not the stop: on u724-gen1 the LP's bound fell
-#: from 449.7 after 500 solves (not priced out) to 440.8 once no cut was violated, after
-#: about 2,500 (the optimum is 439).
+#: LP solves that may separate cuts: a guard, not the stop, which is no violated cut or
+#: the deadline's cut share (a low cap ended large roots early, docs/benchmarks.md).
 MAX_ROUNDS = 20_000
 #: The share of the time to the deadline in which cuts are separated; the rest is for
 #: pricing the last LP out, since a bound from an LP that still has improving edges
