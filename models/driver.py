@@ -18,8 +18,8 @@ loop in :mod:`.cut_loop`, the in-tree separation in :mod:`.in_tree`:
    core of near edges, priced over every edge; its bound holds for every edge, and the
    model is built on the edges a better route may use (the run is then ``restricted``).
 2. LP relaxation without subtour cuts: ``root_lp_bound`` (the priced root's, when it ran;
-   then a back end that separates in its tree solves no LP before its MIP, whose root
-   is that LP).
+   after a priced-out priced root a back end that separates in its tree solves no LP
+   before its MIP, whose root is that LP).
 3. Root cutting planes: GSECs separated from fractional LP solutions by minimum
    ``s``-``k`` cuts (max-flow), LP re-solved, until none is violated (``root_bound``).
    Every 10 rounds and before each MIP, reduced-cost fixing: an ``x`` or ``y`` at 0 in the
@@ -180,10 +180,12 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
         stats.separation = "in the tree"
     elif form.separate is not None:
         stats.separation = "re-solve loop"
-    # In-tree, the MIP's root solves the same LP: after a priced root (which gave
-    # root_lp_bound) a separate LP relaxation would only solve it twice, and at 1,000
-    # nodes (500,000 columns) that first copy alone outlasted the time limit.
-    if not (in_tree_cuts and stats.priced_root_bound is not None):
+    # In-tree, the MIP's root solves the same LP: after a priced root that was priced
+    # out (its bound is an LP bound of every edge) a separate LP relaxation would only
+    # solve it twice, and at 1,000 nodes (500,000 columns) that first copy alone outlasted
+    # the time limit. A root stopped before (time, a failed solve) has only a Lagrangian
+    # bound, which the restricted model's LP can improve on.
+    if not (in_tree_cuts and priced is not None and priced.priced_out):
         root_cutting_planes(run, root_rounds, time_limit)
     resolve_loop(run)
     return finish(run, mip_gap, solver)

@@ -463,8 +463,8 @@ def test_lp_values_are_the_lp_solution_getsolval_reads(monkeypatch, problem):
 @pytest.mark.parametrize("problem", ["tsp", "csp"])
 def test_after_a_priced_root_scip_solves_no_lp_before_its_mip(grid_cases, optimum, problem,
                                                               monkeypatch):
-    """The priced root gives ``root_lp_bound``, and SCIP's root solves the same LP: a
-    separate LP relaxation first would solve it twice (at 1,000 nodes that first copy
+    """A priced-out priced root gives ``root_lp_bound``, and SCIP's root solves the same LP:
+    a separate LP relaxation first would solve it twice (at 1,000 nodes that first copy
     alone outlasted a 240 s limit). Without a priced root the relaxation still runs: it is
     then the only ``root_lp_bound``."""
     from dcr_opt.models.scip_backend import ScipBackend
@@ -488,3 +488,28 @@ def test_after_a_priced_root_scip_solves_no_lp_before_its_mip(grid_cases, optimu
         assert plain.status is Status.OPTIMAL and plain.objective == best
         assert len(calls) == 1 and plain.stats.root_lp_bound >= best - 1e-6
         calls.clear()
+
+
+def test_a_priced_root_stopped_early_keeps_the_lp_relaxation(grid_cases, optimum, monkeypatch):
+    """A priced root stopped before it was priced out has only a Lagrangian bound, which
+    the restricted model's LP relaxation can improve on (BC-CSP lin318-gen2: 9,200 against
+    the priced root's 10,109): then SCIP solves that LP before its MIP."""
+    from dcr_opt.models import priced_root as module
+    from dcr_opt.models.scip_backend import ScipBackend
+
+    real_root, real_lp, calls = module.priced_root, ScipBackend.solve_lp, []
+
+    def one_round(*args, **kwargs):
+        return real_root(*args, **{**kwargs, "max_rounds": 1})
+
+    def counted(self, time_limit=None):
+        calls.append(time_limit)
+        return real_lp(self, time_limit)
+
+    monkeypatch.setattr(module, "priced_root", one_round)
+    monkeypatch.setattr(module, "PRICING_ROUNDS", 0)
+    monkeypatch.setattr(ScipBackend, "solve_lp", counted)
+    inst, budget = grid_cases["n12-s0"]
+    r = solve(inst, "tsp", budget, "lazy", solver="scip")
+    assert r.status is Status.OPTIMAL and r.objective == optimum(inst, "tsp", budget)
+    assert r.stats.priced_root_bound is not None and len(calls) == 1
