@@ -13,6 +13,7 @@ import numpy as np
 from scipy.sparse import csc_matrix
 
 from .data import FormulationData
+from .highs_runs import reset_scheduler, set_run_limit
 from .lazy import InfeasiblePath
 from .separation import SupportGraph, cover_cuts_of, gsecs_of, path_cuts_of
 
@@ -42,6 +43,7 @@ class CoreLP:
         self.column = np.full(self.ea.size, -1, dtype=np.int64)  # LP column of each edge
         self.both_stops = ~np.isin(self.ea, [self.ps, self.pt]) & ~np.isin(
             self.eb, [self.ps, self.pt])
+        reset_scheduler()
         self.h = h = highspy.Highs()
         h.setOptionValue("output_flag", False)
         h.setOptionValue("presolve", "off")
@@ -204,7 +206,7 @@ class CoreLP:
 
     # -- solving, separating, pricing --------------------------------------------------
     def solve(self, seconds: float | None) -> bool:
-        self.h.setOptionValue("time_limit", INF if seconds is None else max(seconds, 0.01))
+        set_run_limit(self.h, seconds)
         self.h.run()
         return self.h.getModelStatus() == highspy.HighsModelStatus.kOptimal
 

@@ -22,6 +22,7 @@ import pyomo.environ as pyo
 
 from . import linear
 from .backend import Incumbent, MipOutcome, MipStatus, SolverOptions, ValueOf
+from .highs_runs import reset_scheduler, set_run_limit
 
 #: HiGHS options set on every run beside threads, seed and gaps. HiGHS's MIP solver computes
 #: the analytic centre of the LP (an interior-point solve, for its central rounding
@@ -29,15 +30,6 @@ from .backend import Incumbent, MipOutcome, MipStatus, SolverOptions, ValueOf
 #: limit by more than the limit (``benchmarks/highs_settings.py --overrun``). A HiGHS
 #: without one of these options refuses it (an error status, not an exception).
 MIP_OPTIONS: dict[str, Any] = {"mip_find_analytic_centre": False}
-
-
-def _highs_scheduler() -> None:
-    """HiGHS starts one global thread scheduler per process, sized by the first solve's
-    ``threads``; a later solve asking for another count fails (status unknown). The first
-    solve may not be ours: cvxpy's HiGHS (the LP cross-checks of ``lp_bounds``) starts it
-    with its own count, and the next run here ended with status ``error``. So every back
-    end restarts it (runs in one process are sequential)."""
-    highspy.Highs.resetGlobalScheduler(True)
 
 
 def _load(h: Any, compiled: linear.CompiledModel) -> None:
@@ -66,7 +58,7 @@ class HighsBackend:
     name = "highs"
 
     def __init__(self, model: pyo.ConcreteModel, options: SolverOptions) -> None:
-        _highs_scheduler()
+        reset_scheduler()
         self._h = h = highspy.Highs()
         h.setOptionValue("output_flag", bool(options.verbose))
         h.setOptionValue("log_to_console", False)
@@ -135,8 +127,7 @@ class HighsBackend:
         event.data_in.user_interrupt = self._interrupt
 
     def _set_time_limit(self, time_limit: float | None) -> None:
-        self._h.setOptionValue("time_limit",
-                               math.inf if time_limit is None else max(0.01, time_limit))
+        set_run_limit(self._h, time_limit)
 
     def solve_lp(self, time_limit: float | None = None
                  ) -> tuple[float | None, ValueOf | None]:
