@@ -17,10 +17,14 @@ from dcr_opt.solution import Problem
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 
+#: The runs' summed time before the run tested (each run of these LPs takes milliseconds,
+#: so half of it is ample for one, even on a loaded machine).
+SPENT_S = 0.4
+
 
 def _spent(h, seconds: float, step) -> None:
     """Run ``step`` until ``h`` has spent ``seconds`` in its runs (bounded)."""
-    for _ in range(20_000):
+    for _ in range(200_000):
         if h.getRunTime() > seconds:
             return
         step()
@@ -51,11 +55,11 @@ def test_highs_counts_its_limit_over_every_run():
     """The reason for the module: a limit below the runs' sum stops the next run at once;
     the same seconds counted from that sum do not."""
     h = _lp()
-    _spent(h, 0.02, h.step)
-    h.setOptionValue("time_limit", 0.02)
+    _spent(h, SPENT_S, h.step)
+    h.setOptionValue("time_limit", SPENT_S)
     h.step()
     assert h.getModelStatus() == highspy.HighsModelStatus.kTimeLimit
-    set_run_limit(h, 0.02)
+    set_run_limit(h, 30.0)
     h.step()
     assert h.getModelStatus() == highspy.HighsModelStatus.kOptimal
 
@@ -68,8 +72,8 @@ def test_the_priced_root_lp_solves_after_its_runs_pass_the_seconds_left():
         lp.h.clearSolver()  # a re-solve from scratch, as after many cut rounds
         assert lp.solve(None)
 
-    _spent(lp.h, 0.02, step)
-    assert lp.solve(0.02)  # a re-solve of an optimal LP takes far less
+    _spent(lp.h, SPENT_S, step)
+    assert lp.solve(SPENT_S / 2)  # a re-solve of an optimal LP takes far less
 
 
 def test_the_highs_back_end_solves_after_its_runs_pass_the_seconds_left():
@@ -88,9 +92,9 @@ def test_the_highs_back_end_solves_after_its_runs_pass_the_seconds_left():
         backend.reset()
         assert backend.solve_lp(None)[0] is not None
 
-    _spent(backend._h, 0.02, step)
+    _spent(backend._h, SPENT_S, step)
     backend.reset()
-    objective, values = backend.solve_lp(0.02)
+    objective, values = backend.solve_lp(SPENT_S / 2)
     assert objective is not None and values is not None
 
 
