@@ -65,6 +65,11 @@ def best_known() -> dict[str, dict[str, str]]:
         return {r["instance"]: r for r in csv.DictReader(fh)}
 
 
+def named(case: str, names: set[str]) -> bool:
+    """Whether ``--names`` (base names such as ``rd400``; none: every file) takes ``case``."""
+    return not names or case.split("-")[0] in names
+
+
 def cases(gens: list[str], min_n: int, max_n: int, names: set[str]) -> list[dict]:
     known = best_known()
     out = []
@@ -72,7 +77,7 @@ def cases(gens: list[str], min_n: int, max_n: int, names: set[str]) -> list[dict
         for path in sorted((SHARED / "oplib" / "instances" / f"gen{gen}").glob("*.oplib")):
             n = dimension(path)
             name = path.stem
-            if not (min_n <= n <= max_n) or names and name.split("-")[0] not in names:
+            if not (min_n <= n <= max_n and named(name, names)):
                 continue
             k = known.get(name, {})
             out.append({"case": name, "path": str(path), "n": n, "gen": int(gen),
@@ -288,7 +293,7 @@ def main(argv: list[str] | None = None) -> None:
                          "already in the results file, e.g. after merging chunks run apart")
     args = ap.parse_args(argv)
     names = set(filter(None, args.names.split(",")))
-    todo = ([c for c in csp_cases() if not names or c["case"].split("-")[0] in names]
+    todo = ([c for c in csp_cases() if named(c["case"], names)]
             if args.csp else cases(args.gens.split(","), args.min_n, args.max_n, names))
     stem = "exact_oplib_csp" if args.csp else "exact_oplib"
     csv_path = args.out / f"{stem}.csv"

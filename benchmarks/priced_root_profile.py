@@ -85,5 +85,6 @@ def main(argv: list[str] | None = None) -> None:
     path = args.out / "priced_root_profile.csv"
     write_rows([*read_rows(path), row], path)
 
+
 if __name__ == "__main__":
     main()

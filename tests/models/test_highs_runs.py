@@ -4,6 +4,8 @@ thread scheduler an earlier HiGHS left."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import highspy
 import numpy as np
 import pytest
@@ -31,7 +33,8 @@ def _spent(h, seconds: float, step) -> None:
     pytest.skip("HiGHS ran too fast to pass the limit")
 
 
-def _lp() -> highspy.Highs:
+def _lp() -> tuple[highspy.Highs, Callable[[], None]]:
+    """A small LP and a step that re-solves it with new costs."""
     rng = np.random.default_rng(0)
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
@@ -47,20 +50,19 @@ def _lp() -> highspy.Highs:
         h.changeColsCost(n, cols, -rng.random(n))
         h.run()
 
-    h.step = step  # type: ignore[attr-defined]
-    return h
+    return h, step
 
 
 def test_highs_counts_its_limit_over_every_run():
     """The reason for the module: a limit below the runs' sum stops the next run at once;
     the same seconds counted from that sum do not."""
-    h = _lp()
-    _spent(h, SPENT_S, h.step)
+    h, step = _lp()
+    _spent(h, SPENT_S, step)
     h.setOptionValue("time_limit", SPENT_S)
-    h.step()
+    step()
     assert h.getModelStatus() == highspy.HighsModelStatus.kTimeLimit
     set_run_limit(h, 30.0)
-    h.step()
+    step()
     assert h.getModelStatus() == highspy.HighsModelStatus.kOptimal
 
 
@@ -105,9 +107,9 @@ def test_the_priced_root_runs_after_a_highs_with_other_threads():
     from dcr_opt.models.priced_root import priced_root
 
     highspy.Highs.resetGlobalScheduler(True)  # as in a fresh process
-    h = _lp()
+    h, step = _lp()
     h.setOptionValue("threads", 2)
-    h.step()
+    step()
     assert h.getModelStatus() == highspy.HighsModelStatus.kOptimal
     inst = generate(40, 1000, 1000, seed=3)
     pr = priced_root(FormulationData(inst, Problem.parse("tsp"), 2000.0), 0, None)
