@@ -9,7 +9,7 @@ import numpy as np
 from dcr_opt.compiled import jit
 
 from .layout import EPS, LEN, NONE, VAL, K
-from .state import flush, insert, loss_of, remove
+from .state import cheaper, flush, insert, loss_of, remove
 
 
 @jit
@@ -22,45 +22,50 @@ def edge_extra(dist, route, u, p):
 @jit
 def best_insertion(D, st, u, skip):
     """Cheapest insertion of ``u`` over the two end edges and the edges at its neighbours
-    that are stops; edges at stop ``skip`` (or none, -1) are left out. ``(extra, p)``."""
+    that are stops; edges at stop ``skip`` (or none, -1) are left out. ``(extra, p)``; a
+    tie goes to the edge :func:`.state.cheaper` prefers, whatever the order it was seen in."""
     r, pos, dist, near = st.route, st.pos, D.dist, D.near
     k = st.meta[K]
-    best, bp = np.inf, NONE
+    best, bp, by, bz = np.inf, NONE, NONE, NONE
     for p in (0, k - 2):
-        if r[p] == skip or r[p + 1] == skip:
+        y, z = r[p], r[p + 1]
+        if y == skip or z == skip:
             continue
         e = edge_extra(dist, r, u, p)
-        if e < best:
-            best, bp = e, p
+        if cheaper(e, y, z, best, by, bz):
+            best, bp, by, bz = e, p, y, z
     for a in range(near.shape[1]):
         w = near[u, a]
         pw = pos[w]
         if pw < 1 or w == skip:
             continue
         for p in (pw - 1, pw):
-            if r[p] == skip or r[p + 1] == skip:
+            y, z = r[p], r[p + 1]
+            if y == skip or z == skip:
                 continue
             e = edge_extra(dist, r, u, p)
-            if e < best:
-                best, bp = e, p
+            if cheaper(e, y, z, best, by, bz):
+                best, bp, by, bz = e, p, y, z
     return best, bp
 
 
 @jit
 def cached_insertion(dist, route, pos, k, ext, ea, eb, dirty, u):
     """The cached cheapest insertion of ``u`` (the end edges looked at afresh), or
-    ``(inf, -1)`` when the cache is stale: its edge is gone or a neighbour was touched."""
+    ``(inf, -1)`` when the cache is stale: its edge is gone, or it was marked dirty
+    (:func:`.state.flush`)."""
     if dirty[u]:
         return np.inf, -1
     a = ea[u]
     pa = 0 if a == route[0] else pos[a]
     if pa < 0 or pa + 1 >= k or route[pa + 1] != eb[u]:
         return np.inf, -1
-    best, bp = ext[u], pa
+    best, bp, by, bz = ext[u], pa, a, eb[u]
     for p in (0, k - 2):  # the end edges are not watched: look at them each time
+        y, z = route[p], route[p + 1]
         e = edge_extra(dist, route, u, p)
-        if e < best:
-            best, bp = e, p
+        if cheaper(e, y, z, best, by, bz):
+            best, bp, by, bz = e, p, y, z
     return best, bp
 
 

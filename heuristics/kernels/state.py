@@ -148,13 +148,56 @@ def clear_queue(st):
 
 
 @jit
+def cheaper(e, y, z, best, by, bz):
+    """Whether inserting into edge ``(y, z)`` at extra length ``e`` beats ``best`` at edge
+    ``(by, bz)``: shorter, or as short and the edge first in ``(y, z)`` order. Every
+    insertion cache breaks its ties this way."""
+    return e < best or (e == best and (y < by or (y == by and z < bz)))
+
+
+@jit
 def flush(D, st):
-    """Mark dirty the cached insertions of every node that has a touched node as neighbour."""
+    """Bring the cached insertions of the nodes that have a touched node ``v`` as a
+    neighbour up to date (the edges at ``v`` changed since the last flush).
+
+    A cache that is clean holds the cheapest insertion over the edges its granular
+    neighbourhood looked at (:func:`.insertion.best_insertion`). Those edges change only at
+    touched nodes, so a candidate keeps its cache when its cached edge is still in the
+    route and is offered the two edges at ``v`` when ``v`` is a stop, taking the cheaper
+    (first one found on a tie); a candidate whose cached edge is gone, or that is a stop,
+    is marked dirty and recomputed in full when next asked. Each touched node costs its
+    reverse neighbours two edge lengths each, not a full recomputation of each.
+
+    Ties are broken by :func:`cheaper`, as in the full recomputation, so a clean cache is
+    a function of the route alone, not of the moves that led to it: the search does not
+    depend on where its chunks end (a seed with an iteration count decides the result)."""
+    r, pos, dist, k = st.route, st.pos, D.dist, st.meta[K]
+    ext, ea, eb, dirty, inroute = st.ext, st.ea, st.eb, st.dirty, st.inroute
     for t in range(st.meta[NT]):
         v = st.touched[t]
         st.tmark[v] = False
-        for a in range(D.rev_ptr[v], D.rev_ptr[v + 1]):
-            st.dirty[D.rev_idx[a]] = True
+        pv = pos[v] if inroute[v] else -1  # a stop's position; the ends' edges are
+        for a in range(D.rev_ptr[v], D.rev_ptr[v + 1]):  # looked at afresh anyway
+            w = D.rev_idx[a]
+            if dirty[w]:
+                continue
+            if inroute[w]:
+                dirty[w] = True
+                continue
+            x = ea[w]
+            px = 0 if x == r[0] else pos[x]
+            if px < 0 or px + 1 >= k or r[px + 1] != eb[w]:
+                dirty[w] = True
+                continue
+            if pv < 1:
+                continue
+            for p in (pv - 1, pv):
+                y, z = r[p], r[p + 1]
+                e = dist[y, w] + dist[w, z] - dist[y, z]
+                if cheaper(e, y, z, ext[w], ea[w], eb[w]):
+                    ext[w] = e
+                    ea[w] = y
+                    eb[w] = z
     st.meta[NT] = 0
 
 

@@ -11,6 +11,7 @@ from dcr_opt.heuristics import kernels as gk
 from dcr_opt.heuristics.common import collects
 from dcr_opt.heuristics.ils import ils_route, local_optimum
 from dcr_opt.heuristics.kernel_data import kernel_data, nearest
+from dcr_opt.instance import Instance
 from dcr_opt.solution import Problem, budget_cap, evaluate, route_length, route_value
 
 
@@ -167,6 +168,104 @@ def test_ils_with_a_restart_every_iteration_keeps_its_best(problem, region, matu
     assert route_length(inst, runs[0]) <= budget + 1e-6
     with pytest.raises(DcrError, match="max_stale"):
         ils_route(inst, problem, budget, max_stale=0)
+
+
+def _check_insertion_caches(data, st):
+    """After a flush, every clean insertion cache of a non-stop is what a full recomputation
+    over its neighbourhood gives; returns how many were clean."""
+    gk.flush(data, st)
+    k = int(st.meta[gk.K])
+    clean = 0
+    for u in data.cand:
+        if st.inroute[u]:
+            continue
+        extra, p = gk.cached_insertion(data.dist, st.route, st.pos, k, st.ext, st.ea, st.eb,
+                                       st.dirty, u)
+        if p < 0:
+            continue
+        clean += 1
+        assert (extra, p) == gk.best_insertion(data, st, u, gk.NONE)  # ties broken alike
+    return clean
+
+
+@pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
+@pytest.mark.parametrize("seed", range(3))
+def test_insertion_caches_stay_exact_through_every_move(problem, seed):
+    """A flush offers each clean cache the edges at the touched nodes instead of
+    recomputing it: through ruins, fills, local search, reloads and ILS chunks on a field
+    larger than the neighbour lists, every clean cache equals a full recomputation."""
+    inst = generate(150, 1000, 1000, seed=seed, transmission_range=60)
+    rng = np.random.default_rng(seed)
+    route = _random_route(inst, rng, 40)
+    data, st = _state(inst, problem, route)
+    cap = 3000.0  # about a third of the sensors
+    gk.drop_to(data, st, cap)
+    gk.queue_all(st)
+    gk.local_search(data, st, cap)
+    gk.seed_rng(seed)
+    clean = _check_insertion_caches(data, st)
+    cur = np.zeros(inst.size + 2, dtype=np.int64)
+    for kind in [gk.RUIN_SEGMENT, gk.RUIN_RANDOM, gk.RUIN_SPATIAL, gk.RUIN_OVERFILL,
+                 gk.RUIN_NEAR_FILL, gk.RUIN_SWAP] * 3:
+        k = int(st.meta[gk.K])
+        gk.copy_prefix(cur, st.route, k)
+        gk.ruin(data, st, cap, 0.5, gk.RUIN_MAX, kind)
+        clean += _check_insertion_caches(data, st)
+        gk.fill(data, st, cap, 0.3, 1.0)
+        clean += _check_insertion_caches(data, st)
+        gk.local_search(data, st, cap)
+        clean += _check_insertion_caches(data, st)
+        if kind == gk.RUIN_SWAP:
+            gk.load_route(data, st, cur, k)
+            clean += _check_insertion_caches(data, st)
+    best, run = cur.copy(), cur.copy()
+    k = int(st.meta[gk.K])
+    gk.copy_prefix(best, st.route, k)
+    gk.copy_prefix(cur, st.route, k)
+    aux = np.array([k, 0, 0], dtype=np.int64)
+    gk.ils_chunk(data, st, cur, k, best, k, 60, 0, cap, 20, 0.05, 1.5, 0.5, gk.RUIN_MAX,
+                 run, aux, np.bool_(True), gk.new_adapt(), np.bool_(False), np.bool_(False),
+                 np.bool_(False), np.bool_(False), np.bool_(False))
+    clean += _check_insertion_caches(data, st)
+    assert clean > 1000  # the check is not vacuous: most caches stay clean
+
+
+def _chunks(data, st, start, cap, sizes, seed):
+    """``ils_chunk`` from ``start`` in chunks of ``sizes``, the arrays carried over as
+    :func:`.ils_search.search` carries them; the best route."""
+    k = len(start)
+    cur, best, run = (np.zeros(data.dist.shape[0] + 2, dtype=np.int64) for _ in range(3))
+    for arr in (cur, best, run):
+        arr[:k] = start
+    aux, adapt = np.array([k, 0, 0], dtype=np.int64), gk.new_adapt()
+    cur_k, best_k, stale = k, k, 0
+    gk.seed_rng(seed)
+    for size in sizes:
+        cur_k, best_k, stale = gk.ils_chunk(data, st, cur, cur_k, best, best_k, size, stale,
+                                            cap, 15, 0.05, 1.5, 0.5, gk.RUIN_MAX, run, aux,
+                                            np.bool_(True), adapt, np.bool_(False),
+                                            np.bool_(False), np.bool_(False),
+                                            np.bool_(False), np.bool_(False))
+    return best[:best_k].tolist()
+
+
+@pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
+@pytest.mark.parametrize("seed", range(4))
+def test_ils_chunks_do_not_change_the_search(problem, seed):
+    """Where the chunks of a search end changes nothing (``search`` sizes them by the
+    clock): on a grid, where insertion ties abound, 200 iterations in one chunk and in
+    chunks of 1, 29, 60, 7 and 103 give the same best route. (With ties left to the order
+    edges were offered in, a cache depended on the moves before it, and BC-CSP seed 2
+    here ended elsewhere.)"""
+    sensors = [(i, 100.0 * (i % 12), 100.0 * (i // 12), 1 + i % 3) for i in range(1, 144)]
+    inst = Instance.from_points("grid", (0.0, 0.0), sensors, transmission_range=150.0)
+    start = np.array([inst.start, inst.end], dtype=np.int64)
+    routes = []
+    for sizes in ([200], [1, 29, 60, 7, 103]):
+        data, st = _state(inst, problem, start)
+        routes.append(_chunks(data, st, start, 3000.0, sizes, seed))
+    assert routes[0] == routes[1]
+    assert len(routes[0]) > 10
 
 
 @pytest.mark.parametrize("seed", range(4))
