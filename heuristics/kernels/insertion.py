@@ -136,16 +136,46 @@ def fill(D, st, cap, noise, power):
 
 
 @jit
-def drop_to(D, st, cap):
-    """Remove the stop with the smallest loss / saving ratio until the route fits."""
+def drop_ratio(D, st, p):
+    """What removing the stop at position ``p`` loses per length it saves."""
     r = st.route
+    v = r[p]
+    saving = D.dist[r[p - 1], v] + D.dist[v, r[p + 1]] - D.dist[r[p - 1], r[p + 1]]
+    return loss_of(D.cov_ptr, D.cov_idx, D.packets, st.cnt, v) / max(saving, EPS)
+
+
+@jit
+def drop_to(D, st, cap):
+    """Remove the stop with the smallest loss / saving ratio (the first in route order on a
+    tie) until the route fits.
+
+    The ratios are kept per stop (``st.drop``) and after a removal recomputed only where
+    they changed: the saving of the two stops now next to each other, and the loss of a
+    stop that is now the only one to collect a location the removed stop collected. So a
+    drop costs a pass over the kept ratios, not one over the distances and coverage of
+    every stop, and the stops dropped are the ones a full recomputation drops."""
+    if st.fmeta[LEN] <= cap:
+        return
+    r, ratio = st.route, st.drop
+    for p in range(1, st.meta[K] - 1):
+        ratio[r[p]] = drop_ratio(D, st, p)
     while st.fmeta[LEN] > cap and st.meta[K] > 2:
         k = st.meta[K]
         best_r, best_p = np.inf, NONE
         for p in range(1, k - 1):
-            v = r[p]
-            saving = D.dist[r[p - 1], v] + D.dist[v, r[p + 1]] - D.dist[r[p - 1], r[p + 1]]
-            ratio = loss_of(D.cov_ptr, D.cov_idx, D.packets, st.cnt, v) / max(saving, EPS)
-            if ratio < best_r:
-                best_r, best_p = ratio, p
-        remove(D, st, best_p)
+            x = ratio[r[p]]
+            if x < best_r:
+                best_r, best_p = x, p
+        v = remove(D, st, best_p)
+        k -= 1
+        for p in (best_p - 1, best_p):
+            if 1 <= p <= k - 2:
+                ratio[r[p]] = drop_ratio(D, st, p)
+        for a in range(D.cov_ptr[v], D.cov_ptr[v + 1]):  # BC-CSP: losses that grew
+            j = D.cov_idx[a]
+            if st.cnt[j] != 1:
+                continue
+            for b in range(D.by_ptr[j], D.by_ptr[j + 1]):
+                s = D.by_idx[b]
+                if st.inroute[s] and st.pos[s] >= 1:
+                    ratio[s] = drop_ratio(D, st, st.pos[s])

@@ -120,10 +120,11 @@ Data = namedtuple("Data", ["dist", "sym", "cand", "is_cand", "near", "rev_ptr", 
 #: Search state: ``route[:meta[K]]``, length and value (``fmeta``), stop positions
 #: (``pos``, -1 for non-stops and the two ends), ``inroute``, ``cnt``, ``gain``, the
 #: insertion cache (``ext`` over edge ``ea -> eb``, ``dirty``), the touched list and
-#: queue, ``blocked`` (tabu), per-candidate ``noise`` and two scratch masks.
+#: queue, ``blocked`` (tabu), per-candidate ``noise``, two scratch masks and the stops'
+#: loss / saving ratios while :func:`.insertion.drop_to` runs (``drop``).
 State = namedtuple("State", ["route", "meta", "fmeta", "pos", "inroute", "cnt", "gain", "ext",
                              "ea", "eb", "dirty", "touched", "tmark", "queue", "inq",
-                             "blocked", "noise", "mark", "buf"])
+                             "blocked", "noise", "mark", "buf", "drop"])
 
 K, NT, QH, QN = 0, 1, 2, 3  # meta: route size, touched count, queue head, queue count
 LEN, VAL = 0, 1  # fmeta: route length, route value

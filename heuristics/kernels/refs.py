@@ -68,9 +68,9 @@ def _data_ref(dist, sym, cand, is_cand, near, rev_ptr, rev_idx, cov_ptr, cov_idx
 
 @jit
 def _state_ref(route, meta, fmeta, pos, inroute, cnt, gain, ext, ea, eb, dirty, touched, tmark,
-               queue, inq, blocked, noise, mark, buf):
+               queue, inq, blocked, noise, mark, buf, drop):
     return StateRef(route, meta, fmeta, pos, inroute, cnt, gain, ext, ea, eb, dirty, touched,
-                    tmark, queue, inq, blocked, noise, mark, buf)
+                    tmark, queue, inq, blocked, noise, mark, buf, drop)
 
 
 def _made(ctor: Any, arrays: Any) -> Any:

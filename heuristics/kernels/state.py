@@ -34,7 +34,8 @@ def new_state(data: Any, start: int, end: int) -> Any:
                    queue=np.zeros(n, dtype=np.int64), inq=np.zeros(n, dtype=np.bool_),
                    blocked=np.zeros(n, dtype=np.bool_), noise=np.ones(n),
                    mark=np.zeros(n, dtype=np.bool_),
-                   buf=np.zeros(max(OR_OPT_SEGMENT, n + 2), dtype=np.int64))
+                   buf=np.zeros(max(OR_OPT_SEGMENT, n + 2), dtype=np.int64),
+                   drop=np.zeros(n))
     st = make_state(arrays)
     init_state(data, st, start, end)
     return st

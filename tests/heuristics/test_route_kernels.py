@@ -170,6 +170,45 @@ def test_ils_with_a_restart_every_iteration_keeps_its_best(problem, region, matu
         ils_route(inst, problem, budget, max_stale=0)
 
 
+def _naive_drop_to(inst, problem, route, cap):
+    """The drop to the budget recomputed from scratch before each removal: the stop with
+    the smallest loss / saving ratio, the first in route order on a tie."""
+    route = list(route)
+    d, cover, packets = inst.dist, collects(inst, problem), inst.packets.astype(float)
+    while route_length(inst, route) > cap and len(route) > 2:
+        cnt = cover[route[:-1] if inst.end == inst.start else route].sum(axis=0)
+        best, best_p = np.inf, -1
+        for p in range(1, len(route) - 1):
+            a, v, b = route[p - 1], route[p], route[p + 1]
+            loss = packets[cover[v] & (cnt == 1)].sum()
+            ratio = loss / max(d[a, v] + d[v, b] - d[a, b], gk.EPS)
+            if ratio < best:
+                best, best_p = ratio, p
+        del route[best_p]
+    return route
+
+
+@pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
+@pytest.mark.parametrize("seed", range(4))
+def test_drop_to_drops_what_a_full_recomputation_drops(problem, seed):
+    """:func:`drop_to` keeps the ratios and recomputes only those a removal changed; it
+    removes the same stops in the same order as a recomputation of every ratio before
+    each removal (BC-CSP: losses that grow when a location is left to one stop)."""
+    inst = generate(120, 1000, 1000, seed=seed, transmission_range=150)
+    route = _random_route(inst, np.random.default_rng(seed), 80)
+    data, st = _state(inst, problem, route)
+    gk.queue_all(st)
+    gk.improve(data, st, np.inf, False, True)
+    k = int(st.meta[gk.K])
+    before = [int(v) for v in st.route[:k]]
+    cap = 0.4 * route_length(inst, before)
+    gk.drop_to(data, st, cap)
+    _check_state(inst, problem, data, st)
+    after = [int(v) for v in st.route[:int(st.meta[gk.K])]]
+    assert after == _naive_drop_to(inst, problem, before, cap)
+    assert len(before) - len(after) > 20
+
+
 def _check_insertion_caches(data, st):
     """After a flush, every clean insertion cache of a non-stop is what a full recomputation
     over its neighbourhood gives; returns how many were clean."""
