@@ -163,7 +163,15 @@ def exchange_node(D, st, v, cap):
         if q < 0:
             extra, q = insertion(D, st, u)
         if r[q] == v or r[q + 1] == v:
-            extra, q = best_insertion(D, st, u, v)
+            # leaving out the edges at v can only cost more: ``low`` bounds the result,
+            # and when v's own place is no dearer than the edge at v, it is the result
+            low = min(here, extra)
+            if base + low > cap or (g <= best_g and base + low >= best_len):
+                continue
+            if here <= extra:
+                extra, q = here, NONE
+            else:
+                extra, q = best_insertion(D, st, u, v)
         if here <= extra:
             extra, q = here, NONE
         if base + extra > cap:
