@@ -47,13 +47,15 @@ def write_rows(rows: list[dict], path: Path, quiet: bool = False) -> None:
         print(f"wrote {path}")
 
 
-def run_cli(argv: list[str]) -> tuple[dict | None, float, float]:
-    """``python -m dcr_opt.cli ARGV`` in a new process: ``(its --json output or None, wall
-    seconds, peak RSS in MB)``, the RSS from ``wait4`` (so the child is reaped here)."""
+def run_cli(argv: list[str], env: dict[str, str] | None = None
+            ) -> tuple[dict | None, float, float]:
+    """``python -m dcr_opt.cli ARGV`` in a new process (with ``env``, default this one's):
+    ``(its --json output or None, wall seconds, peak RSS in MB)``, the RSS from ``wait4``
+    (so the child is reaped here)."""
     t = time.perf_counter()
     with tempfile.TemporaryFile("w+") as err:
         proc = subprocess.Popen([sys.executable, "-m", "dcr_opt.cli", *argv],
-                                stdout=subprocess.PIPE, stderr=err, text=True)
+                                stdout=subprocess.PIPE, stderr=err, text=True, env=env)
         out = proc.stdout.read() if proc.stdout else ""
         _, status, usage = os.wait4(proc.pid, 0)
         proc.returncode = 0

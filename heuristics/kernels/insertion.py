@@ -99,7 +99,12 @@ def insertions(D, st, cand):
 @jit
 def fill(D, st, cap, noise, power):
     """Insert by best ``gain**power / extra`` (times a per-candidate ``U(1-noise, 1+noise)``
-    drawn once per call) while something fits. Returns the value added."""
+    drawn once per call) while something fits (the first candidate on a tie). Returns the
+    value added.
+
+    A candidate whose cache is stale is recomputed only when its lower bound (``ext``, see
+    :func:`.state.flush`, and the two end edges) lets it fit and beat the best ratio so
+    far: one that could not is left stale, and the insertion chosen is the same."""
     if noise > 0.0:
         for u in D.cand:
             st.noise[u] = 1.0 + noise * (2.0 * np.random.random() - 1.0)
@@ -119,6 +124,14 @@ def fill(D, st, cap, noise, power):
                 continue
             extra, p = cached_insertion(dist, r, pos, k, ext, ea, eb, dirty, u)
             if p < 0:
+                low = min(ext[u], edge_extra(dist, r, u, 0), edge_extra(dist, r, u, k - 2))
+                if length + low > cap:
+                    continue
+                bound = g ** power / max(low, EPS)
+                if noise > 0.0:
+                    bound *= st.noise[u]
+                if bound <= best_r:
+                    continue
                 extra, p = insertion(D, st, u)
             if length + extra > cap:
                 continue

@@ -28,7 +28,7 @@ def new_state(data: Any, start: int, end: int) -> Any:
     arrays = State(route=np.zeros(n + 2, dtype=np.int64), meta=np.zeros(4, dtype=np.int64),
                    fmeta=np.zeros(2), pos=np.full(n, -1, dtype=np.int64),
                    inroute=np.zeros(n, dtype=np.bool_), cnt=np.zeros(n, dtype=np.int64),
-                   gain=np.zeros(n), ext=np.zeros(n), ea=np.zeros(n, dtype=np.int64),
+                   gain=np.zeros(n), ext=np.full(n, -np.inf), ea=np.zeros(n, dtype=np.int64),
                    eb=np.zeros(n, dtype=np.int64), dirty=np.ones(n, dtype=np.bool_),
                    touched=np.zeros(n, dtype=np.int64), tmark=np.zeros(n, dtype=np.bool_),
                    queue=np.zeros(n, dtype=np.int64), inq=np.zeros(n, dtype=np.bool_),
@@ -169,6 +169,12 @@ def flush(D, st):
     is marked dirty and recomputed in full when next asked. Each touched node costs its
     reverse neighbours two edge lengths each, not a full recomputation of each.
 
+    A dirty candidate's ``ext`` is a lower bound on its cheapest insertion over the same
+    edges: the cheapest before its edge went (the others it looked at cost no less, and
+    edges only go), lowered by every edge offered since; ``-inf`` when nothing is known (a
+    stop that left the route). :func:`.insertion.fill` skips recomputing a candidate that
+    this bound already rules out.
+
     Ties are broken by :func:`cheaper`, as in the full recomputation, so a clean cache is
     a function of the route alone, not of the moves that led to it: the search does not
     depend on where its chunks end (a seed with an iteration count decides the result)."""
@@ -180,22 +186,23 @@ def flush(D, st):
         pv = pos[v] if inroute[v] else -1  # a stop's position; the ends' edges are
         for a in range(D.rev_ptr[v], D.rev_ptr[v + 1]):  # looked at afresh anyway
             w = D.rev_idx[a]
-            if dirty[w]:
-                continue
-            if inroute[w]:
+            if inroute[w]:  # a stop: its bound is reset when it leaves the route
                 dirty[w] = True
                 continue
-            x = ea[w]
-            px = 0 if x == r[0] else pos[x]
-            if px < 0 or px + 1 >= k or r[px + 1] != eb[w]:
-                dirty[w] = True
-                continue
+            if not dirty[w]:
+                x = ea[w]
+                px = 0 if x == r[0] else pos[x]
+                if px < 0 or px + 1 >= k or r[px + 1] != eb[w]:
+                    dirty[w] = True  # ext[w] stays, a lower bound now
             if pv < 1:
                 continue
             for p in (pv - 1, pv):
                 y, z = r[p], r[p + 1]
                 e = dist[y, w] + dist[w, z] - dist[y, z]
-                if cheaper(e, y, z, ext[w], ea[w], eb[w]):
+                if dirty[w]:
+                    if e < ext[w]:
+                        ext[w] = e
+                elif cheaper(e, y, z, ext[w], ea[w], eb[w]):
                     ext[w] = e
                     ea[w] = y
                     eb[w] = z
@@ -267,6 +274,7 @@ def remove(D, st, p):
     st.pos[v] = -1
     st.inroute[v] = False
     st.dirty[v] = True
+    st.ext[v] = -np.inf  # nothing known of its insertions (see flush)
     st.fmeta[VAL] += add_cover(D, st, v, OUT)
     touch(st, a)
     touch(st, v)
@@ -341,6 +349,7 @@ def load_route(D, st, src, ks):
             st.inroute[v] = False
             st.pos[v] = -1
             st.dirty[v] = True
+            st.ext[v] = -np.inf
             touch(st, v)
     for p in range(1, ks - 1):  # stops that come
         v = src[p]

@@ -211,7 +211,8 @@ def test_drop_to_drops_what_a_full_recomputation_drops(problem, seed):
 
 def _check_insertion_caches(data, st):
     """After a flush, every clean insertion cache of a non-stop is what a full recomputation
-    over its neighbourhood gives; returns how many were clean."""
+    over its neighbourhood gives, and every stale one's ``ext`` (with the end edges) is no
+    more than it; returns how many were clean."""
     gk.flush(data, st)
     k = int(st.meta[gk.K])
     clean = 0
@@ -220,10 +221,14 @@ def _check_insertion_caches(data, st):
             continue
         extra, p = gk.cached_insertion(data.dist, st.route, st.pos, k, st.ext, st.ea, st.eb,
                                        st.dirty, u)
+        full = gk.best_insertion(data, st, u, gk.NONE)
         if p < 0:
+            low = min(st.ext[u], gk.edge_extra(data.dist, st.route, u, 0),
+                      gk.edge_extra(data.dist, st.route, u, k - 2))
+            assert low <= full[0] + 1e-9  # a lower bound
             continue
         clean += 1
-        assert (extra, p) == gk.best_insertion(data, st, u, gk.NONE)  # ties broken alike
+        assert (extra, p) == full  # ties broken alike
     return clean
 
 

@@ -1,0 +1,123 @@
+"""``ils`` of two or more versions of the code at one iteration count: its speed side by
+side, and whether the versions find the same routes (run on demand; results go to
+``benchmarks/results/ils_speed/ils_speed_Nit.csv``).
+
+Usage::
+
+    python benchmarks/ils_speed.py --code OLD=DIR --code NEW=DIR [--iterations 3000]
+        [--seeds 1] [--rounds 3] [--out DIR] [FILE ...]
+
+``DIR`` is a folder that holds a ``dcr_opt`` package (a frozen clone's, with ``models``
+and ``heuristics`` copied in as the wheel lays them out); each run is ``dcr-opt solve FILE
+--method ils --seed S --iterations N --json`` in its own process with ``PYTHONPATH=DIR``,
+and its ``runtime_s`` (the search, without imports or compilation) is what is compared.
+The versions take turns on each file, round after round, so a load that comes and goes
+falls on all of them alike; run it alone on the machine. With an iteration count the seed
+alone decides a version's route, so ``same_route`` (the route's digest equals the first
+version's) says whether a change was meant to alter the search or only its speed. The
+default files are the 15 OPLib files with 400-1002 nodes (rd400, pcb442, att532, u724,
+pr1002, Gen1-3, their own budgets). Resumable: a rerun skips the (file, code, seed,
+round) rows already in its CSV.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import os
+import statistics
+from pathlib import Path
+
+from _results import add_data_option, data_dir, read_rows, run_cli, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+
+ROOT = Path(__file__).resolve().parents[1]
+FILES = tuple(f"gen{g}/{b}-gen{g}-50" for g in (1, 2, 3)
+              for b in ("rd400", "pcb442", "att532", "u724", "pr1002"))
+
+
+def parse_code(text: str) -> tuple[str, Path]:
+    """``LABEL=DIR`` -> ``(LABEL, DIR)``; DIR must hold a ``dcr_opt`` package."""
+    label, eq, folder = text.partition("=")
+    path = Path(folder).resolve()
+    if not eq or not label or not (path / "dcr_opt" / "__init__.py").exists():
+        raise SystemExit(f"--code: {text!r} is not LABEL=DIR with DIR/dcr_opt a package")
+    return label, path
+
+
+def one_run(path: Path, code: tuple[str, Path], seed: int, iterations: int,
+            rnd: int) -> dict:
+    """One ``ils`` run of ``code`` on ``path``: its row."""
+    label, folder = code
+    env = dict(os.environ, PYTHONPATH=str(folder))
+    argv = ["solve", str(path), "--method", "ils", "--seed", str(seed), "--iterations",
+            str(iterations), "--json"]
+    res, wall, rss = run_cli(argv, env=env)
+    row = {"instance": path.stem, "code": label, "seed": seed, "round": rnd,
+           "iterations": iterations, "wall_s": round(wall, 2), "peak_rss_mb": round(rss, 1),
+           "command": f"PYTHONPATH={folder} dcr-opt {' '.join(argv)}"}
+    if res is None:
+        return {**row, "status": "failed"}
+    route = res.get("route") or []
+    return {**row, "status": res.get("status"), "objective": res.get("objective"),
+            "runtime_s": res.get("runtime_s"),
+            "route_md5": hashlib.md5(repr(route).encode()).hexdigest()[:12]}
+
+
+def summary(rows: list[dict], codes: list[str]) -> list[str]:
+    """Per file: each version's median runtime, its ratio to the first version's, and
+    whether its routes are the first version's."""
+    lines = []
+    first = codes[0]
+    for inst in sorted({r["instance"] for r in rows}):
+        med = {}
+        for c in codes:
+            ts = [float(r["runtime_s"]) for r in rows if r["instance"] == inst
+                  and r["code"] == c and r.get("runtime_s") not in (None, "")]
+            if ts:
+                med[c] = statistics.median(ts)
+        if first not in med:
+            continue
+        parts = [f"{c} {med[c]:.2f} s ({med[first] / med[c]:.2f}x)" for c in codes
+                 if c in med]
+        lines.append(f"{inst}: " + ", ".join(parts))
+    return lines
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    add_data_option(ap)
+    ap.add_argument("--code", action="append", type=parse_code, required=True,
+                    help="LABEL=DIR, twice or more; the first is the reference")
+    ap.add_argument("--iterations", type=int, default=3000)
+    ap.add_argument("--seeds", default="1")
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "ils_speed")
+    ap.add_argument("files", nargs="*")
+    args = ap.parse_args()
+    if len(args.code) < 2:
+        raise SystemExit("--code: give at least two versions to compare")
+    inst_dir = data_dir() / "oplib" / "instances"
+    files = [Path(f) for f in args.files] or [inst_dir / f"{f}.oplib" for f in FILES]
+    seeds = [int(s) for s in args.seeds.split(",")]
+    out = args.out / f"ils_speed_{args.iterations}it.csv"
+    rows = read_rows(out)
+    done = {(r["instance"], r["code"], int(r["seed"]), int(r["round"])) for r in rows}
+    for path in files:
+        for rnd in range(args.rounds):
+            for seed in seeds:
+                for code in args.code:
+                    if (path.stem, code[0], seed, rnd) in done:
+                        continue
+                    rows.append(one_run(path, code, seed, args.iterations, rnd))
+                    write_rows(rows, out, quiet=True)
+    ref = {(r["instance"], r["seed"], r["round"]): r.get("route_md5") for r in rows
+           if r["code"] == args.code[0][0]}
+    for r in rows:
+        r["same_route"] = r.get("route_md5") == ref.get((r["instance"], r["seed"], r["round"]))
+    write_rows(rows, out)
+    for line in summary(rows, [c[0] for c in args.code]):
+        print(line)
+
+
+if __name__ == "__main__":
+    main()
