@@ -9,7 +9,8 @@ Usage::
 
 ``DIR`` is a folder that holds a ``dcr_opt`` package (a frozen clone's, with ``models``
 and ``heuristics`` copied in as the wheel lays them out); each run is ``dcr-opt solve FILE
---method ils --seed S --iterations N --json`` in its own process with ``PYTHONPATH=DIR``,
+--method ils --seed S --option iterations=N --json`` in its own process with
+``PYTHONPATH=DIR``,
 and its ``runtime_s`` (the search, without imports or compilation) is what is compared.
 The versions take turns on each file, round after round, so a load that comes and goes
 falls on all of them alike; run it alone on the machine. With an iteration count the seed
@@ -49,8 +50,8 @@ def one_run(path: Path, code: tuple[str, Path], seed: int, iterations: int,
     """One ``ils`` run of ``code`` on ``path``: its row."""
     label, folder = code
     env = dict(os.environ, PYTHONPATH=str(folder))
-    argv = ["solve", str(path), "--method", "ils", "--seed", str(seed), "--iterations",
-            str(iterations), "--json"]
+    argv = ["solve", str(path), "--method", "ils", "--seed", str(seed), "--option",
+            f"iterations={iterations}", "--json"]
     res, wall, rss = run_cli(argv, env=env)
     row = {"instance": path.stem, "code": label, "seed": seed, "round": rnd,
            "iterations": iterations, "wall_s": round(wall, 2), "peak_rss_mb": round(rss, 1),
