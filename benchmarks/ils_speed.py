@@ -1,16 +1,17 @@
-"""``ils`` of two or more versions of the code at one iteration count: its speed side by
-side, and whether the versions find the same routes (run on demand; results go to
-``benchmarks/results/ils_speed/ils_speed_Nit.csv``).
+"""``ils`` of two or more versions of the code side by side: at one iteration count, its
+speed and whether the versions find the same routes; at one time limit, what each finds
+(run on demand; results go to ``benchmarks/results/ils_speed/ils_speed_Nit.csv`` or
+``ils_speed_Ss.csv``).
 
 Usage::
 
-    python benchmarks/ils_speed.py --code OLD=DIR --code NEW=DIR [--iterations 3000]
-        [--seeds 1] [--rounds 3] [--out DIR] [FILE ...]
+    python benchmarks/ils_speed.py --code OLD=DIR --code NEW=DIR
+        [--iterations 3000 | --time-limit S] [--seeds 1] [--rounds 3] [--out DIR] [FILE ...]
 
 ``DIR`` is a folder that holds a ``dcr_opt`` package (a frozen clone's, with ``models``
 and ``heuristics`` copied in as the wheel lays them out); each run is ``dcr-opt solve FILE
---method ils --seed S --option iterations=N --json`` in its own process with
-``PYTHONPATH=DIR``,
+--method ils --seed S --option iterations=N --json`` (or ``--time-limit S``) in its own
+process with ``PYTHONPATH=DIR``,
 and its ``runtime_s`` (the search, without imports or compilation) is what is compared.
 The versions take turns on each file, round after round, so a load that comes and goes
 falls on all of them alike; run it alone on the machine. With an iteration count the seed
@@ -45,40 +46,45 @@ def parse_code(text: str) -> tuple[str, Path]:
     return label, path
 
 
-def one_run(path: Path, code: tuple[str, Path], seed: int, iterations: int,
-            rnd: int) -> dict:
-    """One ``ils`` run of ``code`` on ``path``: its row."""
+def one_run(path: Path, code: tuple[str, Path], seed: int, iterations: int | None,
+            time_limit: float | None, rnd: int) -> dict:
+    """One ``ils`` run of ``code`` on ``path`` (an iteration count or a time limit): its
+    row."""
     label, folder = code
     env = dict(os.environ, PYTHONPATH=str(folder))
-    argv = ["solve", str(path), "--method", "ils", "--seed", str(seed), "--option",
-            f"iterations={iterations}", "--json"]
+    limit = (["--option", f"iterations={iterations}"] if time_limit is None
+             else ["--time-limit", f"{time_limit:g}"])
+    argv = ["solve", str(path), "--method", "ils", "--seed", str(seed), *limit, "--json"]
     res, wall, rss = run_cli(argv, env=env)
     row = {"instance": path.stem, "code": label, "seed": seed, "round": rnd,
-           "iterations": iterations, "wall_s": round(wall, 2), "peak_rss_mb": round(rss, 1),
+           "iterations": iterations, "time_limit": time_limit, "wall_s": round(wall, 2),
+           "peak_rss_mb": round(rss, 1),
            "command": f"PYTHONPATH={folder} dcr-opt {' '.join(argv)}"}
     if res is None:
         return {**row, "status": "failed"}
     route = res.get("route") or []
     return {**row, "status": res.get("status"), "objective": res.get("objective"),
             "runtime_s": res.get("runtime_s"),
+            "iterations_run": (res.get("stats") or {}).get("iterations"),
             "route_md5": hashlib.md5(repr(route).encode()).hexdigest()[:12]}
 
 
 def summary(rows: list[dict], codes: list[str]) -> list[str]:
-    """Per file: each version's median runtime, its ratio to the first version's, and
-    whether its routes are the first version's."""
+    """Per file: each version's median runtime and its ratio to the first version's (the
+    speed, at an iteration count), and its median packets."""
     lines = []
     first = codes[0]
     for inst in sorted({r["instance"] for r in rows}):
-        med = {}
+        med, obj = {}, {}
         for c in codes:
-            ts = [float(r["runtime_s"]) for r in rows if r["instance"] == inst
-                  and r["code"] == c and r.get("runtime_s") not in (None, "")]
-            if ts:
-                med[c] = statistics.median(ts)
+            mine = [r for r in rows if r["instance"] == inst and r["code"] == c
+                    and r.get("runtime_s") not in (None, "")]
+            if mine:
+                med[c] = statistics.median(float(r["runtime_s"]) for r in mine)
+                obj[c] = statistics.median(float(r["objective"]) for r in mine)
         if first not in med:
             continue
-        parts = [f"{c} {med[c]:.2f} s ({med[first] / med[c]:.2f}x)" for c in codes
+        parts = [f"{c} {med[c]:.2f} s ({med[first] / med[c]:.2f}x) {obj[c]:g}" for c in codes
                  if c in med]
         lines.append(f"{inst}: " + ", ".join(parts))
     return lines
@@ -89,7 +95,9 @@ def main() -> None:
     add_data_option(ap)
     ap.add_argument("--code", action="append", type=parse_code, required=True,
                     help="LABEL=DIR, twice or more; the first is the reference")
-    ap.add_argument("--iterations", type=int, default=3000)
+    how = ap.add_mutually_exclusive_group()
+    how.add_argument("--iterations", type=int)
+    how.add_argument("--time-limit", type=float)
     ap.add_argument("--seeds", default="1")
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "ils_speed")
@@ -100,7 +108,10 @@ def main() -> None:
     inst_dir = data_dir() / "oplib" / "instances"
     files = [Path(f) for f in args.files] or [inst_dir / f"{f}.oplib" for f in FILES]
     seeds = [int(s) for s in args.seeds.split(",")]
-    out = args.out / f"ils_speed_{args.iterations}it.csv"
+    if args.time_limit is None and args.iterations is None:
+        args.iterations = 3000
+    tag = f"{args.iterations}it" if args.time_limit is None else f"{args.time_limit:g}s"
+    out = args.out / f"ils_speed_{tag}.csv"
     rows = read_rows(out)
     done = {(r["instance"], r["code"], int(r["seed"]), int(r["round"])) for r in rows}
     for path in files:
@@ -109,7 +120,8 @@ def main() -> None:
                 for code in args.code:
                     if (path.stem, code[0], seed, rnd) in done:
                         continue
-                    rows.append(one_run(path, code, seed, args.iterations, rnd))
+                    rows.append(one_run(path, code, seed, args.iterations, args.time_limit,
+                                        rnd))
                     write_rows(rows, out, quiet=True)
     ref = {(r["instance"], r["seed"], r["round"]): r.get("route_md5") for r in rows
            if r["code"] == args.code[0][0]}
