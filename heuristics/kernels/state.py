@@ -165,15 +165,15 @@ def flush(D, st):
     neighbourhood looked at (:func:`.insertion.best_insertion`). Those edges change only at
     touched nodes, so a candidate keeps its cache when its cached edge is still in the
     route and is offered the two edges at ``v`` when ``v`` is a stop, taking the cheaper
-    (first one found on a tie); a candidate whose cached edge is gone, or that is a stop,
+    (:func:`cheaper`); a candidate whose cached edge is gone, or that is a stop,
     is marked dirty and recomputed in full when next asked. Each touched node costs its
     reverse neighbours two edge lengths each, not a full recomputation of each.
 
     A dirty candidate's ``ext`` is a lower bound on its cheapest insertion over the same
-    edges: the cheapest before its edge went (the others it looked at cost no less, and
-    edges only go), lowered by every edge offered since; ``-inf`` when nothing is known (a
-    stop that left the route). :func:`.insertion.fill` skips recomputing a candidate that
-    this bound already rules out.
+    edges: the cheapest before its edge went (every other edge it looked at then costs no
+    less, and every edge it can look at that came since was offered and lowered the
+    bound); ``-inf`` when nothing is known (a stop that left the route).
+    :func:`.insertion.fill` skips recomputing a candidate that this bound rules out.
 
     Ties are broken by :func:`cheaper`, as in the full recomputation, so a clean cache is
     a function of the route alone, not of the moves that led to it: the search does not
