@@ -123,10 +123,12 @@ def main() -> None:
                     rows.append(one_run(path, code, seed, args.iterations, args.time_limit,
                                         rnd))
                     write_rows(rows, out, quiet=True)
-    ref = {(r["instance"], r["seed"], r["round"]): r.get("route_md5") for r in rows
-           if r["code"] == args.code[0][0]}
+    def case(r: dict) -> tuple[str, str, str]:  # rows read back hold strings
+        return r["instance"], str(r["seed"]), str(r["round"])
+
+    ref = {case(r): r.get("route_md5") for r in rows if r["code"] == args.code[0][0]}
     for r in rows:
-        r["same_route"] = r.get("route_md5") == ref.get((r["instance"], r["seed"], r["round"]))
+        r["same_route"] = r.get("route_md5") == ref.get(case(r))
     write_rows(rows, out)
     for line in summary(rows, [c[0] for c in args.code]):
         print(line)
