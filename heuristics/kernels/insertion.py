@@ -8,7 +8,7 @@ import numpy as np
 
 from dcr_opt.compiled import jit
 
-from .layout import EPS, LEN, NONE, VAL, K
+from .layout import EPS, LEN, NONE, VAL, ZERO, K
 from .state import cheaper, flush, insert, loss_of, remove
 
 
@@ -124,7 +124,7 @@ def fill(D, st, cap, noise, power):
                 continue
             extra, p = cached_insertion(dist, r, pos, k, ext, ea, eb, dirty, u)
             if p < 0:
-                low = min(ext[u], edge_extra(dist, r, u, 0), edge_extra(dist, r, u, k - 2))
+                low = min(ext[u], edge_extra(dist, r, u, ZERO), edge_extra(dist, r, u, k - 2))
                 if length + low > cap:
                     continue
                 bound = g ** power / max(low, EPS)
