@@ -9,14 +9,7 @@ import numpy as np
 from dcr_opt.compiled import jit
 
 from .layout import EPS, LEN, NONE, VAL, ZERO, K
-from .state import cheaper, flush, insert, loss_of, remove
-
-
-@jit
-def edge_extra(dist, route, u, p):
-    """Extra length of ``u`` between ``route[p]`` and ``route[p + 1]``."""
-    a, b = route[p], route[p + 1]
-    return dist[a, u] + dist[u, b] - dist[a, b]
+from .state import cheaper, edge_extra, flush, insert, loss_of, remove
 
 
 @jit

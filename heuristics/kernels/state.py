@@ -149,6 +149,13 @@ def clear_queue(st):
 
 
 @jit
+def edge_extra(dist, route, u, p):
+    """Extra length of ``u`` between ``route[p]`` and ``route[p + 1]``."""
+    a, b = route[p], route[p + 1]
+    return dist[a, u] + dist[u, b] - dist[a, b]
+
+
+@jit
 def cheaper(e, y, z, best, by, bz):
     """Whether inserting into edge ``(y, z)`` at extra length ``e`` beats ``best`` at edge
     ``(by, bz)``: shorter, or as short and the edge first in ``(y, z)`` order. Every
@@ -198,7 +205,7 @@ def flush(D, st):
                 continue
             for p in (pv - 1, pv):
                 y, z = r[p], r[p + 1]
-                e = dist[y, w] + dist[w, z] - dist[y, z]
+                e = edge_extra(dist, r, w, p)
                 if dirty[w]:
                     if e < ext[w]:
                         ext[w] = e
