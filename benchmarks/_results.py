@@ -14,6 +14,10 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The 15 OPLib files with 400-1002 nodes (rd400, pcb442, att532, u724, pr1002, Gen1-3), as
+#: paths under ``oplib/instances`` without ``.oplib``: the ``ils`` comparisons' default files.
+FILES_400_1002 = tuple(f"gen{g}/{b}-gen{g}-50" for g in (1, 2, 3)
+                       for b in ("rd400", "pcb442", "att532", "u724", "pr1002"))
 DATA_HELP = ("folder of the benchmark data (OPLib instances, known_values.csv); default "
              "../shared/benchmarks, or $DCR_OPT_SHARED/benchmarks")
 

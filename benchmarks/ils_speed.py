@@ -30,11 +30,9 @@ import os
 import statistics
 from pathlib import Path
 
-from _results import add_data_option, data_dir, read_rows, run_cli, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+from _results import FILES_400_1002, add_data_option, data_dir, read_rows, run_cli, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
 
 ROOT = Path(__file__).resolve().parents[1]
-FILES = tuple(f"gen{g}/{b}-gen{g}-50" for g in (1, 2, 3)
-              for b in ("rd400", "pcb442", "att532", "u724", "pr1002"))
 
 
 def parse_code(text: str) -> tuple[str, Path]:
@@ -106,7 +104,7 @@ def main() -> None:
     if len(args.code) < 2:
         raise SystemExit("--code: give at least two versions to compare")
     inst_dir = data_dir() / "oplib" / "instances"
-    files = [Path(f) for f in args.files] or [inst_dir / f"{f}.oplib" for f in FILES]
+    files = [Path(f) for f in args.files] or [inst_dir / f"{f}.oplib" for f in FILES_400_1002]
     seeds = [int(s) for s in args.seeds.split(",")]
     if args.time_limit is None and args.iterations is None:
         args.iterations = 3000

@@ -33,11 +33,9 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from _results import add_data_option, data_dir, read_rows, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
+from _results import FILES_400_1002, add_data_option, data_dir, read_rows, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
 
 ROOT = Path(__file__).resolve().parents[1]
-FILES = tuple(f"gen{g}/{b}-gen{g}-50" for g in (1, 2, 3)
-              for b in ("rd400", "pcb442", "att532", "u724", "pr1002"))
 SWITCHES = ("recombine", "adaptive", "kick", "region", "mature", "swap")
 #: The numeric parameters ``--switch NAME=VALUE`` sets.
 PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node", "runs", "ruin_max")
@@ -134,7 +132,7 @@ def main() -> None:
         if w not in SWITCHES or w == switch:
             ap.error(f"--with: {w!r} is not one of {', '.join(SWITCHES)} other than --switch")
     inst_dir = data_dir() / "oplib" / "instances"
-    files = [Path(f) for f in args.files] or [inst_dir / f"{f}.oplib" for f in FILES]
+    files = [Path(f) for f in args.files] or [inst_dir / f"{f}.oplib" for f in FILES_400_1002]
     tag = f"{args.iterations}it" if args.iterations is not None else f"{args.time_limit:g}s"
     suffix = "".join(f"_with_{w}" for w in with_)
     out = args.out / f"{switch}{'' if value is None else f'{value:g}'}_{tag}{suffix}.csv"
