@@ -4,7 +4,8 @@ results go to ``benchmarks/results/ils_switches/SWITCH_N.csv``, ``N`` the iterat
 
 Usage::
 
-    python benchmarks/ils_switches.py --switch recombine|adaptive|kick|region|mature|swap|NAME=VALUE
+    python benchmarks/ils_switches.py
+        --switch recombine|adaptive|kick|region|mature|swap|anneal|NAME=VALUE
         (--iterations N | --time-limit S) [--with region,...] [--seeds 1,2,3] [--jobs 1]
         [--out DIR] [FILE ...]
 
@@ -36,7 +37,7 @@ from pathlib import Path
 from _results import FILES_400_1002, add_data_option, data_dir, read_rows, write_rows  # noqa: I001  (benchmarks/ is the script's folder)
 
 ROOT = Path(__file__).resolve().parents[1]
-SWITCHES = ("recombine", "adaptive", "kick", "region", "mature", "swap")
+SWITCHES = ("recombine", "adaptive", "kick", "region", "mature", "swap", "anneal")
 #: The numeric parameters ``--switch NAME=VALUE`` sets.
 PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node", "runs", "ruin_max")
 

@@ -70,7 +70,7 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
               threshold: float = THRESHOLD, accept_stops: float = ACCEPT_STOPS,
               tabu: float = TABU, recombine: bool = True, adaptive: bool = False,
               kick: bool = False, region: bool = False, mature: bool = False,
-              swap: bool = False) -> list[int]:
+              swap: bool = False, anneal: bool = True) -> list[int]:
     """Best route (indices, start to end) found by the iterated local search.
 
     Starts from ``start`` (default: Greedy 2's route), polished. Each iteration ruins a
@@ -79,8 +79,12 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     and drops the worst loss / saving ratios back to the budget), recreates it by noisy
     ``gain / extra`` or ``gain**2 / extra`` insertion, and polishes it (2-opt, Or-opt,
     insertion into the freed budget, 1-1 exchanges). The copy becomes the current route
-    when it is better or within ``min(threshold, accept_stops / stops)`` of the best
-    (about ``accept_stops`` stops' worth of packets); after ``max_stale`` iterations
+    when it is better, or by simulated annealing (``anneal``, the default: a loss of
+    ``L`` packets is taken with probability ``exp(-L / T)``, ``T`` the best route's mean
+    packets per stop times a temperature falling from 1 to 0.02 over the iterations, or
+    over the time limit when no count is given); with ``anneal=False`` when within
+    ``min(threshold, accept_stops / stops)`` of the best (about ``accept_stops`` stops'
+    worth of packets). After ``max_stale`` iterations
     without a new best (default ``STALE_PER_NODE = 5`` per node) the search restarts from a
     new noisy construction, keeping the best; with ``recombine`` every second restart
     instead goes on from the best route recombined with the construction's best (the stops
@@ -102,7 +106,7 @@ def ils_route(instance: Instance, problem: Problem, budget: float, *, seed: int 
     """
     return search(instance, problem, budget, seed, iterations, time_limit, start, max_stale,
                   threshold, accept_stops, tabu, recombine, adaptive, kick, region,
-                  mature, swap=swap).route
+                  mature, swap=swap, anneal=anneal).route
 
 
 def warm_up_instance() -> Instance:
@@ -160,7 +164,9 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     stall
         With ``stall > 0``, each search also stops once it has gone ``stall`` times as long
         without a new best route as it took to find the last one (at least 1 s): a run
-        that ends when it stops improving rather than at its limit. 0 (default): off.
+        that ends when it stops improving rather than at its limit; such a search accepts
+        routes by the record-to-record rule, not by annealing (see :func:`ils_route`),
+        since annealing settles only at the end of its limit. 0 (default): off.
     runs
         Independent searches one after another in each thread, each given an equal share
         of what is left of the time limit and of the iterations, all from Greedy 2's

@@ -19,6 +19,7 @@ from . import kernels as gk
 from .common import CHUNK_S, UNLIMITED, resolve_count
 from .greedy import greedy2_route
 from .kernel_data import kernel_data
+from .kernels.layout import SCHED_BASE, SCHED_STEP
 
 #: Iterations of ``ils`` (and ``--improve``) when neither a count nor a time limit is given.
 DEFAULT_ITERATIONS = 2000
@@ -31,6 +32,10 @@ STALE_PER_NODE = 5
 THRESHOLD, ACCEPT_STOPS, TABU = 0.05, 1.5, 0.5
 #: A search with a stall factor runs at least this long (seconds) without a new best.
 STALL_FLOOR_S = 1.0
+#: The annealing temperatures of ``ils`` at the start and at the end of a search, in
+#: packets per mean stop of the best route: early on a route one stop's worth below the
+#: current one is taken with probability 1/e, at the end with about e**-50.
+ANNEAL_HOT, ANNEAL_COLD = 1.0, 0.02
 
 
 class Searched(NamedTuple):
@@ -47,12 +52,21 @@ def search(instance: Instance, problem: Problem, budget: float, seed: int,
            accept_stops: float = ACCEPT_STOPS, tabu: float = TABU, recombine: bool = True,
            adaptive: bool = False, kick: bool = False, region: bool = False,
            mature: bool = False, stall: float = 0.0, ruin_max: int | None = None,
-           swap: bool = False) -> Searched:
+           swap: bool = False, anneal: bool = True) -> Searched:
     """:func:`.ils.ils_route`'s search: the best route, the iterations run, and whether the
     stall stop ended it.
 
     ``ruin_max`` caps the stops a ruin removes or adds (default the kernels'
     :data:`.kernels.layout.RUIN_MAX`).
+
+    With ``anneal`` a route no better than the current one replaces it by simulated
+    annealing (:func:`.kernels.ils_loop.accepted`), the temperature falling from
+    :data:`ANNEAL_HOT` to :data:`ANNEAL_COLD` with the search's progress: the share of
+    ``iterations`` run when a count is given (or the default), else the share of the time
+    limit spent since the search's first chunk (so a time-limited run cools by the clock).
+    Without it, or with a stall stop (which ends a search once it settles, while annealing
+    plans to settle only at the end of its horizon), the record-to-record rule of
+    ``threshold`` and ``accept_stops``.
 
     With ``stall > 0`` the search also stops, between chunks, once it has gone ``stall``
     times as long without a new best route as it took to find the last one (and at least
@@ -93,10 +107,13 @@ def search(instance: Instance, problem: Problem, budget: float, seed: int,
     run = best.copy()
     aux = np.array([best_k, 0, 0], dtype=np.int64)
     adapt = gk.new_adapt()  # the operator weights, carried from chunk to chunk
+    anneal = anneal and stall == 0.0
+    sched = gk.new_sched(ANNEAL_HOT, ANNEAL_COLD) if anneal else gk.new_sched()
+    by_count = iterations < UNLIMITED or t_end is None
     # Chunks of about CHUNK_S seconds, with or without a limit: the limit is checked, and a
     # signal handled, between chunks. The chunks change nothing but when control returns
     # (a chunk starts from the current and best routes the last one left).
-    chunk = 1
+    chunk, per = 1, 0.0
     t_first = time.perf_counter()
     t_best = 0.0  # seconds from t_first to the last new best
     stalled = False
@@ -108,12 +125,18 @@ def search(instance: Instance, problem: Problem, budget: float, seed: int,
             stalled = True
             break
         step = min(chunk, iterations - done)
+        if by_count:  # iteration i of the chunk is done + i of iterations
+            sched[SCHED_BASE], sched[SCHED_STEP] = done, 1.0 / iterations
+        else:  # the share of the limit spent, at the last chunk's seconds per iteration
+            span = max(t_end - t_first, 1e-9)
+            sched[SCHED_STEP] = max(per, 1e-12) / span
+            sched[SCHED_BASE] = (t - t_first) / span / sched[SCHED_STEP]
         cur_k, best_k, stale = gk.ils_chunk(data, st, cur, cur_k, best, best_k, step, stale,
                                             cap, max_stale, threshold, accept_stops, tabu,
                                             ruin_max, run, aux, np.bool_(recombine),
                                             adapt, np.bool_(adaptive), np.bool_(kick),
                                             np.bool_(region), np.bool_(mature),
-                                            np.bool_(swap))
+                                            np.bool_(swap), sched)
         done += step
         if stale < step:  # a new best in this chunk (its stale count started again)
             t_best = time.perf_counter() - t_first

@@ -22,6 +22,7 @@ from .ils_loop import (
     adapt_segment,
     ils_chunk,
     new_adapt,
+    new_sched,
     pick,
     recombine,
     region_restart,
@@ -123,5 +124,6 @@ __all__ = [
     "improve", "two_opt_all", "local_search", "polish", "kick_tour", "KICKS_PER_STOP",
     "KICK_WINDOW", "ruin", "region_swap", "overfill", "remove_near", "free_nodes",
     "gather_near", "RUIN_SWAP", "SWAP_SHARE", "restart", "recombine", "region_restart", "ils_chunk",
+    "new_sched",
     "seed_rng", "new_adapt", "pick", "adapt_score", "adapt_segment"
 ]

@@ -1,7 +1,7 @@
 """The ruin-and-recreate loop of ``ils``: one chunk of iterations from the current and
 best routes, the (optionally adaptive) choice among the ruins (:mod:`.ruins`) and recreates,
-and the restarts (from a new noisy construction, or from the best route recombined with the last
-construction's best)."""
+the acceptance (annealing or record-to-record), and the restarts (from a new noisy
+construction, or from the best route recombined with the last construction's best)."""
 
 from __future__ import annotations
 
@@ -33,6 +33,11 @@ from .layout import (
     RESTART_NOISE,
     RUIN_SWAP,
     RUINS_LO,
+    SCHED_BASE,
+    SCHED_COLD,
+    SCHED_HOT,
+    SCHED_SIZE,
+    SCHED_STEP,
     SWAP_SHARE,
     VAL,
     K,
@@ -53,6 +58,33 @@ def new_adapt() -> np.ndarray:
     adapt = np.zeros(ADAPT_SIZE, dtype=np.float64)
     adapt[:N_OPS] = 1.0
     return adapt
+
+
+def new_sched(hot: float = 0.0, cold: float = 0.0) -> np.ndarray:
+    """The acceptance schedule's array of :func:`ils_chunk` (layout:
+    :data:`.layout.SCHED_SIZE`): annealing from ``hot`` to ``cold``, progress 0 (off with
+    ``hot = 0``)."""
+    sched = np.zeros(SCHED_SIZE, dtype=np.float64)
+    sched[SCHED_HOT], sched[SCHED_COLD] = hot, cold
+    return sched
+
+
+@jit
+def accepted(value, cur_val, best_val, best_k, it, threshold, accept_stops, sched):
+    """Whether a route of ``value`` packets, not better than the current one, replaces it.
+
+    Annealing (``sched[SCHED_HOT] > 0``): with probability ``exp(-(cur_val - value) / T)``,
+    ``T`` the best route's mean packets per stop times a temperature falling geometrically
+    from ``sched[SCHED_HOT]`` to ``sched[SCHED_COLD]`` with the search's progress at
+    iteration ``it`` of the chunk (one draw of the generator). Record-to-record (off):
+    when within ``min(threshold, accept_stops / stops)`` (relative) of the best."""
+    stops = max(best_k - 2, 1)
+    hot = sched[SCHED_HOT]
+    if hot > 0.0:
+        progress = min(1.0, (sched[SCHED_BASE] + it) * sched[SCHED_STEP])
+        temp = hot * (sched[SCHED_COLD] / hot) ** progress * best_val / stops
+        return value >= cur_val + temp * np.log(1.0 - np.random.random())
+    return value >= best_val * (1.0 - min(threshold, accept_stops / stops))
 
 
 @jit
@@ -159,39 +191,39 @@ def recombine(D, st, cap, other, other_k):
 @jit
 def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, threshold,
               accept_stops, tabu, ruin_max, run, aux, recombine_on, adapt, adapt_on,
-              kick_on, region_on, mature_on, swap_on):
+              kick_on, region_on, mature_on, swap_on, sched):
     """Run ``iters`` ruin-and-recreate iterations from the current and best routes.
 
-    Each iteration loads the current route, ruins it (removes a random segment, random
-    stops or the stops nearest a random stop, at most ``ruin_max``; or over-fills it with
-    random nodes, or a random node and its neighbours, shortens it and drops back to the
-    budget); with probability ``tabu`` the removed nodes may not return in that iteration.
-    It recreates by noisy ``gain / extra`` or ``gain**2 / extra`` insertion and runs
+    Each iteration loads the current route, ruins it (removes a random segment, random stops
+    or the stops nearest a random stop, at most ``ruin_max``; or over-fills it with random
+    nodes, or a random node and its neighbours, shortens it and drops back to the budget);
+    with probability ``tabu`` the removed nodes may not return in that iteration. It
+    recreates by noisy ``gain / extra`` or ``gain**2 / extra`` insertion and runs
     :func:`local_search` from the touched nodes. The ruin and the recreate are drawn with
     probabilities proportional to the weights ``adapt[:N_OPS]`` (:func:`pick`); with
     ``adapt_on`` the weights follow the scores of their operators (:func:`adapt_segment`),
-    else they stay as given (all 1: every ruin 0.2, each recreate 0.5). The result
-    replaces the current route when it is better, or within ``threshold`` (relative) of
-    the best; after ``max_stale`` iterations without a new best the search restarts from a
-    new construction (:func:`restart`), the best kept. With ``recombine_on`` every second
+    else they stay as given (all 1: every ruin 0.2, each recreate 0.5). The result replaces
+    the current route when it is better, or when :func:`accepted` takes it (annealing on the
+    schedule ``sched``, or within ``min(threshold, accept_stops / stops)`` of the best);
+    after ``max_stale`` iterations without a new best the search restarts from a new
+    construction (:func:`restart`), the best kept. With ``recombine_on`` every second
     restart instead recombines the best route with ``run``, the best route since the
     construction before (:func:`recombine`, then :func:`local_search`), and the search goes
-    on from the child: the construction's run brings stops from elsewhere in the field,
-    the child keeps the best of both. With ``kick_on`` every new best route's tour is
-    shortened by :func:`.moves.kick_tour` (``KICKS_PER_STOP`` kicks per stop) and the
-    budget it frees filled (:func:`local_search`) before it is kept. With ``region_on``
-    every other restart that is not a recombination (the 3rd, 7th, ...) starts from the
-    best route with a run of its stops taken out (:func:`region_restart`) instead of from
-    a new construction. With ``mature_on`` a restart comes once the search has gone
-    ``max_stale`` iterations without improving on ``run`` (the best route since the last
-    restart), not on the best route: each restart's search is given time to settle, as an
-    independent run would be, before the next one replaces it. With ``swap_on`` an
-    iteration's ruin is, with probability ``SWAP_SHARE``, the region swap
-    (:func:`.ruins.region_swap`) instead of a weighted one. ``run[:aux[0]]`` is
-    the best route since the last restart, ``aux[1]`` counts the restarts and ``aux[2]``
-    the iterations since ``run`` last improved; all three carry over between chunks, as
-    does ``adapt``. Returns
-    ``(cur_k, best_k, stale)``; the arrays are updated in place.
+    on from the child: the construction's run brings stops from elsewhere in the field, the
+    child keeps the best of both. With ``kick_on`` every new best route's tour is shortened
+    by :func:`.moves.kick_tour` (``KICKS_PER_STOP`` kicks per stop) and the budget it frees
+    filled (:func:`local_search`) before it is kept. With ``region_on`` every other restart
+    that is not a recombination (the 3rd, 7th, ...) starts from the best route with a run of
+    its stops taken out (:func:`region_restart`) instead of from a new construction. With
+    ``mature_on`` a restart comes once the search has gone ``max_stale`` iterations without
+    improving on ``run`` (the best route since the last restart), not on the best route:
+    each restart's search is given time to settle, as an independent run would be, before
+    the next one replaces it. With ``swap_on`` an iteration's ruin is, with probability
+    ``SWAP_SHARE``, the region swap (:func:`.ruins.region_swap`) instead of a weighted one.
+    ``run[:aux[0]]`` is the best route since the last restart, ``aux[1]`` counts the
+    restarts and ``aux[2]`` the iterations since ``run`` last improved; all three carry over
+    between chunks, as does ``adapt``. Returns ``(cur_k, best_k, stale)``; the arrays are
+    updated in place.
     """
     load_route(D, st, best, best_k)
     best_val, best_len = st.fmeta[VAL], st.fmeta[LEN]
@@ -200,7 +232,7 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
     run_k, run_stale = aux[0], aux[2]
     load_route(D, st, run, run_k)
     run_val, run_len = st.fmeta[VAL], st.fmeta[LEN]
-    for _ in range(iters):
+    for it in range(iters):
         load_route(D, st, cur, cur_k)
         clear_queue(st)
         clear(st.blocked)
@@ -233,9 +265,9 @@ def ils_chunk(D, st, cur, cur_k, best, best_k, iters, stale, cap, max_stale, thr
             run_stale = 0
         else:
             run_stale += 1
-        slack = min(threshold, accept_stops / max(best_k - 2, 1))
         better = _better(value, length, cur_val, cur_len)
-        if better or value >= best_val * (1.0 - slack):
+        if better or accepted(value, cur_val, best_val, best_k, it, threshold,
+                              accept_stops, sched):
             if score == 0.0:
                 score = ADAPT_SCORE_BETTER if better else ADAPT_SCORE_ACCEPTED
             copy_prefix(cur, st.route, k)

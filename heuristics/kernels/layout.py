@@ -89,6 +89,14 @@ ADAPT_SCORE_BEST, ADAPT_SCORE_BETTER, ADAPT_SCORE_ACCEPTED = 3.0, 2.0, 1.0
 ADAPT_FLOOR = 0.1
 N_OPS = N_RUINS + N_RECREATES
 ADAPT_SIZE = 3 * N_OPS + 1
+#: The acceptance schedule of :func:`.ils_loop.ils_chunk` (simulated annealing), one float
+#: array of ``SCHED_SIZE``: the temperatures at the start and at the end of the search
+#: (``SCHED_HOT``, ``SCHED_COLD``, in packets per mean stop of the best route), and the
+#: search's progress at iteration ``i`` of a chunk, ``(sched[SCHED_BASE] + i) *
+#: sched[SCHED_STEP]`` (0 to 1; an integer base keeps it independent of where chunks end).
+#: A hot temperature of 0 turns annealing off (the record-to-record rule instead).
+SCHED_HOT, SCHED_COLD, SCHED_BASE, SCHED_STEP = 0, 1, 2, 3
+SCHED_SIZE = 4
 #: Where the ruins' and the recreates' weights start and end, as int64 (see :data:`NONE`).
 RUINS_LO, RECREATES_LO, OPS_HI = np.int64(0), np.int64(N_RUINS), np.int64(N_OPS)
 #: A removal ruin takes ``RUIN_SHARE_MIN + RUIN_SHARE_SPREAD * U(0, 1)`` of the stops ...

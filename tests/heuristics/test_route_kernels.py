@@ -11,6 +11,7 @@ from dcr_opt.heuristics import kernels as gk
 from dcr_opt.heuristics.common import collects
 from dcr_opt.heuristics.ils import ils_route, local_optimum
 from dcr_opt.heuristics.kernel_data import kernel_data, nearest
+from dcr_opt.heuristics.kernels.layout import SCHED_BASE, SCHED_STEP
 from dcr_opt.instance import Instance
 from dcr_opt.solution import Problem, budget_cap, evaluate, route_length, route_value
 
@@ -106,7 +107,8 @@ def test_granular_moves_keep_the_state_exact(problem, seed, region, mature, swap
     k_cur, k_best, _ = gk.ils_chunk(data, st, cur, len(other), best, len(other), 30, 0, cap,
                                     3, 0.05, 2.5, 0.5, gk.RUIN_MAX, run, aux, np.bool_(True),
                                     gk.new_adapt(), np.bool_(True), np.bool_(True),
-                                    np.bool_(region), np.bool_(mature), np.bool_(swap))
+                                    np.bool_(region), np.bool_(mature), np.bool_(swap),
+                                    gk.new_sched(1.0, 0.02))
     _check_state(inst, problem, data, st)
     assert aux[1] >= (3 if region else 2) and 2 <= aux[0] <= inst.size + 2
     assert not mature or 0 <= aux[2] < 3  # a run that went 3 without improving restarted
@@ -269,45 +271,52 @@ def test_insertion_caches_stay_exact_through_every_move(problem, seed):
     aux = np.array([k, 0, 0], dtype=np.int64)
     gk.ils_chunk(data, st, cur, k, best, k, 60, 0, cap, 20, 0.05, 1.5, 0.5, gk.RUIN_MAX,
                  run, aux, np.bool_(True), gk.new_adapt(), np.bool_(False), np.bool_(False),
-                 np.bool_(False), np.bool_(False), np.bool_(False))
+                 np.bool_(False), np.bool_(False), np.bool_(False), gk.new_sched())
     clean += _check_insertion_caches(data, st)
     assert clean > 1000  # the check is not vacuous: most caches stay clean
 
 
-def _chunks(data, st, start, cap, sizes, seed):
-    """``ils_chunk`` from ``start`` in chunks of ``sizes``, the arrays carried over as
-    :func:`.ils_search.search` carries them; the best route."""
+def _chunks(data, st, start, cap, sizes, seed, anneal=False):
+    """``ils_chunk`` from ``start`` in chunks of ``sizes``, the arrays carried over and
+    (``anneal``) the schedule's progress set as :func:`.ils_search.search` sets them for
+    an iteration count; the best route."""
     k = len(start)
     cur, best, run = (np.zeros(data.dist.shape[0] + 2, dtype=np.int64) for _ in range(3))
     for arr in (cur, best, run):
         arr[:k] = start
     aux, adapt = np.array([k, 0, 0], dtype=np.int64), gk.new_adapt()
     cur_k, best_k, stale = k, k, 0
+    sched = gk.new_sched(1.0, 0.02) if anneal else gk.new_sched()
     gk.seed_rng(seed)
+    done = 0
     for size in sizes:
+        sched[SCHED_BASE], sched[SCHED_STEP] = done, 1.0 / sum(sizes)
         cur_k, best_k, stale = gk.ils_chunk(data, st, cur, cur_k, best, best_k, size, stale,
                                             cap, 15, 0.05, 1.5, 0.5, gk.RUIN_MAX, run, aux,
                                             np.bool_(True), adapt, np.bool_(False),
                                             np.bool_(False), np.bool_(False),
-                                            np.bool_(False), np.bool_(False))
+                                            np.bool_(False), np.bool_(False), sched)
+        done += size
     return best[:best_k].tolist()
 
 
+@pytest.mark.parametrize("anneal", [False, True])
 @pytest.mark.parametrize("problem", [Problem.TSP, Problem.CSP])
 @pytest.mark.parametrize("seed", range(4))
-def test_ils_chunks_do_not_change_the_search(problem, seed):
+def test_ils_chunks_do_not_change_the_search(problem, seed, anneal):
     """Where the chunks of a search end changes nothing (``search`` sizes them by the
     clock): on a grid, where insertion ties abound, 200 iterations in one chunk and in
-    chunks of 1, 29, 60, 7 and 103 give the same best route. (With ties left to the order
-    edges were offered in, a cache depended on the moves before it, and BC-CSP seed 2
-    here ended elsewhere.)"""
+    chunks of 1, 29, 60, 7 and 103 give the same best route, with the record-to-record
+    rule and annealing (whose temperature follows the iteration, not the chunk). (With ties
+    left to the order edges were offered in, a cache depended on the moves before it, and
+    BC-CSP seed 2 here ended elsewhere.)"""
     sensors = [(i, 100.0 * (i % 12), 100.0 * (i // 12), 1 + i % 3) for i in range(1, 144)]
     inst = Instance.from_points("grid", (0.0, 0.0), sensors, transmission_range=150.0)
     start = np.array([inst.start, inst.end], dtype=np.int64)
     routes = []
     for sizes in ([200], [1, 29, 60, 7, 103]):
         data, st = _state(inst, problem, start)
-        routes.append(_chunks(data, st, start, 3000.0, sizes, seed))
+        routes.append(_chunks(data, st, start, 3000.0, sizes, seed, anneal))
     assert routes[0] == routes[1]
     assert len(routes[0]) > 10
 
