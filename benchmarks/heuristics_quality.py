@@ -83,7 +83,7 @@ def _child(kind: str, path: str, seconds: float) -> None:
 
         warm_up()  # numba compiled (or loaded) before the clock starts
         t = time.perf_counter()
-        r = solve(inst, "tsp", budget, "ils", seed=1, time_limit=seconds, iterations=10**9)
+        r = solve(inst, "tsp", budget, "ils", seed=1, time_limit=seconds)
         print(json.dumps({"objective": r.objective, "runtime_s": r.runtime_s,
                           "wall_s": time.perf_counter() - t}))
     else:
@@ -432,7 +432,7 @@ def main() -> None:
         inst = generate(100, 10_000, 10_000, seed=seed, name=f"random100-s{seed}")
         opt = solve(inst, "tsp", 40_000.0, "lazy", time_limit=60, warm_start="ils",
                     solver=args.reference_solver)
-        r, dt = timed(inst, "tsp", 40_000.0, "ils", seed=seed, time_limit=2.0, iterations=10**6)
+        r, dt = timed(inst, "tsp", 40_000.0, "ils", seed=seed, time_limit=2.0)
         gaps.append((opt.objective - r.objective) / opt.objective)
         emit({"part": "ils-random", "instance": inst.name, "method": "ils",
               "objective": r.objective, "runtime_s": round(dt, 2), "lazy": opt.objective,
@@ -452,8 +452,7 @@ def main() -> None:
     for rec in recs:
         inst = read_instance(SHARED / rec["local_instance_file"])
         known = float(rec["optimal_or_best_value"])
-        r, dt = timed(inst, "tsp", float(inst.budget), "ils", seed=1, time_limit=2.0,
-                      iterations=10**6)
+        r, dt = timed(inst, "tsp", float(inst.budget), "ils", seed=1, time_limit=2.0)
         gaps.append((known - r.objective) / known)
         emit({"part": "ils-oplib", "instance": rec["instance"], "n": inst.size, "method": "ils",
               "objective": r.objective, "known": known, "gap_to_known": gaps[-1],

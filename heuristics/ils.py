@@ -151,7 +151,9 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
         Seed of the (numba) generator; the same seed gives the same route.
     iterations
         Ruin-and-recreate iterations. Default: with ``time_limit``, as many as fit in it
-        (the run lasts the limit); without, 2000 (about a second at 100 sensors).
+        (the run lasts the limit); without, 2000 (about a second at 100 sensors). The
+        annealing temperature falls over the count when one is given, else over the limit:
+        a count far beyond what the limit lets run leaves the search hot to its end.
     time_limit
         Optional cap in seconds on the whole run (wall clock, Greedy 2's start included),
         checked between chunks of iterations sized to about 0.05 s; with it the result

@@ -47,7 +47,9 @@ def resolve_warm_start(instance: Instance, problem: Problem, budget: float, warm
             opts: dict[str, Any] = {"seed": 0, "iterations": DEFAULT_WARM_ITERATIONS}
             label = f"ils, {DEFAULT_WARM_ITERATIONS} iterations (default)"
             if time_limit is not None and instance.n_sensors >= DEFAULT_WARM_UNCAPPED_FROM:
-                opts["iterations"] = 10**9  # the time share is the limit
+                # no count: the time share is the limit, and the search's horizon (an
+                # annealing search cools over its count when given one)
+                opts["iterations"] = None
                 label = (f"ils, a tenth of the time limit (default from "
                          f"{DEFAULT_WARM_UNCAPPED_FROM} sensors)")
                 if stall > 0:  # never below the capped start's 2000 iterations

@@ -101,3 +101,18 @@ def test_without_annealing_or_with_a_stall_stop_the_search_is_record_to_record(s
     r = ils_search.search(inst, Problem.TSP, 2500.0, 3, 300, None, None, **kw)
     assert schedules and all(c[1] == 0.0 for c in schedules)
     assert route_value(inst, Problem.TSP, r.route) > 0
+
+
+def test_the_exact_runs_warm_start_from_200_sensors_cools_over_its_time_share(schedules):
+    """The default warm start from 200 sensors runs by its time share alone: annealing
+    cools over that share (with a huge iteration count as its horizon it would stay hot)."""
+    from dcr_opt.heuristics.ils import warm_up
+    from dcr_opt.models.warm_start import resolve_warm_start
+
+    warm_up()
+    schedules.clear()
+    inst = generate(200, 10_000, 10_000, seed=3)
+    route, label = resolve_warm_start(inst, Problem.TSP, 40_000.0, "default", time_limit=10.0)
+    assert route is not None and "a tenth of the time limit" in label
+    assert schedules and all(c[1] == ils_search.ANNEAL_HOT for c in schedules)
+    assert 0.8 < schedules[-1][3] <= 1.0
