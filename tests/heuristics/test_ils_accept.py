@@ -3,6 +3,8 @@ schedule, the record-to-record rule without one, and the searches that use each.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 import pytest
 
@@ -10,7 +12,7 @@ from dcr_opt import generate
 from dcr_opt.heuristics import ils_search
 from dcr_opt.heuristics import kernels as gk
 from dcr_opt.heuristics.kernels.ils_loop import accepted
-from dcr_opt.heuristics.kernels.layout import SCHED_BASE, SCHED_STEP
+from dcr_opt.heuristics.kernels.layout import SCHED_BASE, SCHED_COLD, SCHED_HOT, SCHED_STEP
 from dcr_opt.solution import Problem, route_value
 
 
@@ -49,6 +51,17 @@ def test_without_a_schedule_the_rule_is_record_to_record():
     assert _share(sched, 151.0, draws=10, threshold=0.5) == 0.0
 
 
+class Chunk(NamedTuple):
+    """One ``ils_chunk`` call: its iterations, temperatures and progress at its first and
+    last iteration."""
+
+    iters: int
+    hot: float
+    cold: float
+    first: float
+    last: float
+
+
 @pytest.fixture
 def schedules(monkeypatch):
     """Every ``ils_chunk`` call's iteration count and schedule (hot, cold, progress at its
@@ -58,9 +71,9 @@ def schedules(monkeypatch):
 
     def spy(*args):
         iters, sched = args[6], args[-1]
-        first = (sched[SCHED_BASE]) * sched[SCHED_STEP]
+        first = sched[SCHED_BASE] * sched[SCHED_STEP]
         last = (sched[SCHED_BASE] + iters - 1) * sched[SCHED_STEP]
-        calls.append((iters, sched[0], sched[1], first, last))
+        calls.append(Chunk(iters, sched[SCHED_HOT], sched[SCHED_COLD], first, last))
         return real(*args)
 
     monkeypatch.setattr(gk, "ils_chunk", spy)
@@ -72,12 +85,12 @@ def test_a_counted_search_cools_over_its_iterations(schedules):
     chunk it runs from 0 to 1 without a gap, the same in any chunking."""
     inst = generate(60, 1000, 1000, seed=4)
     ils_search.search(inst, Problem.TSP, 2500.0, 3, 700, None, None)
-    assert schedules and all(c[1] == ils_search.ANNEAL_HOT and c[2] == ils_search.ANNEAL_COLD
+    assert schedules and all(c.hot == ils_search.ANNEAL_HOT and c.cold == ils_search.ANNEAL_COLD
                              for c in schedules)
-    assert sum(c[0] for c in schedules) == 700
-    assert schedules[0][3] == 0.0 and schedules[-1][4] == pytest.approx(699 / 700)
+    assert sum(c.iters for c in schedules) == 700
+    assert schedules[0].first == 0.0 and schedules[-1].last == pytest.approx(699 / 700)
     for a, b in zip(schedules, schedules[1:], strict=False):
-        assert b[3] == pytest.approx(a[4] + 1 / 700)
+        assert b.first == pytest.approx(a.last + 1 / 700)
 
 
 def test_a_timed_search_cools_by_the_clock(schedules):
@@ -89,9 +102,9 @@ def test_a_timed_search_cools_by_the_clock(schedules):
     inst = generate(60, 1000, 1000, seed=4)
     schedules.clear()
     ils_search.search(inst, Problem.TSP, 2500.0, 3, None, 1.0, None)
-    firsts = [c[3] for c in schedules]
+    firsts = [c.first for c in schedules]
     assert len(schedules) > 5 and firsts[0] < 0.05 and firsts == sorted(firsts)
-    assert 0.8 < firsts[-1] <= 1.0 and schedules[-1][4] < 1.3
+    assert 0.8 < firsts[-1] <= 1.0 and schedules[-1].last < 1.3
 
 
 @pytest.mark.parametrize("kw", [{"anneal": False}, {"stall": 1.0}])
@@ -99,7 +112,7 @@ def test_without_annealing_or_with_a_stall_stop_the_search_is_record_to_record(s
     """``anneal=False``, and a search with a stall stop, pass a schedule that is off."""
     inst = generate(60, 1000, 1000, seed=4)
     r = ils_search.search(inst, Problem.TSP, 2500.0, 3, 300, None, None, **kw)
-    assert schedules and all(c[1] == 0.0 for c in schedules)
+    assert schedules and all(c.hot == 0.0 for c in schedules)
     assert route_value(inst, Problem.TSP, r.route) > 0
 
 
@@ -114,5 +127,5 @@ def test_the_exact_runs_warm_start_from_200_sensors_cools_over_its_time_share(sc
     inst = generate(200, 10_000, 10_000, seed=3)
     route, label = resolve_warm_start(inst, Problem.TSP, 40_000.0, "default", time_limit=10.0)
     assert route is not None and "a tenth of the time limit" in label
-    assert schedules and all(c[1] == ils_search.ANNEAL_HOT for c in schedules)
-    assert 0.8 < schedules[-1][3] <= 1.0
+    assert schedules and all(c.hot == ils_search.ANNEAL_HOT for c in schedules)
+    assert 0.8 < schedules[-1].first <= 1.0
