@@ -1,6 +1,6 @@
 NAME : att532-gen2-50
 TYPE : OP
-COMMENT : dcr-opt 0.1.0 solve /work/shared/benchmarks/oplib/instances/gen2/att532-gen2-50.oplib --problem tsp --budget instance --method ils --seed 1 --threads 2 --time-limit 60.0; status feasible
+COMMENT : dcr-opt 0.1.0 solve ../shared/benchmarks/oplib/instances/gen2/att532-gen2-50.oplib --problem tsp --budget instance --method ils --seed 1 --threads 2 --time-limit 60.0; status feasible
 DIMENSION : 532
 COST_LIMIT : 13843
 ROUTE_NODES : 335
