@@ -14,8 +14,9 @@ process (``--jobs`` of them; numba compiled or loaded before any clock starts). 
 parameter of the search is compared the same way: ``NAME=VALUE`` (one of
 :data:`PARAMETERS`: ``accept_stops``, ``threshold``, ``tabu``, ``stale_per_node``, the
 iterations without a new best before a restart per node, ``runs``, independent searches
-one after another sharing the limit or the iterations, or ``ruin_max``, the most stops a
-ruin removes or adds) runs it at ``VALUE`` ("on") and
+one after another sharing the limit or the iterations, ``ruin_max``, the most stops a
+ruin removes or adds, or ``neighbours``, the nearest nodes a move or a spatial ruin
+considers per node) runs it at ``VALUE`` ("on") and
 at its default ("off"); its CSV is ``NAMEVALUE_N.csv``. With
 ``--iterations`` the seed alone decides the route, so the comparison does not depend on
 the machine's load. With ``--time-limit`` it does: run it with ``--jobs 2`` on an
@@ -39,17 +40,19 @@ from _results import FILES_400_1002, add_data_option, data_dir, read_rows, write
 ROOT = Path(__file__).resolve().parents[1]
 SWITCHES = ("recombine", "adaptive", "kick", "region", "mature", "swap", "anneal")
 #: The numeric parameters ``--switch NAME=VALUE`` sets.
-PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node", "runs", "ruin_max")
+PARAMETERS = ("accept_stops", "threshold", "tabu", "stale_per_node", "runs", "ruin_max",
+              "neighbours")
 
 
 def defaults() -> dict[str, float]:
     """The values ``ils`` runs the :data:`PARAMETERS` at (read from the code)."""
     from dcr_opt.heuristics import ils_search as s
+    from dcr_opt.heuristics.kernel_data import NEIGHBOURS
     from dcr_opt.heuristics.kernels.layout import RUIN_MAX
 
     return {"accept_stops": s.ACCEPT_STOPS, "threshold": s.THRESHOLD, "tabu": s.TABU,
             "stale_per_node": float(s.STALE_PER_NODE), "runs": 1.0,
-            "ruin_max": float(RUIN_MAX)}
+            "ruin_max": float(RUIN_MAX), "neighbours": float(NEIGHBOURS)}
 
 
 def switch_defaults() -> dict[str, bool]:
@@ -101,6 +104,7 @@ def run_one(path: str, switch: str, on: bool, seed: int, iterations: int | None,
     route, done, _ = search_runs(
         inst, Problem.TSP, float(inst.budget), seed, iterations, time_limit, None,
         round(flags["runs"]), max_stale=max_stale, ruin_max=round(flags["ruin_max"]),
+        neighbours=round(flags["neighbours"]),
         **{p: flags[p] for p in ("threshold", "accept_stops", "tabu")},
         **{s: flags[s] for s in SWITCHES})
     seconds = time.perf_counter() - t

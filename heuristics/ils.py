@@ -134,13 +134,15 @@ def warm_up(options: dict | None = None) -> None:
 
 
 @register_method("ils", kind=MethodKind.HEURISTIC, randomized=True, prepare=warm_up,
-                 options=("seed", "iterations", "time_limit", "threads", "stall", "runs"),
+                 options=("seed", "iterations", "time_limit", "threads", "stall", "runs",
+                          "neighbours"),
                  until_limit="iterations",
                  default_count=DEFAULT_ITERATIONS,
                  summary="Iterated local search: ruin & recreate, 2-opt, Or-opt, insertion")
 def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
         iterations: int | None = None, time_limit: float | None = None,
-        threads: int = 1, stall: float = 0.0, runs: int = 1) -> Result:
+        threads: int = 1, stall: float = 0.0, runs: int = 1,
+        neighbours: int | None = None) -> Result:
     """Iterated local search for the orienteering problem and its covering variant.
 
     Parameters
@@ -176,6 +178,11 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
         is returned. Unlike the restarts inside a search, which keep its best route and
         recombine it with each new construction, no run is drawn back into an earlier
         run's basin. 1 (default): one search per thread.
+    neighbours
+        How many nearest nodes each node's granular moves and spatial ruins consider
+        (``K`` below). Default 40 (:data:`.kernel_data.NEIGHBOURS`); fewer make an
+        iteration cheaper and the neighbourhood smaller (``docs/benchmarks.md`` has 20
+        against 40 side by side), ``instance.size - 1`` or more makes them the full ones.
 
     Returns
     -------
@@ -184,9 +191,9 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
 
     Notes
     -----
-    The granular kernels (:mod:`.kernels`) try each move only against a node's
-    ``K = 40`` nearest neighbours, evaluate it in O(1) from stop positions, cache every
-    candidate's cheapest insertion and re-examine only the nodes a ruin touched; a ruin
+    The granular kernels (:mod:`.kernels`) try each move only against a node's ``K``
+    nearest neighbours (``neighbours``), evaluate it in O(1) from stop positions, cache
+    every candidate's cheapest insertion and re-examine only the nodes a ruin touched; a ruin
     removes at most 60 stops, so an iteration costs about :math:`O(r (n + K^2))` for
     ``r`` touched stops, and memory is the distance matrix plus :math:`O(n K)`. Compiled
     with numba (cached after the first call). Gains are what a stop adds now and losses
@@ -215,12 +222,15 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     threads = check_threads(threads)
     stall = check_real("stall", stall, low=0.0)
     runs = check_int("runs", runs, low=1)
+    extra = {} if neighbours is None else {
+        "neighbours": check_int("neighbours", neighbours, low=1)}
     route, done, stalled = search_threads(instance, problem, budget, seed, iterations,
-                                          time_limit, threads, stall, runs)
+                                          time_limit, threads, stall, runs, **extra)
     params = (("iterations", done), ("time_limit", time_limit),
               *((("threads", threads),) if threads > 1 else ()),
               *((("runs", runs),) if runs > 1 else ()),
-              *((("stall", stall),) if stall > 0 else ()))
+              *((("stall", stall),) if stall > 0 else ()),
+              *extra.items())
     if stalled:
         notes: tuple[str, ...] = (
             f"stopped after {done} iterations: stalled (no new best route for {stall:g} "

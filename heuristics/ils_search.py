@@ -52,12 +52,15 @@ def search(instance: Instance, problem: Problem, budget: float, seed: int,
            accept_stops: float = ACCEPT_STOPS, tabu: float = TABU, recombine: bool = True,
            adaptive: bool = False, kick: bool = False, region: bool = False,
            mature: bool = False, stall: float = 0.0, ruin_max: int | None = None,
-           swap: bool = False, anneal: bool = True) -> Searched:
+           swap: bool = False, anneal: bool = True, neighbours: int | None = None
+           ) -> Searched:
     """:func:`.ils.ils_route`'s search: the best route, the iterations run, and whether the
     stall stop ended it.
 
     ``ruin_max`` caps the stops a ruin removes or adds (default the kernels'
-    :data:`.kernels.layout.RUIN_MAX`).
+    :data:`.kernels.layout.RUIN_MAX`); ``neighbours`` is how many nearest nodes the
+    granular moves and the spatial ruins consider per node (default
+    :data:`.kernel_data.NEIGHBOURS`; at least ``instance.size - 1``, every node).
 
     With ``anneal`` a route no better than the current one replaces it by simulated
     annealing (:func:`.kernels.ils_loop.accepted`), the temperature falling from
@@ -79,6 +82,8 @@ def search(instance: Instance, problem: Problem, budget: float, seed: int,
         max_stale = STALE_PER_NODE * instance.size
     max_stale = check_int("max_stale", max_stale, low=1)
     ruin_max = gk.RUIN_MAX if ruin_max is None else check_int("ruin_max", ruin_max, low=1)
+    if neighbours is not None:
+        neighbours = check_int("neighbours", neighbours, low=1)
     t_end = None if time_limit is None else time.perf_counter() + time_limit
     cap = budget_cap(budget)
     if start is None:
@@ -91,7 +96,7 @@ def search(instance: Instance, problem: Problem, budget: float, seed: int,
     best_k = len(start)
     gk.seed_rng(seed)
     cur = best.copy()
-    data = kernel_data(instance, problem)
+    data = kernel_data(instance, problem, neighbours)
     if t_end is not None and time.perf_counter() > t_end:
         return Searched(start, 0, False)
     st = gk.new_state(data, start[0], start[-1])
@@ -194,7 +199,7 @@ def search_runs(instance: Instance, problem: Problem, budget: float, seed: int,
 
 def search_threads(instance: Instance, problem: Problem, budget: float, seed: int,
                    iterations: int | None, time_limit: float | None, threads: int,
-                   stall: float = 0.0, runs: int = 1) -> Searched:
+                   stall: float = 0.0, runs: int = 1, **options: float | bool) -> Searched:
     """``threads`` independent searches, thread ``k`` seeded ``seed + k``, from one Greedy 2
     start; the best route (ties to the lowest ``k``), the iterations of all, and whether
     the stall stop ended every one of them. With ``runs > 1`` each thread runs that many
@@ -205,10 +210,11 @@ def search_threads(instance: Instance, problem: Problem, budget: float, seed: in
     iteration count (no limit) the result is never worse than ``threads=1`` and the seed
     decides it. The kernels release the GIL (:data:`dcr_opt.compiled.JIT_OPTIONS`), so
     the threads share the cores; each has its own route state and numba's per-thread generator.
+    ``options`` go to each :func:`search` (e.g. ``neighbours``).
     """
     def run(k: int, limit: float | None, start: list[int] | None) -> Searched:
         return search_runs(instance, problem, budget, seed + k * runs, iterations, limit,
-                           start, runs, stall=stall)
+                           start, runs, stall=stall, **options)
 
     if threads == 1:
         return run(0, time_limit, None)
