@@ -60,7 +60,7 @@ def search(instance: Instance, problem: Problem, budget: float, seed: int,
     ``ruin_max`` caps the stops a ruin removes or adds (default the kernels'
     :data:`.kernels.layout.RUIN_MAX`); ``neighbours`` is how many nearest nodes the
     granular moves and the spatial ruins consider per node (default
-    :data:`.kernel_data.NEIGHBOURS`; at least ``instance.size - 1``, every node).
+    :data:`.kernel_data.NEIGHBOURS`; ``instance.size - 1`` or more: every node).
 
     With ``anneal`` a route no better than the current one replaces it by simulated
     annealing (:func:`.kernels.ils_loop.accepted`), the temperature falling from
