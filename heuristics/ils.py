@@ -222,15 +222,16 @@ def ils(instance: Instance, problem: Problem, budget: float, *, seed: int = 0,
     threads = check_threads(threads)
     stall = check_real("stall", stall, low=0.0)
     runs = check_int("runs", runs, low=1)
-    extra = {} if neighbours is None else {
-        "neighbours": check_int("neighbours", neighbours, low=1)}
+    if neighbours is not None:
+        neighbours = check_int("neighbours", neighbours, low=1)
     route, done, stalled = search_threads(instance, problem, budget, seed, iterations,
-                                          time_limit, threads, stall, runs, **extra)
+                                          time_limit, threads, stall, runs,
+                                          neighbours=neighbours)
     params = (("iterations", done), ("time_limit", time_limit),
               *((("threads", threads),) if threads > 1 else ()),
               *((("runs", runs),) if runs > 1 else ()),
               *((("stall", stall),) if stall > 0 else ()),
-              *extra.items())
+              *((("neighbours", neighbours),) if neighbours is not None else ()))
     if stalled:
         notes: tuple[str, ...] = (
             f"stopped after {done} iterations: stalled (no new best route for {stall:g} "
