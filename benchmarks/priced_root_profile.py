@@ -3,7 +3,7 @@
 Usage::
 
     python benchmarks/priced_root_profile.py FILE [--problem csp --tr TR --budget B]
-        [--purge-every 5] [--max-rounds N] [--commit REV] [--out DIR]
+        [--purge-every 5] [--max-rounds N] [--no-improving] [--commit REV] [--out DIR]
 
 One process: an ``ils`` warm start (2000 iterations, seed 0), then
 :func:`dcr_opt.models.priced_root.priced_root` with every LP solve timed. Prints and writes
@@ -12,8 +12,10 @@ the solves (and those that separated cuts), whether the last LP was priced out, 
 simplex iterations, the largest LP (rows, nonzeros), the bounds and the edges kept.
 ``--purge-every 0`` never deletes slack cuts (the setting measured against the default in
 docs/benchmarks.md); ``--max-rounds N`` caps the solves that separate cuts (default the
-module's ``MAX_ROUNDS``); ``--commit`` is written in the row (the code measured, from a
-frozen clone). The priced root runs without a deadline.
+module's ``MAX_ROUNDS``); ``--no-improving`` leaves out the rows of the sets every route
+better than the warm start leaves (:mod:`dcr_opt.models.improving`); ``--commit`` is
+written in the row (the code measured, from a frozen clone). The priced root runs without
+a deadline.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--budget", type=float, help="distance (default: the file's own)")
     ap.add_argument("--purge-every", type=int, default=None)
     ap.add_argument("--max-rounds", type=int, default=None)
+    ap.add_argument("--no-improving", action="store_true")
     ap.add_argument("--commit", default="")
     ap.add_argument("--out", type=Path,
                     default=ROOT / "benchmarks" / "results" / "priced_root_profile")
@@ -68,6 +71,7 @@ def main(argv: list[str] | None = None) -> None:
     core_lp.CoreLP.solve = timed
     t = time.perf_counter()
     caps = {} if args.max_rounds is None else {"max_rounds": args.max_rounds}
+    caps["improving"] = not args.no_improving
     pr = priced_root.priced_root(data, warm.objective, inst.to_indices(warm.route), **caps)
     total = time.perf_counter() - t
     row = {"case": inst.name, "problem": args.problem, "tr": args.tr, "budget": budget,
@@ -80,7 +84,8 @@ def main(argv: list[str] | None = None) -> None:
            "iterations": seen["iterations"], "max_rows": seen["rows"],
            "max_nonzeros": seen["nonzeros"], "lp_bound": pr and pr.lp_bound,
            "bound": pr and round(pr.bound, 2), "kept_edges": pr and len(pr.kept),
-           "usable_edges": pr and pr.edges}
+           "usable_edges": pr and pr.edges, "improving_rows": not args.no_improving,
+           "leave_rows": pr and pr.leave_rows}
     print(row)
     path = args.out / "priced_root_profile.csv"
     write_rows([*read_rows(path), row], path)

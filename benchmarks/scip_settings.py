@@ -39,6 +39,9 @@ example ``@T1,200,200Wh,csp``; the default list is the 9 Gen3 instances and 2 fi
   default;
 - ``no-priced-rows``: the priced root's tight GSECs not added as rows of the MIP it
   restricts (``ExactSettings.priced_root_rows``);
+- ``no-improving``: the priced root without the rows of the sets every route better than
+  the warm start leaves (``ExactSettings.improving_rows``, :mod:`dcr_opt.models.improving`),
+  as before 24 December (fifth session);
 - ``no-dual-reds``: SCIP's dual reductions off (``ExactSettings.dual_reductions``),
   as before 18 December; SCIP's reduced-cost fixing is one of them, so it does not run;
 - ``no-restarts``: no restart of SCIP after its root fixings (``presolving/maxrestarts``
@@ -111,7 +114,7 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
             "estimate-nodes", "no-dual-reds", "no-cutset-branching", "constraint-rows",
-            "no-priced-rows", "primal-search", "warm-stall", *SCIP_PARAMS)
+            "no-priced-rows", "no-improving", "primal-search", "warm-stall", *SCIP_PARAMS)
 
 #: What each setting changes of :class:`dcr_opt.models.settings.ExactSettings`.
 SETTING_FIELDS: dict[str, dict] = {
@@ -122,6 +125,7 @@ SETTING_FIELDS: dict[str, dict] = {
     "no-cutset-branching": {"cutset_branching": False},
     "constraint-rows": {"pool_cuts": False},
     "no-priced-rows": {"priced_root_rows": False},
+    "no-improving": {"improving_rows": False},
     "primal-search": {"primal_search": 200},
     "warm-stall": {"warm_start_stall": 1.0},
 }

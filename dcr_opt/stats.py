@@ -43,10 +43,12 @@ class ExactStats:
         ``(time_s, primal, dual)`` at every new best route and every tighter bound.
     improved_from
         With ``--improve``: the packets before the local search.
-    priced_root_s, priced_root_bound, usable_edges, kept_edges
+    priced_root_s, priced_root_bound, usable_edges, kept_edges, leave_rows
         ``lazy``'s priced root (:mod:`dcr_opt.models.priced_root`): its time, its bound
-        (valid for every edge), the edges a route within the budget may use, and those the
-        MIP kept (``None`` without it).
+        (valid for every edge; with ``leave_rows``, for every route better than the warm
+        start), the edges a route within the budget may use, those the MIP kept (``None``
+        without it), and its rows of the sets every better route leaves
+        (:mod:`dcr_opt.models.improving`).
     separation
         Where subtour cuts were separated: ``in the tree`` (a branch-and-cut back end such
         as ``scip``) or ``re-solve loop`` (the driver's loop); ``None`` without cuts (MTZ).
@@ -75,6 +77,7 @@ class ExactStats:
     priced_root_bound: float | None = None
     usable_edges: int | None = None
     kept_edges: int | None = None
+    leave_rows: int = 0
 
     def to_dict(self, trace: bool = False) -> dict[str, Any]:
         d = dataclasses.asdict(self)

@@ -1,7 +1,8 @@
 """The priced root's LP (:mod:`.priced_root`) in HiGHS: columns for the stops and the
 core's edges, rows whose structure is kept, so that any usable edge's column, in the LP or
-not, can be priced in closed form (degree rows, the budget row, each GSEC by its node set;
-a path row holds LP columns only), and the Lagrangian bound of :mod:`.priced_root`."""
+not, can be priced in closed form (degree rows, the budget row, each GSEC and each row of
+:mod:`.improving` by its node set; a path row holds LP columns only), and the Lagrangian
+bound of :mod:`.priced_root`."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from scipy.sparse import csc_matrix
 
 from .data import FormulationData
 from .highs_runs import reset_scheduler, set_run_limit
+from .improving import LeaveSet, leave_set, most_violated, nested_ranks
 from .lazy import InfeasiblePath
 from .separation import SupportGraph, cover_cuts_of, gsecs_of, path_cuts_of
 
@@ -29,7 +31,8 @@ class CoreLP:
     kept so that any edge's column, in the LP or not, can be priced."""
 
     def __init__(self, data: FormulationData, k: int, route: Sequence[int] | None,
-                 conflict_rows: bool, path_cuts: bool = False) -> None:
+                 conflict_rows: bool, path_cuts: bool = False,
+                 incumbent: int | None = None) -> None:
         self.data, self.conflict_rows, self.path_cuts = data, conflict_rows, path_cuts
         self.nodes = np.array(data.nodes, dtype=np.int64)
         self.n = len(self.nodes)
@@ -56,6 +59,10 @@ class CoreLP:
         self._base_columns()
         self._base_rows()
         self.add_edges(self._core(k, route))
+        # the sets every route better than ``incumbent`` leaves (:mod:`.improving`)
+        self.rank, self.last = (nested_ranks(data, incumbent) if incumbent is not None
+                                else (np.zeros(self.n, dtype=np.int64), -1))
+        self.leave_rows = 0
 
     # -- columns and rows -------------------------------------------------------------
     def _base_columns(self) -> None:
@@ -204,6 +211,17 @@ class CoreLP:
         self.secs.append((row, m, use_inner))
         self.keys.append(key)
 
+    def add_leave(self, key: LeaveSet) -> None:
+        """The row ``x(delta(W)) >= 2`` of a :class:`.improving.LeaveSet`."""
+        m = np.zeros(self.n, dtype=bool)
+        m[[self.pos[v] for v in key.inside]] = True
+        live = np.flatnonzero(self.column >= 0)
+        cut = live[m[self.ea[live]] != m[self.eb[live]]]
+        row = self._add_row(2.0, INF, [*self.column[cut]], [1.0] * cut.size)
+        self.secs.append((row, m, False))
+        self.keys.append((key,))
+        self.leave_rows += 1
+
     # -- solving, separating, pricing --------------------------------------------------
     def solve(self, seconds: float | None) -> bool:
         set_run_limit(self.h, seconds)
@@ -211,7 +229,10 @@ class CoreLP:
         return self.h.getModelStatus() == highspy.HighsModelStatus.kOptimal
 
     def separate(self, cuts: bool = True) -> int:
-        """Add the violated logical rows and (with ``cuts``) GSECs and covering cuts."""
+        """Add the violated logical rows and (with ``cuts``) GSECs and covering cuts; when
+        none of those is violated, the most violated row of a set every route better
+        than the incumbent leaves (:mod:`.improving`, with an incumbent) or else
+        infeasible-path rows (with ``path_cuts``)."""
         sol = self.h.getSolution()
         x = np.asarray(sol.col_value)
         live = np.flatnonzero(self.column >= 0)
@@ -240,6 +261,11 @@ class CoreLP:
             keys += cover_cuts_of(lambda: graph, data, y, z)
         for key in keys:
             self.add_cut(key)
+        if not keys and self.last >= 0:
+            k = most_violated(self.rank, self.last, self.ea[live], self.eb[live], xe)
+            if k is not None:
+                self.add_leave(leave_set(data, self.rank, k))
+                return added + 1
         if not keys and self.path_cuts:
             paths = path_cuts_of(SupportGraph(data.nodes, ends, xe, 1e-2), data, y)
             for key in paths:

@@ -59,6 +59,7 @@ from .backend import SeparatingBackend, SolverOptions
 from .cut_loop import resolve_loop, root_cutting_planes
 from .data import FormulationData
 from .exact_run import Formulation, Repair, RunState
+from .improving import LeaveSet, route_leaves
 from .incumbent import Incumbent
 from .settings import ExactSettings
 from .warm_start import DEFAULT_WARM_START, resolve_warm_start
@@ -153,6 +154,9 @@ def solve_exact(form: Formulation, instance: Instance, problem: Problem, budget:
     if priced is not None and len(priced.kept) < priced.edges:
         m = form.build_model(instance, problem, budget, settings, edges=priced.kept)
         for key in priced.cuts if settings.priced_root_rows else ():
+            # the MIP start is the incumbent: a set it stays inside would make it infeasible
+            if isinstance(key[0], LeaveSet) and not route_leaves(key[0], best.route or []):
+                continue
             form.add_cut(m, *key)
             stats.cuts += 1
     else:
@@ -211,13 +215,18 @@ def _priced_root(form: Formulation, instance: Instance, problem: Problem, budget
                 else best.t0 + time_limit * PRICED_ROOT_SHARE)
     priced = priced_root(data, best.objective, best.route, neighbours=settings.core_neighbours,
                          deadline=deadline, conflict_rows=settings.conflict_rows,
-                         path_cuts=settings.path_cuts)
+                         path_cuts=settings.path_cuts, improving=settings.improving_rows)
     if priced is None:
         return None
     stats.priced_root_s, stats.priced_root_bound = priced.seconds, priced.bound
     stats.usable_edges, stats.kept_edges = priced.edges, len(priced.kept)
     stats.root_lp_bound = priced.lp_bound
     stats.rounds += priced.cut_rounds
+    stats.leave_rows = priced.leave_rows
+    if priced.leave_rows and priced.bound < best.objective + 1:
+        # a bound of the routes better than the incumbent only (:mod:`.improving`): below
+        # the incumbent plus one packet, it proves the incumbent optimal
+        best.restricted = True
     best.tighten(priced.bound, "the priced root LP")
     if best.conflicts:
         return None

@@ -29,6 +29,7 @@ from dcr_opt.solution import Problem
 
 from . import linear
 from .data import FormulationData
+from .improving import LeaveSet
 from .objective import add_objective, set_cover_start
 from .settings import DEFAULT, ExactSettings
 
@@ -159,9 +160,12 @@ class InfeasiblePath(NamedTuple):
 
 def add_cut(m: pyo.ConcreteModel, *key: Any) -> Any:
     """Add the cut a separation key names (:func:`add_path_cut` for ``(InfeasiblePath,)``,
-    :func:`add_gsec` for ``(S, k)`` and ``(S, j, True)``); return it."""
+    :func:`add_leave_row` for ``(LeaveSet,)``, :func:`add_gsec` for ``(S, k)`` and
+    ``(S, j, True)``); return it."""
     if isinstance(key[0], InfeasiblePath):
         return add_path_cut(m, key[0].nodes)
+    if isinstance(key[0], LeaveSet):
+        return add_leave_row(m, key[0].inside)
     return add_gsec(m, *key)
 
 
@@ -178,6 +182,19 @@ def add_path_cut(m: pyo.ConcreteModel, path: Sequence[int]) -> Any:
     edges = [_edge(m, a, b) for a, b in zip(path[:-1], path[1:], strict=True)]
     terms = [m.x[e] for e in edges if m.x[e].ub != 0]
     return m.path_cut.add(sum(terms) <= sum(m.y[v] for v in path[1:-1]))
+
+
+def add_leave_row(m: pyo.ConcreteModel, inside: frozenset[int]) -> Any:
+    """Add ``x(delta(W)) >= 2`` for a set ``W`` (start and end in it) that every route better
+    than the incumbent leaves (:mod:`.improving`); return it. Only a model that holds the
+    routes better than the incumbent (a restricted run) takes it. Fixed edges keep their
+    terms (their value is 0); a set no edge leaves is an error."""
+    cut, _ = edge_masks(m, inside)
+    ev = m.edge_vars
+    xs = [ev[i] for i in np.flatnonzero(cut).tolist()]
+    if not xs:
+        raise DcrError("no edge of the model leaves the set of an improving-route row")
+    return m.gsec.add(LinearExpression(args=xs) >= 2)
 
 
 def _edge(m: pyo.ConcreteModel, i: int, j: int) -> tuple[int, int]:

@@ -18,6 +18,9 @@ column including the ones never added (their column of ``A`` is known in closed 
 for every feasible ``x``. The same sum with ``x_j >= 1`` gains ``max(d_j, 0)``, so an edge or
 stop whose ``max(d_j, 0)`` exceeds the gap between the bound and the incumbent plus one packet
 (objectives are integers) is in no better route: the MIP is built on the edges that remain.
+With the rows of :mod:`.improving` (which only the routes better than the incumbent
+satisfy) the feasible ``x`` are those routes, so the bound is theirs: below the incumbent,
+it proves the incumbent optimal.
 
 References
 ----------
@@ -61,7 +64,8 @@ class PricedRoot:
     Attributes
     ----------
     bound
-        An upper bound on the packets of every route (valid for the full edge set).
+        An upper bound on the packets of every route (valid for the full edge set), or,
+        when ``leave_rows``, of every route better than the incumbent.
     lp_bound
         The LP relaxation's value on every edge before any cut (None if the time ran out
         first).
@@ -69,7 +73,8 @@ class PricedRoot:
         The edges (instance indices, ``i < j`` in ``FormulationData.nodes`` order) a route
         better than the incumbent may use, with the incumbent route's own edges.
     cuts
-        The GSEC keys (``(S, k)`` and, BC-CSP, ``(S, j, True)``) tight at the last LP.
+        The GSEC keys (``(S, k)`` and, BC-CSP, ``(S, j, True)``) and the
+        ``(LeaveSet,)`` keys of :mod:`.improving` tight at the last LP.
     edges, columns
         Usable edges in all; edge columns of the last LP.
     eliminated_stops
@@ -78,6 +83,9 @@ class PricedRoot:
         LP solves; those after which cuts or logical rows were added once the LP bound was
         known; time; whether the last LP had no improving edge left (its value is
         then the LP bound of the full graph with these cuts).
+    leave_rows
+        Rows of :mod:`.improving` added: when any was, ``bound`` holds for the routes
+        better than the incumbent only, and may be below it (which proves it optimal).
     """
 
     bound: float
@@ -91,12 +99,13 @@ class PricedRoot:
     cut_rounds: int
     seconds: float
     priced_out: bool
+    leave_rows: int = 0
 
 
 def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | None, *,
                 neighbours: int = 10, deadline: float | None = None,
                 max_rounds: int = MAX_ROUNDS, conflict_rows: bool = True,
-                path_cuts: bool = False) -> PricedRoot | None:
+                path_cuts: bool = False, improving: bool = True) -> PricedRoot | None:
     """Solve ``lazy``'s root LP on a priced core and eliminate edges (module docstring).
 
     Parameters
@@ -119,6 +128,11 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
     path_cuts
         Infeasible-path inequalities when no GSEC is violated
         (:func:`.separation.path_cuts_of`).
+    improving
+        The rows every route better than ``incumbent`` satisfies (:mod:`.improving`), when
+        no GSEC or covering cut is violated. The bound then holds for the routes better
+        than the incumbent (it may fall below it: the incumbent is then optimal), as the
+        eliminated edges do.
 
     Returns
     -------
@@ -133,7 +147,8 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
     :math:`O(n^2)` per cut with a nonzero dual.
     """
     t0 = time.perf_counter()
-    lp = CoreLP(data, neighbours, route, conflict_rows, path_cuts)
+    lp = CoreLP(data, neighbours, route, conflict_rows, path_cuts,
+                incumbent if improving else None)
     if lp.ea.size == 0:
         return None
     cut_until = None if deadline is None else t0 + CUT_SHARE * (deadline - t0)
@@ -182,9 +197,11 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
                        & ~gone_stop[lp.eb])
     sol = lp.h.getSolution()
     act = np.asarray(sol.row_value)
+    last = lp.h.getLp()
+    lo, hi = np.asarray(last.row_lower_), np.asarray(last.row_upper_)
     tight = []
     for (row, _, _), key in zip(lp.secs, lp.keys, strict=True):
-        if row < act.size and abs(act[row]) < 1e-6:
+        if row < act.size and min(abs(act[row] - lo[row]), abs(act[row] - hi[row])) < 1e-6:
             tight.append(key)
     kept = tuple((int(lp.nodes[a]), int(lp.nodes[b]))
                  for a, b in zip(lp.ea[keep], lp.eb[keep], strict=True))
@@ -193,4 +210,5 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
                       columns=int(np.count_nonzero(lp.column >= 0)),
                       eliminated_stops=int(gone_stop.sum()), rounds=rounds,
                       cut_rounds=cut_rounds,
-                      seconds=time.perf_counter() - t0, priced_out=priced_out)
+                      seconds=time.perf_counter() - t0, priced_out=priced_out,
+                      leave_rows=lp.leave_rows)

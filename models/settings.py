@@ -50,6 +50,9 @@ class ExactSettings:
     #: that a route better than the warm start may use.
     priced_root: bool = True
     core_neighbours: int = 10
+    #: ``lazy``'s priced root: rows ``x(delta(W)) >= 2`` for the sets ``W`` around the start
+    #: and end that every route better than the incumbent leaves (:mod:`.improving`).
+    improving_rows: bool = True
     #: ``lazy``: the priced root's tight GSECs as rows of the MIP it restricts (never when
     #: it eliminated nothing: then the MIP is the unpriced one).
     priced_root_rows: bool = True

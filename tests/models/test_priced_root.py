@@ -107,7 +107,13 @@ def test_settings_switch_it_off(grid_cases):
     off = solve(inst, "tsp", budget, "lazy", solver="highs", settings={"priced_root": False})
     assert on.objective == off.objective
     assert on.stats.kept_edges is not None and off.stats.kept_edges is None
-    assert on.stats.priced_root_bound >= on.objective
+    # with the rows of the sets every better route leaves the bound is that of the better
+    # routes, below the incumbent when there is none (here the warm start is optimal)
+    assert on.stats.priced_root_bound >= on.objective or on.stats.leave_rows > 0
+    plain = solve(inst, "tsp", budget, "lazy", solver="highs",
+                  settings={"improving_rows": False})
+    assert plain.objective == on.objective and plain.stats.leave_rows == 0
+    assert plain.stats.priced_root_bound >= plain.objective
 
 
 def test_path_cuts_in_the_priced_root_keep_the_bound_valid(grid_cases, optimum):
