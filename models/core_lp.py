@@ -190,14 +190,19 @@ class CoreLP:
         self.secs.append((row, None, False))
         self.keys.append(key)
 
-    def add_cut(self, key: tuple[Any, ...]) -> None:
-        subset, k = key[0], key[1]
-        covered = len(key) > 2 and key[2]
+    def _split(self, subset: frozenset[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(mask, cut, inner)``: the node mask of ``subset`` (instance indices) and the
+        edges of the LP with one end in it and with both."""
         m = np.zeros(self.n, dtype=bool)
         m[[self.pos[v] for v in subset]] = True
         live = np.flatnonzero(self.column >= 0)
         ina, inb = m[self.ea[live]], m[self.eb[live]]
-        cut, inner = live[ina != inb], live[ina & inb]
+        return m, live[ina != inb], live[ina & inb]
+
+    def add_cut(self, key: tuple[Any, ...]) -> None:
+        subset, k = key[0], key[1]
+        covered = len(key) > 2 and key[2]
+        m, cut, inner = self._split(subset)
         need = self.zcol[k] if covered else self.ycol[k]
         use_inner = inner.size + len(subset) < cut.size
         if use_inner:  # x(E(S)) <= y(S) - y_k, or y(S) - z_j
@@ -213,10 +218,7 @@ class CoreLP:
 
     def add_leave(self, key: LeaveSet) -> None:
         """The row ``x(delta(W)) >= 2`` of a :class:`.improving.LeaveSet`."""
-        m = np.zeros(self.n, dtype=bool)
-        m[[self.pos[v] for v in key.inside]] = True
-        live = np.flatnonzero(self.column >= 0)
-        cut = live[m[self.ea[live]] != m[self.eb[live]]]
+        m, cut, _ = self._split(key.inside)
         row = self._add_row(2.0, INF, [*self.column[cut]], [1.0] * cut.size)
         self.secs.append((row, m, False))
         self.keys.append((key,))
