@@ -42,6 +42,8 @@ example ``@T1,200,200Wh,csp``; the default list is the 9 Gen3 instances and 2 fi
 - ``no-improving``: the priced root without the rows of the sets every route better than
   the warm start leaves (``ExactSettings.improving_rows``, :mod:`dcr_opt.models.improving`),
   as before 24 December (fifth session);
+- ``no-tree-improving``: those rows not separated in SCIP's tree for the incumbent of the
+  moment (``ExactSettings.tree_improving_rows``), as before 24 December (sixth session);
 - ``no-dual-reds``: SCIP's dual reductions off (``ExactSettings.dual_reductions``),
   as before 18 December; SCIP's reduced-cost fixing is one of them, so it does not run;
 - ``no-restarts``: no restart of SCIP after its root fixings (``presolving/maxrestarts``
@@ -114,7 +116,8 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
             "estimate-nodes", "no-dual-reds", "no-cutset-branching", "constraint-rows",
-            "no-priced-rows", "no-improving", "primal-search", "warm-stall", *SCIP_PARAMS)
+            "no-priced-rows", "no-improving", "no-tree-improving", "primal-search",
+            "warm-stall", *SCIP_PARAMS)
 
 #: What each setting changes of :class:`dcr_opt.models.settings.ExactSettings`.
 SETTING_FIELDS: dict[str, dict] = {
@@ -126,6 +129,7 @@ SETTING_FIELDS: dict[str, dict] = {
     "constraint-rows": {"pool_cuts": False},
     "no-priced-rows": {"priced_root_rows": False},
     "no-improving": {"improving_rows": False},
+    "no-tree-improving": {"tree_improving_rows": False},
     "primal-search": {"primal_search": 200},
     "warm-stall": {"warm_start_stall": 1.0},
 }
@@ -145,7 +149,7 @@ def settings_of(setting: str) -> dict:
 #: One run in its own process, its settings passed through the API (``settings=``); prints
 #: the Result's fields as JSON. The last argument is the setting's ExactSettings, as JSON.
 _RUN = """
-import json, sys
+import json, resource, sys
 from dcr_opt import solve
 from dcr_opt.energy import budget_distance
 from dcr_opt.models.settings import ExactSettings
@@ -161,7 +165,9 @@ print(json.dumps({"status": r.status.value, "objective": r.objective, "bound": r
                   "runtime_s": r.runtime_s, "nodes": st.nodes, "cuts": st.cuts,
                   "warm_start_objective": st.warm_start_objective,
                   "time_to_first_s": st.time_to_first_s, "time_to_best_s": st.time_to_best_s,
-                  "kept_edges": st.kept_edges, "usable_edges": st.usable_edges}))
+                  "kept_edges": st.kept_edges, "usable_edges": st.usable_edges,
+                  "leave_rows": st.leave_rows, "tree_leave_rows": st.tree_leave_rows,
+                  "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
 """
 
 

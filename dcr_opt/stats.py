@@ -49,6 +49,9 @@ class ExactStats:
         start), the edges a route within the budget may use, those the MIP kept (``None``
         without it), and its rows of the sets every better route leaves
         (:mod:`dcr_opt.models.improving`).
+    tree_leave_rows
+        Those rows separated in a back end's tree (``scip``, ``gurobi``), for the incumbent
+        of the moment (:attr:`dcr_opt.models.settings.ExactSettings.tree_improving_rows`).
     separation
         Where subtour cuts were separated: ``in the tree`` (a branch-and-cut back end such
         as ``scip``) or ``re-solve loop`` (the driver's loop); ``None`` without cuts (MTZ).
@@ -78,6 +81,7 @@ class ExactStats:
     usable_edges: int | None = None
     kept_edges: int | None = None
     leave_rows: int = 0
+    tree_leave_rows: int = 0
 
     def to_dict(self, trace: bool = False) -> dict[str, Any]:
         d = dataclasses.asdict(self)

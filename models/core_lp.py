@@ -231,9 +231,9 @@ class CoreLP:
         return self.h.getModelStatus() == highspy.HighsModelStatus.kOptimal
 
     def separate(self, cuts: bool = True) -> int:
-        """Add the violated logical rows and (with ``cuts``) GSECs and covering cuts; when
-        none of those is violated, the most violated row of a set every route better
-        than the incumbent leaves (:mod:`.improving`, with an incumbent) or else
+        """Add the violated logical rows and (with ``cuts``) GSECs and covering cuts, and the
+        most violated row of a set every route better than the incumbent leaves
+        (:mod:`.improving`, with an incumbent); when none of those is violated,
         infeasible-path rows (with ``path_cuts``)."""
         sol = self.h.getSolution()
         x = np.asarray(sol.col_value)
@@ -263,11 +263,14 @@ class CoreLP:
             keys += cover_cuts_of(lambda: graph, data, y, z)
         for key in keys:
             self.add_cut(key)
-        if not keys and self.last >= 0:
-            k = most_violated(self.rank, self.last, self.ea[live], self.eb[live], xe)
-            if k is not None:
-                self.add_leave(leave_set(data, self.rank, k))
-                return added + 1
+        # in every round, beside the GSECs: a row that waited for a round without a
+        # violated GSEC came late (or never) where the GSEC rounds are many
+        k = most_violated(self.rank, self.last, self.ea[live], self.eb[live], xe)
+        if k is not None:
+            self.add_leave(leave_set(data, self.rank, k))
+            added += 1
+            if not keys:
+                return added
         if not keys and self.path_cuts:
             paths = path_cuts_of(SupportGraph(data.nodes, ends, xe, 1e-2), data, y)
             for key in paths:

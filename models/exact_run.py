@@ -51,6 +51,10 @@ class Formulation:
     #: ``build_model(..., edges=...)`` takes the edges the priced root kept
     #: (:mod:`.priced_root`; ``lazy``).
     prices_edges: bool = False
+    #: ``separate_improving(model, values, incumbent)``: the rows every route better than
+    #: ``incumbent`` packets satisfies that the values violate (:mod:`.improving`; ``lazy``).
+    separate_improving: Callable[[pyo.ConcreteModel, ValueOf, int], list[tuple[Any, ...]]
+                                 ] | None = None
 
 
 @dataclass

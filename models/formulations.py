@@ -39,13 +39,13 @@ def builtin(name: str) -> Formulation:
 
     from . import cutset_branching, flow, lazy, mtz
     from .exact_run import Formulation
-    from .separation import separate_lazy
+    from .separation import fractional_leave_rows, separate_lazy
 
     if name == "lazy":
         return Formulation("lazy", lazy.build_model, lazy.set_start, lazy.route_from_values,
                            add_cut=lazy.add_cut, separate=separate_lazy,
                            branch=cutset_branching.branch, takes_settings=True,
-                           prices_edges=True)
+                           prices_edges=True, separate_improving=fractional_leave_rows)
     if name == "scf":
         return Formulation("scf", flow.build_scf, flow.set_scf_start, flow.route_from_values)
     if name == "mcf":

@@ -21,7 +21,10 @@ The sets separated here are nested: ``W_k`` holds the start, the end and the ``k
 nearest to them (by ``d(s, v) + d(v, t)``, shortest paths), for every ``k`` whose set's
 packets stay within ``z*``. They hold for the routes better than the incumbent, so a run
 that uses them is *restricted* (:class:`.incumbent.Incumbent`): a bound below ``z*``
-proves the incumbent optimal.
+proves the incumbent optimal. The priced root (:mod:`.core_lp`) adds the most violated one
+in every separation round; in a back end's tree
+:func:`.separation.fractional_leave_rows` separates them at every node for the incumbent
+of the moment (a better incumbent, larger sets).
 
 References
 ----------

@@ -74,7 +74,23 @@ def separation(run: RunState) -> Separation:
     def branch(val: ValueOf) -> Any:
         return None if form.branch is None else form.branch(m, val)
 
-    return Separation(fractional=lambda val: rows(form.separate(m, val)),
+    # only a back end that says it takes rows of the better solutions only (``scip``)
+    improving = (form.separate_improving if settings.tree_improving_rows
+                 and getattr(run.backend, "optimality_rows", False) else None)
+
+    def fractional(val: ValueOf) -> list[Any]:
+        cuts = form.separate(m, val)
+        if improving is not None and run.best.objective is not None:
+            leave = improving(m, val, run.best.objective)
+            if leave:
+                # rows of the routes better than the incumbent only: the model is now
+                # restricted (a bound below the incumbent proves it)
+                run.best.restricted = True
+                run.stats.tree_leave_rows += len(leave)
+                cuts = [*cuts, *leave]
+        return rows(cuts)
+
+    return Separation(fractional=fractional,
                       integral=lambda val: rows([subtour_cut(run, t) for t in subtours(val)]),
                       violated=lambda val: bool(subtours(val)), primal=primal,
                       branch=branch)

@@ -53,6 +53,12 @@ MAX_ROUNDS = 20_000
 #: pricing the last LP out, since a bound from an LP that still has improving edges
 #: outside it counts their reduced costs and is weaker.
 CUT_SHARE = 0.8
+#: The cuts also stop once the LP value has moved by less than ``TAIL_TOL`` (relative) over
+#: the last ``TAIL_ROUNDS`` solves that separated cuts: a degenerate LP can take a
+#: violated cut at every solve without its value moving (alternative optima, the slack
+#: cuts purged and found again), and the deadline is then the only stop.
+TAIL_ROUNDS = 50
+TAIL_TOL = 1e-5
 #: Solves after the cuts stop that only price (each adds the edges that improve the LP;
 #: none left ends it).
 PRICING_ROUNDS = 1_000
@@ -129,8 +135,8 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
         Infeasible-path inequalities when no GSEC is violated
         (:func:`.separation.path_cuts_of`).
     improving
-        The rows every route better than ``incumbent`` satisfies (:mod:`.improving`), when
-        no GSEC or covering cut is violated. The bound then holds for the routes better
+        The rows every route better than ``incumbent`` satisfies (:mod:`.improving`), the
+        most violated one in every separation round. The bound then holds for the routes better
         than the incumbent (it may fall below it: the incumbent is then optimal), as the
         eliminated edges do.
 
@@ -153,6 +159,7 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
         return None
     cut_until = None if deadline is None else t0 + CUT_SHARE * (deadline - t0)
     rounds, cut_rounds, priced_out, solved, lp_bound = 0, 0, False, None, None
+    values: list[float] = []  # the LP's value at each solve that separated cuts
     while rounds < max_rounds + PRICING_ROUNDS:
         now = time.perf_counter()
         left = None if deadline is None else deadline - now
@@ -165,14 +172,19 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
             break  # the same point: the rows deleted were slack, with zero duals
         solved = lp.duals()
         # before the LP bound is known only logical rows are separated (that LP is the
-        # model's relaxation); the cuts stop at max_rounds or at cut_until
+        # model's relaxation); the cuts stop at max_rounds, at cut_until or tailing off
         cutting = lp_bound is None or (rounds <= max_rounds
-                                       and (cut_until is None or now < cut_until))
+                                       and (cut_until is None or now < cut_until)
+                                       and not _tailing_off(values))
+        value = lp.h.getInfo().objective_function_value  # (new rows reset it)
         if cutting and lp.separate(cuts=lp_bound is not None):
-            cut_rounds += lp_bound is not None
+            if lp_bound is not None:
+                cut_rounds += 1
+                values.append(value)
             continue
         _, d_edges = lp.reduced_costs(solved)
         if lp.price(d_edges, max(2 * lp.n, 100)) > 0:
+            values.clear()  # a new LP: its cuts may move it again
             continue
         if lp_bound is None:  # the LP relaxation of every edge, before any cut
             lp_bound = data.constant - lp.h.getInfo().objective_function_value
@@ -212,3 +224,12 @@ def priced_root(data: FormulationData, incumbent: int, route: Sequence[int] | No
                       cut_rounds=cut_rounds,
                       seconds=time.perf_counter() - t0, priced_out=priced_out,
                       leave_rows=lp.leave_rows)
+
+
+def _tailing_off(values: list[float]) -> bool:
+    """Whether the last :data:`TAIL_ROUNDS` LP values (of solves that separated cuts)
+    moved by less than :data:`TAIL_TOL`, relative."""
+    if len(values) <= TAIL_ROUNDS:
+        return False
+    old, new = values[-TAIL_ROUNDS - 1], values[-1]
+    return abs(new - old) < TAIL_TOL * max(1.0, abs(old))

@@ -65,6 +65,10 @@ class ScipBackend:
     """SCIP through PySCIPOpt, with in-tree separation (see the module docstring)."""
 
     name = "scip"
+    #: Takes rows that only the solutions better than the incumbent satisfy (the
+    #: improving-route rows of :mod:`.in_tree`): SCIP holds them like its own objective
+    #: cutoff, and a solution they cut off is one no better than the run's incumbent.
+    optimality_rows = True
 
     def __init__(self, model: pyo.ConcreteModel, options: SolverOptions) -> None:
         self.model = model

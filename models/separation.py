@@ -12,6 +12,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .backend import ValueOf
 from .data import FormulationData
+from .improving import leave_set, most_violated, nested_ranks
 from .lazy import InfeasiblePath, edge_values
 from .linear import stop_value_map
 from .min_cut import arc_lists, min_cut
@@ -276,6 +277,32 @@ def separate_lazy(m: pyo.ConcreteModel, val: ValueOf) -> list[tuple]:
     if cuts or not getattr(m, "dcr_settings", DEFAULT).path_cuts:
         return cuts
     return fractional_path_cuts(m, val)
+
+
+def fractional_leave_rows(m: pyo.ConcreteModel, val: ValueOf, incumbent: int
+                          ) -> list[tuple]:
+    """The most violated row of a set every route better than ``incumbent`` packets leaves
+    (:mod:`.improving`) at ``val``: ``[(LeaveSet,)]``, or ``[]`` when none is violated.
+    Only a model that may hold just the routes better than the incumbent takes it.
+
+    Notes
+    -----
+    The nested sets are ranked once per incumbent value (kept on the model); each call is
+    :math:`O(|E|)` (:func:`.improving.most_violated`).
+    """
+    data: FormulationData = m.dcr
+    cached = getattr(m, "leave_ranks", None)
+    if cached is None or cached[0] != incumbent:
+        rank, last = nested_ranks(data, incumbent)
+        index = np.full(max(data.nodes) + 1, -1, dtype=np.int64)
+        index[list(data.nodes)] = np.arange(len(data.nodes))
+        m.leave_ranks = cached = (incumbent, rank, last, index)
+    _, rank, last, index = cached
+    if last < 0:
+        return []
+    ends, x = edge_values(m, val)
+    k = most_violated(rank, last, index[ends[:, 0]], index[ends[:, 1]], x)
+    return [] if k is None else [(leave_set(data, rank, k),)]
 
 
 def _restricted(g: SupportGraph, keep: np.ndarray) -> csr_matrix:

@@ -53,6 +53,11 @@ class ExactSettings:
     #: ``lazy``'s priced root: rows ``x(delta(W)) >= 2`` for the sets ``W`` around the start
     #: and end that every route better than the incumbent leaves (:mod:`.improving`).
     improving_rows: bool = True
+    #: ``lazy`` in ``scip``'s tree (the back end that takes rows of the better solutions
+    #: only): the same rows, for the run's
+    #: incumbent, separated at every node after the GSECs (the model then holds only the
+    #: routes better than the incumbent).
+    tree_improving_rows: bool = True
     #: ``lazy``: the priced root's tight GSECs as rows of the MIP it restricts (never when
     #: it eliminated nothing: then the MIP is the unpriced one).
     priced_root_rows: bool = True

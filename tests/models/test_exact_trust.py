@@ -209,8 +209,9 @@ def test_cbc_log_incumbent_is_read():
 @pytest.mark.parametrize("method", ["mtz", "lazy"])
 def test_default_warm_start_means_never_worse_than_a_heuristic(method, solver):
     """A limit far too short to prove anything: the answer is still at least the default
-    warm start's (a short ils), hence greedy2's."""
-    inst = generate(110, 10_000, 10_000, seed=5)
+    warm start's (a short ils), hence greedy2's. (At 110 sensors lazy now proves the optimum
+    within the second, since the improving-route rows join every separation round.)"""
+    inst = generate(180, 10_000, 10_000, seed=5)
     greedy = solve(inst, "tsp", 36_000.0, "greedy2")
     r = solve(inst, "tsp", 36_000.0, method, solver=solver, time_limit=1)
     assert r.status is Status.TIME_LIMIT

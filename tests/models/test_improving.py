@@ -143,3 +143,26 @@ def test_solves_with_the_rows_find_the_optimum(grid_cases, solver, problem):
                     settings={"improving_rows": False})
         assert off.objective == opt and off.stats.leave_rows == 0
     assert used > 0
+
+
+@pytest.mark.parametrize("problem", ["tsp", "csp"])
+def test_tree_rows_find_the_optimum(grid_cases, problem):
+    """The rows separated in SCIP's tree for the incumbent of the moment (the priced
+    root's off, so that every row is a tree row): the brute-force optimum from the warm
+    start, from the empty route and from no warm start at all (the incumbent then comes
+    from the tree and grows during it); the rows are at work in some of these runs, and
+    the run without them agrees."""
+    used = 0
+    for inst, budget in _cases(grid_cases):
+        opt = brute_force(inst, problem, budget)
+        empty = inst.to_ids([inst.start, inst.end])
+        for warm in ("default", empty, "none"):
+            r = solve(inst, problem, budget, "lazy", solver="scip", warm_start=warm,
+                      settings={"priced_root": False})
+            assert r.objective == opt and r.status.value == "optimal", (inst.name, warm)
+            assert r.stats.leave_rows == 0
+            used += r.stats.tree_leave_rows > 0
+        off = solve(inst, problem, budget, "lazy", solver="scip",
+                    settings={"priced_root": False, "tree_improving_rows": False})
+        assert off.objective == opt and off.stats.tree_leave_rows == 0
+    assert used > 0

@@ -174,3 +174,25 @@ def test_cuts_stop_at_their_share_of_the_time(monkeypatch):
     assert with_cuts.cut_rounds > 0 and no_cuts.cut_rounds == 0
     assert no_cuts.priced_out and no_cuts.bound >= with_cuts.bound - 1e-6
     assert no_cuts.lp_bound == pytest.approx(with_cuts.lp_bound)
+
+
+def test_cuts_stop_when_the_lp_value_stands_still(monkeypatch, grid_cases, optimum):
+    """A separation that reports a cut at every solve and never moves the LP (what a
+    degenerate LP does with cuts that are purged and found again) stops after
+    ``TAIL_ROUNDS`` solves, not at ``max_rounds``, and the LP is still priced out to a
+    valid bound."""
+    from dcr_opt.models import priced_root as module
+
+    real = CoreLP.separate
+
+    def stuck(self, cuts=True):
+        added = real(self, cuts)
+        return added if not cuts or added else 1  # "a cut", though none was added
+
+    monkeypatch.setattr(CoreLP, "separate", stuck)
+    for inst, budget in list(grid_cases.values())[:3]:
+        data = _data(inst, "tsp", budget)
+        pr = priced_root(data, 0, None, neighbours=2, max_rounds=2000)
+        assert pr.priced_out
+        assert module.TAIL_ROUNDS < pr.cut_rounds < 4 * module.TAIL_ROUNDS
+        assert pr.bound >= optimum(inst, "tsp", budget) - 1e-7
