@@ -42,8 +42,10 @@ example ``@T1,200,200Wh,csp``; the default list is the 9 Gen3 instances and 2 fi
 - ``no-improving``: the priced root without the rows of the sets every route better than
   the warm start leaves (``ExactSettings.improving_rows``, :mod:`dcr_opt.models.improving`),
   as before 24 December (fifth session);
-- ``no-tree-improving``: those rows not separated in SCIP's tree for the incumbent of the
-  moment (``ExactSettings.tree_improving_rows``), as before 24 December (sixth session);
+- ``tree-improving``: those rows also separated in SCIP's tree for the incumbent of the
+  moment (``ExactSettings.tree_improving_rows``); the results named
+  ``no-tree-improving`` were run while they were on in ``shipped``, and
+  ``no-tree-improving`` turned them off;
 - ``no-dual-reds``: SCIP's dual reductions off (``ExactSettings.dual_reductions``),
   as before 18 December; SCIP's reduced-cost fixing is one of them, so it does not run;
 - ``no-restarts``: no restart of SCIP after its root fixings (``presolving/maxrestarts``
@@ -116,7 +118,7 @@ SCIP_PARAMS: dict[str, dict[str, float]] = {
 #: Settings, combined with "+".
 SETTINGS = ("shipped", "gomory-on", "no-priority", "no-conflicts", "eager-logic", "paths",
             "estimate-nodes", "no-dual-reds", "no-cutset-branching", "constraint-rows",
-            "no-priced-rows", "no-improving", "no-tree-improving", "primal-search",
+            "no-priced-rows", "no-improving", "tree-improving", "primal-search",
             "warm-stall", *SCIP_PARAMS)
 
 #: What each setting changes of :class:`dcr_opt.models.settings.ExactSettings`.
@@ -129,7 +131,7 @@ SETTING_FIELDS: dict[str, dict] = {
     "constraint-rows": {"pool_cuts": False},
     "no-priced-rows": {"priced_root_rows": False},
     "no-improving": {"improving_rows": False},
-    "no-tree-improving": {"tree_improving_rows": False},
+    "tree-improving": {"tree_improving_rows": True},
     "primal-search": {"primal_search": 200},
     "warm-stall": {"warm_start_stall": 1.0},
 }

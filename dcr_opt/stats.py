@@ -50,7 +50,7 @@ class ExactStats:
         without it), and its rows of the sets every better route leaves
         (:mod:`dcr_opt.models.improving`).
     tree_leave_rows
-        Those rows separated in a back end's tree (``scip``, ``gurobi``), for the incumbent
+        Those rows separated in a back end's tree (``scip`` only), for the incumbent
         of the moment (:attr:`dcr_opt.models.settings.ExactSettings.tree_improving_rows`).
     separation
         Where subtour cuts were separated: ``in the tree`` (a branch-and-cut back end such

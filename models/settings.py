@@ -56,8 +56,9 @@ class ExactSettings:
     #: ``lazy`` in ``scip``'s tree (the back end that takes rows of the better solutions
     #: only): the same rows, for the run's
     #: incumbent, separated at every node after the GSECs (the model then holds only the
-    #: routes better than the incumbent).
-    tree_improving_rows: bool = True
+    #: routes better than the incumbent). Off: side by side on four files they moved no
+    #: bound and no proof time (``benchmarks/results/scip_settings/tree_improving/``).
+    tree_improving_rows: bool = False
     #: ``lazy``: the priced root's tight GSECs as rows of the MIP it restricts (never when
     #: it eliminated nothing: then the MIP is the unpriced one).
     priced_root_rows: bool = True

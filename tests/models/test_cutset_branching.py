@@ -110,7 +110,8 @@ def test_scip_branches_on_cut_sets_and_proves_the_brute_force_optimum(
 
     monkeypatch.setattr(scip_backend.ScipBackend, "_outcome", outcome)
     inst = _clusters()
-    # the tree's improving-route rows would close those LPs before SCIP branches
+    # the tree's improving-route rows (off by default) would close those LPs before SCIP
+    # branches
     r = solve(inst, "tsp", budget, "lazy", solver="scip", warm_start="none",
               settings={"tree_improving_rows": False})
     assert r.status is Status.OPTIMAL and r.objective == optimum(inst, "tsp", budget)

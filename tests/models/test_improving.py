@@ -158,7 +158,7 @@ def test_tree_rows_find_the_optimum(grid_cases, problem):
         empty = inst.to_ids([inst.start, inst.end])
         for warm in ("default", empty, "none"):
             r = solve(inst, problem, budget, "lazy", solver="scip", warm_start=warm,
-                      settings={"priced_root": False})
+                      settings={"priced_root": False, "tree_improving_rows": True})
             assert r.objective == opt and r.status.value == "optimal", (inst.name, warm)
             assert r.stats.leave_rows == 0
             used += r.stats.tree_leave_rows > 0
