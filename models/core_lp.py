@@ -269,14 +269,12 @@ class CoreLP:
         if k is not None:
             self.add_leave(leave_set(data, self.rank, k))
             added += 1
-            if not keys:
-                return added
-        if not keys and self.path_cuts:
-            paths = path_cuts_of(SupportGraph(data.nodes, ends, xe, 1e-2), data, y)
-            for key in paths:
-                self.add_path(key)
-            return added + len(paths)
-        return added + len(keys)
+        if keys or k is not None or not self.path_cuts:
+            return added + len(keys)
+        paths = path_cuts_of(SupportGraph(data.nodes, ends, xe, 1e-2), data, y)
+        for key in paths:
+            self.add_path(key)
+        return added + len(paths)
 
     def duals(self) -> np.ndarray:
         """The last LP's row duals, zero for rows added since, signs clipped where the row

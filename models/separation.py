@@ -293,15 +293,12 @@ def fractional_leave_rows(m: pyo.ConcreteModel, val: ValueOf, incumbent: int
     data: FormulationData = m.dcr
     cached = getattr(m, "leave_ranks", None)
     if cached is None or cached[0] != incumbent:
-        rank, last = nested_ranks(data, incumbent)
-        index = np.full(max(data.nodes) + 1, -1, dtype=np.int64)
-        index[list(data.nodes)] = np.arange(len(data.nodes))
-        m.leave_ranks = cached = (incumbent, rank, last, index)
-    _, rank, last, index = cached
+        m.leave_ranks = cached = (incumbent, *nested_ranks(data, incumbent))
+    _, rank, last = cached
     if last < 0:
         return []
-    ends, x = edge_values(m, val)
-    k = most_violated(rank, last, index[ends[:, 0]], index[ends[:, 1]], x)
+    g = SupportGraph.of_model(m, val, eps=0.0)  # an edge at 0 crosses no cut's value
+    k = most_violated(rank, last, g.a, g.b, g.x)
     return [] if k is None else [(leave_set(data, rank, k),)]
 
 
