@@ -209,9 +209,12 @@ def test_methods_lists_where_each_solver_separates(capsys):
 
 @pytest.mark.slow
 def test_ctrl_c_during_a_scip_solve_stops_the_process(tmp_path):
-    """A real process: SIGINT while SCIP branches ends it with exit code 130."""
-    cmd = [sys.executable, "-m", "dcr_opt.cli", "solve", "@thesis-large:1", "--budget", "40km",
-           "--method", "lazy", "--solver", "scip", "--time-limit", "300", "--verbose"]
+    """A real process: SIGINT while SCIP branches ends it with exit code 130. (From the
+    40 km warm start lazy now proves this field within seconds; without a warm start at
+    60 km it branches for longer.)"""
+    cmd = [sys.executable, "-m", "dcr_opt.cli", "solve", "@thesis-large:1", "--budget", "60km",
+           "--method", "lazy", "--solver", "scip", "--time-limit", "300", "--warm-start",
+           "none", "--verbose"]
     err = open(tmp_path / "err.txt", "w+")  # noqa: SIM115
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True,
                             env={**os.environ, "PYTHONUNBUFFERED": "1"})
